@@ -1,0 +1,395 @@
+//! Serial kinematic chain: forward kinematics and Jacobians.
+//!
+//! Lengths are metres, angles radians. A chain runs from a base link to a tip
+//! link; every joint keeps its URDF origin (parent link → joint frame at q = 0)
+//! and a zero offset, so the "actual" robot is the same type as the nominal one.
+
+use nalgebra::{Isometry3, Matrix3xX, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+
+/// What a joint does along or about its axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the axis (URDF `revolute` and `continuous`).
+    Revolute,
+    /// Translation along the axis (URDF `prismatic`).
+    Prismatic,
+    /// No motion (URDF `fixed`).
+    Fixed,
+}
+
+/// Joint range and speed, in rad (or m) and rad/s (or m/s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limit {
+    pub lower: f64,
+    pub upper: f64,
+    /// Maximum speed; 0 when the URDF gives none.
+    pub velocity: f64,
+}
+
+/// One joint of the chain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    /// Parent link frame → joint frame at q = 0 (the URDF `<origin>`).
+    pub origin: Isometry3<f64>,
+    /// Unit axis in the joint frame.
+    pub axis: Unit<Vector3<f64>>,
+    /// `None` for fixed and continuous joints.
+    pub limit: Option<Limit>,
+    /// Zero offset added to the reading before it drives the joint (rad or m).
+    /// Zero in a nominal model; the actual robot carries its errors here.
+    pub offset: f64,
+    /// The link this joint moves.
+    pub child: String,
+}
+
+impl Joint {
+    /// Whether the joint has a coordinate (revolute or prismatic).
+    pub fn is_movable(&self) -> bool {
+        self.kind != JointKind::Fixed
+    }
+
+    /// Joint frame → child link frame for the reading `q` (offset included).
+    pub fn motion(&self, q: f64) -> Isometry3<f64> {
+        let v = q + self.offset;
+        match self.kind {
+            JointKind::Revolute => Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&self.axis, v),
+            ),
+            JointKind::Prismatic => Isometry3::from_parts(
+                Translation3::from(self.axis.into_inner() * v),
+                UnitQuaternion::identity(),
+            ),
+            JointKind::Fixed => Isometry3::identity(),
+        }
+    }
+
+    /// Whether `q` lies within the joint's limits (always true without limits).
+    pub fn within_limits(&self, q: f64) -> bool {
+        self.limit.is_none_or(|l| q >= l.lower && q <= l.upper)
+    }
+
+    /// `q` clamped into the joint's limits.
+    pub fn clamp(&self, q: f64) -> f64 {
+        match self.limit {
+            Some(l) => q.clamp(l.lower, l.upper),
+            None => q,
+        }
+    }
+}
+
+/// A primitive collision shape in a link frame (URDF conventions: a cylinder
+/// or capsule runs along its local z axis).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shape {
+    Box { size: Vector3<f64> },
+    Cylinder { radius: f64, length: f64 },
+    Capsule { radius: f64, length: f64 },
+    Sphere { radius: f64 },
+}
+
+/// A collision element of a link: shape and its pose in the link frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Collision {
+    pub origin: Isometry3<f64>,
+    pub shape: Shape,
+}
+
+/// A link on the chain with its collision geometry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Link {
+    pub name: String,
+    pub collisions: Vec<Collision>,
+}
+
+/// A serial chain from `links[0]` (the base) to the tip link.
+///
+/// `joints[i]` moves `links[i + 1]`. Readings `q` are given for the movable
+/// joints only, in chain order.
+///
+/// ```
+/// use planecal::robot::Chain;
+/// let text = std::fs::read_to_string("robots/puma560.urdf").unwrap();
+/// let puma = Chain::from_urdf_str(&text, "puma560.urdf", "base_link", "probe_tip").unwrap();
+/// assert_eq!(puma.dof(), 6);
+/// // At q = 0 the upper arm points along x and the forearm up (paper-notes).
+/// let tip = puma.tip_pose(&[0.0; 6]).translation.vector;
+/// assert!((tip - nalgebra::Vector3::new(0.41148, 0.14909, 0.63307)).norm() < 1e-12);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chain {
+    pub robot_name: String,
+    pub links: Vec<Link>,
+    pub joints: Vec<Joint>,
+}
+
+/// World-frame data of one movable joint at a configuration.
+#[derive(Debug, Clone, Copy)]
+pub struct JointFrame {
+    pub kind: JointKind,
+    /// Axis direction in the base frame.
+    pub axis: Vector3<f64>,
+    /// A point on the axis (the joint frame origin) in the base frame, m.
+    pub origin: Point3<f64>,
+}
+
+impl Chain {
+    /// Number of movable joints.
+    pub fn dof(&self) -> usize {
+        self.joints.iter().filter(|j| j.is_movable()).count()
+    }
+
+    pub fn base_link(&self) -> &str {
+        &self.links[0].name
+    }
+
+    pub fn tip_link(&self) -> &str {
+        &self.links[self.links.len() - 1].name
+    }
+
+    /// Movable joints in chain order (the order of `q`).
+    pub fn movable_joints(&self) -> impl Iterator<Item = &Joint> {
+        self.joints.iter().filter(|j| j.is_movable())
+    }
+
+    pub fn joint_names(&self) -> Vec<String> {
+        self.movable_joints().map(|j| j.name.clone()).collect()
+    }
+
+    /// Whether every reading lies within its joint's limits.
+    pub fn within_limits(&self, q: &[f64]) -> bool {
+        self.movable_joints().zip(q).all(|(j, &v)| j.within_limits(v))
+    }
+
+    fn check_len(&self, q: &[f64]) {
+        assert_eq!(q.len(), self.dof(), "joint vector length does not match the chain");
+    }
+
+    /// Pose of every link frame in the base frame (`links` order).
+    pub fn link_poses(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
+        self.check_len(q);
+        let mut poses = Vec::with_capacity(self.links.len());
+        let mut t = Isometry3::identity();
+        poses.push(t);
+        let mut qi = q.iter();
+        for j in &self.joints {
+            let v = if j.is_movable() { *qi.next().unwrap() } else { 0.0 };
+            t = t * j.origin * j.motion(v);
+            poses.push(t);
+        }
+        poses
+    }
+
+    /// Pose of the tip link in the base frame.
+    pub fn tip_pose(&self, q: &[f64]) -> Isometry3<f64> {
+        self.frames(q).0
+    }
+
+    /// Tip pose and the base-frame axis and origin of every movable joint.
+    pub fn frames(&self, q: &[f64]) -> (Isometry3<f64>, Vec<JointFrame>) {
+        self.check_len(q);
+        let mut t = Isometry3::identity();
+        let mut frames = Vec::with_capacity(q.len());
+        let mut qi = q.iter();
+        for j in &self.joints {
+            t *= j.origin;
+            let v = if j.is_movable() {
+                frames.push(JointFrame {
+                    kind: j.kind,
+                    axis: t.rotation * j.axis.into_inner(),
+                    origin: Point3::from(t.translation.vector),
+                });
+                *qi.next().unwrap()
+            } else {
+                0.0
+            };
+            t *= j.motion(v);
+        }
+        (t, frames)
+    }
+
+    /// Tip position (m) and its Jacobian d(position)/dq (3 × dof).
+    pub fn tip_position_jacobian(&self, q: &[f64]) -> (Point3<f64>, Matrix3xX<f64>) {
+        let (tip, frames) = self.frames(q);
+        let p = Point3::from(tip.translation.vector);
+        (p, position_jacobian(&p, &frames))
+    }
+}
+
+/// d(p)/dq for a point `p` rigidly attached to the last link.
+pub fn position_jacobian(p: &Point3<f64>, frames: &[JointFrame]) -> Matrix3xX<f64> {
+    let mut jac = Matrix3xX::zeros(frames.len());
+    for (c, f) in frames.iter().enumerate() {
+        let col = match f.kind {
+            JointKind::Revolute => f.axis.cross(&(p - f.origin)),
+            JointKind::Prismatic => f.axis,
+            JointKind::Fixed => Vector3::zeros(),
+        };
+        jac.set_column(c, &col);
+    }
+    jac
+}
+
+/// d(d)/dq for a direction `d` fixed in the last link.
+pub fn direction_jacobian(d: &Vector3<f64>, frames: &[JointFrame]) -> Matrix3xX<f64> {
+    let mut jac = Matrix3xX::zeros(frames.len());
+    for (c, f) in frames.iter().enumerate() {
+        if f.kind == JointKind::Revolute {
+            jac.set_column(c, &f.axis.cross(d));
+        }
+    }
+    jac
+}
+
+impl Chain {
+    /// Radius (m) of the probe ball: a sphere collision centred on the tip frame.
+    pub fn tip_ball_radius(&self) -> Option<f64> {
+        let tip = self.links.last()?;
+        tip.collisions.iter().find_map(|c| match c.shape {
+            Shape::Sphere { radius } if c.origin.translation.vector.norm() < 1e-12 => Some(radius),
+            _ => None,
+        })
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use nalgebra::Matrix4;
+
+    pub(crate) fn puma() -> Chain {
+        let text = include_str!("../../robots/puma560.urdf");
+        Chain::from_urdf_str(text, "puma560.urdf", "base_link", "probe_tip").unwrap()
+    }
+
+    pub(crate) fn scara() -> Chain {
+        let text = include_str!("../../robots/scara_rrp.urdf");
+        Chain::from_urdf_str(text, "scara_rrp.urdf", "base_link", "probe_tip").unwrap()
+    }
+
+    /// Standard DH link transform Rz(θ)·Tz(d)·Tx(a)·Rx(α), written out by hand.
+    fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> Matrix4<f64> {
+        let (st, ct) = theta.sin_cos();
+        let (sa, ca) = alpha.sin_cos();
+        Matrix4::new(
+            ct, -st * ca, st * sa, a * ct, //
+            st, ct * ca, -ct * sa, a * st, //
+            0.0, sa, ca, d, //
+            0.0, 0.0, 0.0, 1.0,
+        )
+    }
+
+    /// The paper-notes DH table with the 0.2 m probe.
+    fn puma_dh_tip(q: &[f64]) -> Vector3<f64> {
+        let d90 = std::f64::consts::FRAC_PI_2;
+        let rows = [
+            (0.0, 0.0, -d90),
+            (0.14909, 0.4318, 0.0),
+            (0.0, -0.02032, d90),
+            (0.43307, 0.0, -d90),
+            (0.0, 0.0, d90),
+            (0.0, 0.0, 0.0),
+        ];
+        let mut t = Matrix4::identity();
+        for (i, (d, a, alpha)) in rows.iter().enumerate() {
+            t *= dh(q[i], *d, *a, *alpha);
+        }
+        let tip = t * nalgebra::Vector4::new(0.0, 0.0, 0.2, 1.0);
+        tip.xyz()
+    }
+
+    fn sample_q(chain: &Chain, k: usize) -> Vec<f64> {
+        // Deterministic spread of configurations inside the limits.
+        chain
+            .movable_joints()
+            .enumerate()
+            .map(|(i, j)| {
+                let l = j.limit.unwrap();
+                let u = ((k * 7 + i * 13) % 17) as f64 / 17.0;
+                l.lower + (l.upper - l.lower) * (0.05 + 0.9 * u)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn puma_fk_matches_paper_notes_checks() {
+        let c = puma();
+        let tip = c.tip_pose(&[0.0; 6]).translation.vector;
+        assert!((tip - Vector3::new(0.41148, 0.14909, 0.63307)).norm() < 1e-12);
+        let d = std::f64::consts::FRAC_PI_2;
+        let tip = c.tip_pose(&[0.0, -d, d, 0.0, 0.0, 0.0]).translation.vector;
+        assert!((tip - Vector3::new(-0.02032, 0.14909, 1.06487)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn puma_fk_matches_hand_written_dh_product() {
+        let c = puma();
+        for k in 0..20 {
+            let q = sample_q(&c, k);
+            let tip = c.tip_pose(&q).translation.vector;
+            assert!((tip - puma_dh_tip(&q)).norm() < 1e-12, "q = {q:?}");
+        }
+    }
+
+    #[test]
+    fn scara_fk_by_hand() {
+        let c = scara();
+        let (t1, t2, d3) = (0.3_f64, -0.7_f64, 0.05);
+        let tip = c.tip_pose(&[t1, t2, d3]).translation.vector;
+        let x = 0.35 * t1.cos() + 0.30 * (t1 + t2).cos();
+        let y = 0.35 * t1.sin() + 0.30 * (t1 + t2).sin();
+        assert!((tip - Vector3::new(x, y, -0.25 - d3)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn link_poses_end_at_the_tip() {
+        let c = puma();
+        let q = sample_q(&c, 3);
+        let poses = c.link_poses(&q);
+        assert_eq!(poses.len(), c.links.len());
+        let d = poses.last().unwrap().inverse() * c.tip_pose(&q);
+        assert!(d.translation.vector.norm() < 1e-14 && d.rotation.angle() < 1e-14);
+    }
+
+    fn central_difference(c: &Chain, q: &[f64], f: impl Fn(&Isometry3<f64>) -> Vector3<f64>) -> Matrix3xX<f64> {
+        let h = 1e-6;
+        let mut jac = Matrix3xX::zeros(q.len());
+        for k in 0..q.len() {
+            let (mut qp, mut qm) = (q.to_vec(), q.to_vec());
+            qp[k] += h;
+            qm[k] -= h;
+            let col = (f(&c.tip_pose(&qp)) - f(&c.tip_pose(&qm))) / (2.0 * h);
+            jac.set_column(k, &col);
+        }
+        jac
+    }
+
+    #[test]
+    fn jacobians_match_central_differences() {
+        for c in [puma(), scara()] {
+            let mut c = c;
+            // Zero offsets must enter the Jacobian too.
+            for j in c.joints.iter_mut() {
+                j.offset = 0.01;
+            }
+            for k in 0..10 {
+                let q = sample_q(&c, k);
+                let (_, jp) = c.tip_position_jacobian(&q);
+                let fd = central_difference(&c, &q, |t| t.translation.vector);
+                assert!((jp - &fd).amax() < 1e-8, "position, q = {q:?}");
+                let (tip, frames) = c.frames(&q);
+                let jz = direction_jacobian(&(tip.rotation * Vector3::z()), &frames);
+                let fd = central_difference(&c, &q, |t| t.rotation * Vector3::z());
+                assert!((jz - fd).amax() < 1e-8, "axis, q = {q:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn probe_ball_radius_is_read_from_the_tip_link() {
+        assert_eq!(puma().tip_ball_radius(), Some(0.0015));
+        assert_eq!(scara().tip_ball_radius(), Some(0.0015));
+    }
+}

@@ -1,0 +1,248 @@
+//! Numeric inverse kinematics for a tip position and, optionally, the
+//! direction of the tip frame's z axis (the tool axis of a touch probe; its
+//! roll about that axis is left free). Damped least squares, joint limits
+//! enforced by clamping, several seeds; a goal that no seed reaches within
+//! tolerance is reported as a failure, never returned approximately.
+
+use nalgebra::{DMatrix, DVector, Point3, Unit, Vector3};
+
+use super::chain::{direction_jacobian, position_jacobian, Chain};
+
+/// What the tip should do.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Goal {
+    /// Tip frame origin in the base frame, m.
+    pub position: Point3<f64>,
+    /// Tip frame z axis in the base frame; `None` = position only.
+    pub tool_axis: Option<Unit<Vector3<f64>>>,
+}
+
+/// Solver settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkOptions {
+    /// Iterations per seed. Default 100.
+    pub max_iterations: usize,
+    /// Accepted tip position error, m. Default 1e-10.
+    pub position_tolerance: f64,
+    /// Accepted tool axis error, rad. Default 1e-10.
+    pub axis_tolerance: f64,
+    /// Damping λ of the least-squares step, m. Default 1e-4.
+    pub damping: f64,
+    /// Length that converts axis error (rad) to position error (m) in the
+    /// stacked residual. Default 0.2 m (the probe length).
+    pub axis_weight: f64,
+    /// Largest joint change per iteration, rad or m. Default 0.3.
+    pub max_step: f64,
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 100,
+            position_tolerance: 1e-10,
+            axis_tolerance: 1e-10,
+            damping: 1e-4,
+            axis_weight: 0.2,
+            max_step: 0.3,
+        }
+    }
+}
+
+/// No seed reached the goal.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("inverse kinematics failed after {seeds} seeds: best position error {position_error:.3e} m, axis error {axis_error:.3e} rad")]
+pub struct IkFailure {
+    pub seeds: usize,
+    pub position_error: f64,
+    pub axis_error: f64,
+}
+
+/// Position error (m) and axis error (rad) of `q` against `goal`.
+pub fn goal_error(chain: &Chain, goal: &Goal, q: &[f64]) -> (f64, f64) {
+    let tip = chain.tip_pose(q);
+    let pe = (goal.position.coords - tip.translation.vector).norm();
+    let ae = goal.tool_axis.map_or(0.0, |a| {
+        let z = tip.rotation * Vector3::z();
+        z.cross(&a).norm().atan2(z.dot(&a))
+    });
+    (pe, ae)
+}
+
+/// Refines one seed. Returns the solution and its (position, axis) errors;
+/// the caller decides acceptance with [`IkOptions`] tolerances.
+pub fn refine(chain: &Chain, goal: &Goal, seed: &[f64], opt: &IkOptions) -> (Vec<f64>, f64, f64) {
+    let joints: Vec<_> = chain.movable_joints().collect();
+    let mut q: Vec<f64> = seed.iter().zip(&joints).map(|(&v, j)| j.clamp(v)).collect();
+    let rows = if goal.tool_axis.is_some() { 6 } else { 3 };
+    let n = q.len();
+    // Levenberg-style damping: shrink after a step that lowers the error,
+    // grow (and retry) after one that does not.
+    let mut lambda = opt.damping;
+    let (mut e, mut jac) = residual(chain, goal, &q, rows, opt);
+    for _ in 0..opt.max_iterations {
+        let (pe, ae) = split_error(&e, opt);
+        if pe <= opt.position_tolerance && ae <= opt.axis_tolerance {
+            break;
+        }
+        // dq = Jᵀ (J Jᵀ + λ² I)⁻¹ e
+        let mut jjt = &jac * jac.transpose();
+        for d in 0..rows {
+            jjt[(d, d)] += lambda * lambda;
+        }
+        let Some(y) = jjt.cholesky().map(|c| c.solve(&e)) else { break };
+        let mut dq = jac.transpose() * y;
+        let big = dq.amax();
+        if big > opt.max_step {
+            dq *= opt.max_step / big;
+        }
+        let trial: Vec<f64> = joints.iter().enumerate().map(|(k, j)| j.clamp(q[k] + dq[k])).collect();
+        let (e2, jac2) = residual(chain, goal, &trial, rows, opt);
+        if e2.norm() < e.norm() {
+            q = trial;
+            e = e2;
+            jac = jac2;
+            lambda = (lambda * 0.3).max(1e-9);
+        } else {
+            lambda *= 10.0;
+            if lambda > 1e3 {
+                break;
+            }
+        }
+    }
+    let (pe, ae) = goal_error(chain, goal, &q);
+    (q, pe, ae)
+}
+
+/// Stacked residual [p_goal − p; −w·(z × a)] and its Jacobian.
+fn residual(chain: &Chain, goal: &Goal, q: &[f64], rows: usize, opt: &IkOptions) -> (DVector<f64>, DMatrix<f64>) {
+    let n = q.len();
+    let (tip, frames) = chain.frames(q);
+    let p = Point3::from(tip.translation.vector);
+    let mut e = DVector::zeros(rows);
+    let mut jac = DMatrix::zeros(rows, n);
+    e.fixed_rows_mut::<3>(0).copy_from(&(goal.position - p));
+    jac.view_mut((0, 0), (3, n)).copy_from(&position_jacobian(&p, &frames));
+    if let Some(a) = goal.tool_axis {
+        let z = tip.rotation * Vector3::z();
+        // z × a is zero when aligned; its derivative is (ω × z) × a.
+        let dz = direction_jacobian(&z, &frames);
+        for k in 0..n {
+            let col: Vector3<f64> = dz.column(k).cross(&a) * opt.axis_weight;
+            jac.view_mut((3, k), (3, 1)).copy_from(&col);
+        }
+        // Anti-aligned also zeroes z × a: push it away with a unit residual.
+        let c = z.cross(&a);
+        let c = if z.dot(&a) < 0.0 && c.norm() < 0.5 { c + z.cross(&Vector3::x()).normalize() } else { c };
+        e.fixed_rows_mut::<3>(3).copy_from(&(-c * opt.axis_weight));
+    }
+    (e, jac)
+}
+
+/// Position (m) and approximate axis (rad) error of a stacked residual.
+fn split_error(e: &DVector<f64>, opt: &IkOptions) -> (f64, f64) {
+    let pe = e.fixed_rows::<3>(0).norm();
+    let ae = if e.len() > 3 { e.fixed_rows::<3>(3).norm() / opt.axis_weight } else { 0.0 };
+    (pe, ae)
+}
+
+/// Tries the seeds in order and returns the first solution within tolerance
+/// and within the joint limits.
+pub fn solve<'a>(
+    chain: &Chain,
+    goal: &Goal,
+    seeds: impl IntoIterator<Item = &'a [f64]>,
+    opt: &IkOptions,
+) -> Result<Vec<f64>, IkFailure> {
+    let mut best = IkFailure { seeds: 0, position_error: f64::INFINITY, axis_error: f64::INFINITY };
+    for seed in seeds {
+        best.seeds += 1;
+        let (q, pe, ae) = refine(chain, goal, seed, opt);
+        if pe <= opt.position_tolerance && ae <= opt.axis_tolerance && chain.within_limits(&q) {
+            return Ok(q);
+        }
+        if pe + opt.axis_weight * ae < best.position_error + opt.axis_weight * best.axis_error {
+            best.position_error = pe;
+            best.axis_error = ae;
+        }
+    }
+    Err(best)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::chain::tests::{puma, scara};
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn random_q(chain: &Chain, rng: &mut ChaCha8Rng) -> Vec<f64> {
+        chain
+            .movable_joints()
+            .map(|j| {
+                let l = j.limit.unwrap();
+                rng.random_range(l.lower..l.upper)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn round_trips_position_and_tool_axis() {
+        let c = puma();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let opt = IkOptions::default();
+        let mut solved = 0;
+        for _ in 0..40 {
+            let q_true = random_q(&c, &mut rng);
+            let tip = c.tip_pose(&q_true);
+            let goal = Goal {
+                position: Point3::from(tip.translation.vector),
+                tool_axis: Some(Unit::new_normalize(tip.rotation * Vector3::z())),
+            };
+            // Seed near the answer (as the probing controller does), plus random ones.
+            let near: Vec<f64> = q_true.iter().map(|v| v + 0.2).collect();
+            let seeds = [near, random_q(&c, &mut rng), random_q(&c, &mut rng)];
+            if let Ok(q) = solve(&c, &goal, seeds.iter().map(|s| s.as_slice()), &opt) {
+                let (pe, ae) = goal_error(&c, &goal, &q);
+                assert!(pe <= 1e-10 && ae <= 1e-10);
+                assert!(c.within_limits(&q));
+                solved += 1;
+            }
+        }
+        assert!(solved >= 36, "only {solved} of 40 reachable goals solved");
+    }
+
+    #[test]
+    fn round_trips_position_only_on_the_scara() {
+        let c = scara();
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        for _ in 0..20 {
+            let q_true = random_q(&c, &mut rng);
+            let goal = Goal { position: Point3::from(c.tip_pose(&q_true).translation.vector), tool_axis: None };
+            // Near a joint limit one elbow branch is cut off: several seeds find the other.
+            let seeds: Vec<Vec<f64>> = (0..8).map(|_| random_q(&c, &mut rng)).collect();
+            let q = solve(&c, &goal, seeds.iter().map(|s| s.as_slice()), &IkOptions::default()).unwrap();
+            assert!(goal_error(&c, &goal, &q).0 <= 1e-10);
+        }
+    }
+
+    #[test]
+    fn reports_failure_for_an_unreachable_goal() {
+        let c = puma();
+        let goal = Goal { position: Point3::new(2.0, 0.0, 0.0), tool_axis: None };
+        let seeds = [vec![0.0; 6], vec![0.5; 6]];
+        let err = solve(&c, &goal, seeds.iter().map(|s| s.as_slice()), &IkOptions::default()).unwrap_err();
+        assert_eq!(err.seeds, 2);
+        assert!(err.position_error > 0.5);
+    }
+
+    #[test]
+    fn respects_joint_limits() {
+        // Straight up needs q3 = 90°; with q3 capped below that the arm cannot stretch.
+        let mut c = puma();
+        let straight = c.tip_pose(&[0.0, -std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2, 0.0, 0.0, 0.0]);
+        c.joints[2].limit.as_mut().unwrap().upper = 1.0;
+        let goal = Goal { position: Point3::from(straight.translation.vector), tool_axis: None };
+        let seeds = [vec![0.0, -1.5, 0.9, 0.0, 0.0, 0.0]];
+        assert!(solve(&c, &goal, seeds.iter().map(|s| s.as_slice()), &IkOptions::default()).is_err());
+    }
+}
