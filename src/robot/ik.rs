@@ -74,7 +74,6 @@ pub fn refine(chain: &Chain, goal: &Goal, seed: &[f64], opt: &IkOptions) -> (Vec
     let joints: Vec<_> = chain.movable_joints().collect();
     let mut q: Vec<f64> = seed.iter().zip(&joints).map(|(&v, j)| j.clamp(v)).collect();
     let rows = if goal.tool_axis.is_some() { 6 } else { 3 };
-    let n = q.len();
     // Levenberg-style damping: shrink after a step that lowers the error,
     // grow (and retry) after one that does not.
     let mut lambda = opt.damping;

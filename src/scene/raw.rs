@@ -1,0 +1,95 @@
+//! The scene file as written: TOML tables with units in the key names.
+//! Every table rejects unknown keys, so a misspelt key or a wrong unit suffix
+//! (`standoff_m` for `standoff_mm`) is an error, not a silent default.
+
+use serde::Deserialize;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScene {
+    pub name: Option<String>,
+    pub description: Option<String>,
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default)]
+    pub layout: Option<String>,
+    pub robot: RawRobot,
+    #[serde(default)]
+    pub noise: RawNoise,
+    #[serde(default)]
+    pub perturbation: RawPerturbation,
+    #[serde(default)]
+    pub probing: RawProbing,
+    #[serde(default)]
+    pub surface: RawSurface,
+    #[serde(default)]
+    pub plates: Vec<RawPlate>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRobot {
+    pub urdf: String,
+    pub base_link: Option<String>,
+    pub tip_link: Option<String>,
+    /// Degrees for revolute joints, millimetres for prismatic ones.
+    pub home: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawNoise {
+    #[serde(rename = "type")]
+    pub kind: Option<String>,
+    pub joint_urad: Option<f64>,
+    pub roughness_um: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPerturbation {
+    pub length_mm: Option<f64>,
+    pub angle_deg: Option<f64>,
+    pub plate_position_mm: Option<f64>,
+    pub plate_angle_deg: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawProbing {
+    pub rate_hz: Option<f64>,
+    pub standoff_mm: Option<f64>,
+    pub transit_mm: Option<f64>,
+    pub back_off_mm: Option<f64>,
+    pub max_travel_mm: Option<f64>,
+    pub fast_mm_s: Option<f64>,
+    pub slow_mm_s: Option<f64>,
+    pub rapid_mm_s: Option<f64>,
+    pub tilt_deg: Option<f64>,
+    pub tool_axis: Option<String>,
+    pub joint_speed_scale: Option<f64>,
+    pub joint_accel_time_s: Option<f64>,
+    pub joint_states_hz: Option<f64>,
+    pub max_candidates: Option<u32>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSurface {
+    pub grid_mm: Option<f64>,
+    pub thickness_mm: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPlate {
+    pub name: String,
+    pub role: String,
+    pub points: u32,
+    pub size_mm: [f64; 2],
+    #[serde(default)]
+    pub rotation_deg: [f64; 2],
+    #[serde(default)]
+    pub translation_mm: [f64; 3],
+    pub relative_to: Option<String>,
+}

@@ -1,0 +1,153 @@
+use super::*;
+
+fn scene(text: &str) -> Result<Scene, SceneError> {
+    Scene::from_str(text, Path::new("scenes/test.toml"))
+}
+
+const MINIMAL: &str = r#"
+[robot]
+urdf = "../robots/puma560.urdf"
+[[plates]]
+name = "a"
+role = "calibration"
+points = 3
+size_mm = [100, 100]
+translation_mm = [0, 0, -500]
+[[plates]]
+name = "b"
+role = "verification"
+points = 2
+size_mm = [100, 100]
+relative_to = "a"
+rotation_deg = [10, 0]
+translation_mm = [0, 0, 100]
+"#;
+
+fn message(text: &str) -> String {
+    scene(text).unwrap_err().to_string()
+}
+
+#[test]
+fn every_shipped_scene_loads_with_its_robot() {
+    for entry in std::fs::read_dir("scenes").unwrap() {
+        let path = entry.unwrap().path();
+        let s = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let r = s.load_robot().unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(r.home.len(), r.chain.dof());
+        assert_eq!(r.ball_radius, 0.0015);
+    }
+}
+
+#[test]
+fn defaults_are_in_si_units() {
+    let s = scene(MINIMAL).unwrap();
+    assert_eq!(s.name, "test");
+    assert_eq!(s.noise.joint, 50e-6);
+    assert_eq!(s.noise.roughness, 10e-6);
+    assert_eq!(s.perturbation.robot.length, 1e-3);
+    assert!((s.perturbation.robot.angle - 0.1f64.to_radians()).abs() < 1e-18);
+    assert_eq!(s.probing.rate, 1000.0);
+    assert_eq!(s.probing.standoff, 0.01);
+    assert_eq!(s.layout, Layout::Sequential);
+    assert_eq!(s.robot.urdf, Path::new("scenes/../robots/puma560.urdf"));
+}
+
+#[test]
+fn setup_i_plates_follow_the_paper() {
+    let s = Scene::load(Path::new("scenes/three_plates.toml")).unwrap();
+    let planes: Vec<Plane> = s.plates.iter().map(|p| p.plane()).collect();
+    // Plate 1: normal along axis 1, 740 mm below frame {0}.
+    assert!((planes[0].normal.into_inner() - Vector3::z()).norm() < 1e-15);
+    assert!((planes[0].offset - 0.74).abs() < 1e-15);
+    // Plate 2: tilted 10° about x, origin 0.3 m above plate 1's.
+    assert!((planes[1].normal.z.acos().to_degrees() - 10.0).abs() < 1e-9);
+    assert!((s.plates[1].pose.translation.vector.z + 0.44).abs() < 1e-12);
+    assert_eq!(s.plates.iter().map(|p| p.points).sum::<usize>(), 140);
+}
+
+#[test]
+fn relative_to_chains_compose() {
+    let s = scene(MINIMAL).unwrap();
+    let b = s.plates[1].pose.translation.vector;
+    assert!((b - Vector3::new(0.0, 0.0, -0.4)).norm() < 1e-12);
+}
+
+#[test]
+fn unknown_keys_and_wrong_units_are_named() {
+    let m = message(&MINIMAL.replace("[robot]", "[probing]\nstandoff_m = 0.01\n[robot]"));
+    assert!(m.starts_with("scenes/test.toml:3:1: unknown field `standoff_m`"), "{m}");
+}
+
+#[test]
+fn wrong_types_are_syntax_errors_with_position() {
+    let m = message(&MINIMAL.replace("points = 3", "points = \"three\""));
+    assert!(m.starts_with("scenes/test.toml:7:10:"), "{m}");
+    assert!(!m.contains('\n'));
+}
+
+#[test]
+fn relative_to_a_missing_plate() {
+    let m = message(&MINIMAL.replace("relative_to = \"a\"", "relative_to = \"zz\""));
+    assert_eq!(m, "scenes/test.toml: plates[1] (`b`).relative_to: no plate named `zz`");
+}
+
+#[test]
+fn relative_to_loops() {
+    let t = MINIMAL.replace("translation_mm = [0, 0, -500]", "relative_to = \"b\"\ntranslation_mm = [0, 0, -500]");
+    assert!(message(&t).contains("loop"));
+}
+
+#[test]
+fn zero_points() {
+    let m = message(&MINIMAL.replace("points = 2", "points = 0"));
+    assert_eq!(m, "scenes/test.toml: plates[1] (`b`).points: must be at least 1");
+}
+
+#[test]
+fn missing_verification_plate() {
+    let m = message(&MINIMAL.replace("role = \"verification\"", "role = \"calibration\""));
+    assert!(m.contains("no plate has role = \"verification\""), "{m}");
+}
+
+#[test]
+fn non_finite_numbers() {
+    let m = message(&MINIMAL.replace("[robot]", "[noise]\nroughness_um = nan\n[robot]"));
+    assert!(m.starts_with("scenes/test.toml: noise.roughness_um: NaN is out of range"), "{m}");
+    let m = message(&MINIMAL.replace("translation_mm = [0, 0, 100]", "translation_mm = [0, inf, 100]"));
+    assert!(m.contains("plates[1] (`b`).translation_mm[1]"), "{m}");
+}
+
+#[test]
+fn duplicate_names_and_bad_roles() {
+    assert!(message(&MINIMAL.replace("name = \"b\"", "name = \"a\"")).contains("`a` is used twice"));
+    assert!(message(&MINIMAL.replace("role = \"verification\"", "role = \"check\"")).contains("`check`"));
+}
+
+#[test]
+fn noise_type_or_value_not_both() {
+    let m = message(&MINIMAL.replace("[robot]", "[noise]\ntype = \"II\"\njoint_urad = 3\n[robot]"));
+    assert!(m.contains("not both"));
+    let s = scene(&MINIMAL.replace("[robot]", "[noise]\ntype = \"III\"\n[robot]")).unwrap();
+    assert_eq!(s.noise.joint, 150e-6);
+}
+
+#[test]
+fn missing_urdf_names_the_scene_and_the_file() {
+    let s = scene(&MINIMAL.replace("puma560.urdf", "nope.urdf")).unwrap();
+    let m = s.load_robot().unwrap_err().to_string();
+    assert!(m.starts_with("scenes/test.toml: robot.urdf: scenes/../robots/nope.urdf: cannot read"), "{m}");
+}
+
+#[test]
+fn home_of_the_wrong_length() {
+    let s = scene(&MINIMAL.replace("urdf = \"../robots/puma560.urdf\"", "urdf = \"../robots/puma560.urdf\"\nhome = [0, 0]")).unwrap();
+    let m = s.load_robot().unwrap_err().to_string();
+    assert_eq!(m, "scenes/test.toml: robot.home: 2 values for a robot with 6 joints");
+}
+
+#[test]
+fn names_resolve_to_scene_files() {
+    assert_eq!(resolve("three_plates"), Path::new("scenes/three_plates.toml"));
+    assert_eq!(resolve("/tmp/x.toml"), Path::new("/tmp/x.toml"));
+    assert_eq!(resolve("cell.toml"), Path::new("cell.toml"));
+}
