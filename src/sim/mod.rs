@@ -1,1 +1,352 @@
+//! The `sim` stage: a rapier3d world holding the ACTUAL (perturbed) robot and
+//! plates, and a probing controller that knows only the NOMINAL ones. It
+//! drives the probe into the plates, latches the noisy joint readings at each
+//! trigger and hands them, with the ground truth kept apart, to a [`Sink`].
 
+mod cell;
+mod convert;
+mod motion;
+mod probe;
+pub mod world;
+
+use std::sync::atomic::AtomicBool;
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::robot::{perturb, Chain};
+use crate::scene::{Layout, LoadedRobot, Plane, Role, Scene};
+pub use cell::Abort;
+use cell::Cell;
+pub use probe::EDGE_MARGIN;
+use world::{Obstacle, PlateBody, World};
+
+/// Seeded random streams, one per purpose, so that e.g. asking for more
+/// points does not change the robot.
+#[derive(Debug, Clone, Copy)]
+#[repr(u64)]
+pub enum Stream {
+    Robot = 1,
+    PlatePlacement = 2,
+    Relief = 3,
+    Targets = 4,
+    ContactNoise = 5,
+    JointStateNoise = 6,
+}
+
+pub fn rng(seed: u64, stream: Stream) -> ChaCha8Rng {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    r.set_stream(stream as u64);
+    r
+}
+
+/// A latched contact as the controller logs it: what a real cell records.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Contact {
+    /// Simulated time of the trigger, ns.
+    pub time_ns: u64,
+    pub plate: usize,
+    /// Index of the contact on its plate, from 0.
+    pub index: usize,
+    /// Encoder readings at the trigger (true + noise), rad or m.
+    pub readings: Vec<f64>,
+    /// Commanded approach direction (−nominal normal), world.
+    pub approach: Vector3<f64>,
+}
+
+/// The simulator's truth for the same contact. For evaluation only.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TruthContact {
+    pub time_ns: u64,
+    pub plate: usize,
+    pub index: usize,
+    /// Noise-free joint angles at the trigger.
+    pub joints: Vec<f64>,
+    /// Actual ball centre, world m.
+    pub tip_center: Point3<f64>,
+    /// Contact point on the actual rough surface, world m.
+    pub contact_point: Point3<f64>,
+}
+
+/// A plate as the run knows it: nominal (the controller's) and actual planes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlateTruth {
+    pub name: String,
+    pub role: Role,
+    pub size: [f64; 2],
+    pub nominal_pose: Isometry3<f64>,
+    pub actual_pose: Isometry3<f64>,
+}
+
+impl PlateTruth {
+    pub fn nominal_plane(&self) -> Plane {
+        Plane::of_pose(&self.nominal_pose)
+    }
+    pub fn actual_plane(&self) -> Plane {
+        Plane::of_pose(&self.actual_pose)
+    }
+}
+
+/// Failure of a sink to write.
+pub type SinkError = Box<dyn std::error::Error + Send + Sync>;
+
+/// Where the run's log goes (the recording writer, or a test's vector).
+pub trait Sink {
+    /// Encoder readings on the joint-state clock.
+    fn joint_state(&mut self, time_ns: u64, readings: &[f64]) -> Result<(), SinkError>;
+    /// A latched contact and its truth.
+    fn contact(&mut self, contact: &Contact, truth: &TruthContact) -> Result<(), SinkError>;
+    /// A probing attempt ended: a point to make the log durable.
+    fn checkpoint(&mut self) -> Result<(), SinkError> {
+        Ok(())
+    }
+}
+
+/// Per-plate outcome counts.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PlateStats {
+    pub name: String,
+    pub requested: usize,
+    pub probed: usize,
+    /// Candidates the nominal IK could not reach.
+    pub unreachable: usize,
+    /// Attempts stopped because another link touched a plate or the pedestal.
+    pub collision: usize,
+    /// Attempts without contact within the maximum travel.
+    pub no_contact: usize,
+}
+
+impl PlateStats {
+    pub fn candidates(&self) -> usize {
+        self.probed + self.unreachable + self.collision + self.no_contact
+    }
+}
+
+/// What a run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimSummary {
+    pub plates: Vec<PlateStats>,
+    /// Simulated time, s.
+    pub sim_time: f64,
+    pub ticks: u64,
+    pub interrupted: bool,
+}
+
+/// Errors that end a run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimError {
+    #[error("plate `{plate}`: no reachable point among {candidates} candidates (is it within the arm's reach?)")]
+    Unreachable { plate: String, candidates: usize },
+    #[error("plate `{plate}`: the arm at or on its way to its home pose touches {what}")]
+    HomeCollides { plate: String, what: String },
+    #[error("plate `{plate}`: no point could be probed in {candidates} attempts ({unreachable} unreachable, {collision} collisions, {no_contact} without contact)")]
+    NothingProbed { plate: String, candidates: usize, unreachable: usize, collision: usize, no_contact: usize },
+    #[error("writing the recording: {0}")]
+    Sink(SinkError),
+}
+
+/// The cell of a scene: the actual robot and plates, drawn from its seed.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    pub actual: Chain,
+    pub plates: Vec<PlateTruth>,
+}
+
+impl Setup {
+    pub fn new(scene: &Scene, robot: &LoadedRobot) -> Setup {
+        let actual = perturb(&robot.chain, &scene.perturbation.robot, &mut rng(scene.seed, Stream::Robot));
+        let mut placement = rng(scene.seed, Stream::PlatePlacement);
+        let (dp, da) = (scene.perturbation.plate_position, scene.perturbation.plate_angle);
+        let mut u = |h: f64| if h > 0.0 { placement.random_range(-h..=h) } else { 0.0 };
+        let plates = scene
+            .plates
+            .iter()
+            .map(|p| {
+                let (x, y, z, ax, ay) = (u(dp), u(dp), u(dp), u(da), u(da));
+                let err = Isometry3::from_parts(
+                    Translation3::new(x, y, z),
+                    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), ax)
+                        * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), ay),
+                );
+                PlateTruth {
+                    name: p.name.clone(),
+                    role: p.role,
+                    size: p.size,
+                    nominal_pose: p.pose,
+                    actual_pose: p.pose * err,
+                }
+            })
+            .collect();
+        Setup { actual, plates }
+    }
+}
+
+/// A run in progress, for the caller's progress display.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    pub probed: usize,
+    pub total: usize,
+    pub sim_time: f64,
+}
+
+/// The physical cell of a run (deterministic: the relief comes from the seed).
+pub fn build_world(scene: &Scene, robot: &LoadedRobot, setup: &Setup) -> World {
+    let bodies: Vec<PlateBody> = setup.plates.iter().map(|t| PlateBody { pose: t.actual_pose, size: t.size }).collect();
+    let mut world = World::new(
+        &setup.actual,
+        robot.ball_radius,
+        &bodies,
+        scene.noise.roughness,
+        scene.surface.grid,
+        scene.surface.thickness,
+        &mut rng(scene.seed, Stream::Relief),
+    );
+    world.set_timestep(1.0 / scene.probing.rate);
+    world
+}
+
+/// Candidates tried per plate by the reachability pre-check.
+const PRECHECK_CANDIDATES: usize = 50;
+
+/// Runs the scene: every plate in file order, its points one by one.
+/// `stop` (Ctrl-C) ends the run early with `interrupted` set.
+pub fn run(
+    scene: &Scene,
+    robot: &LoadedRobot,
+    setup: &Setup,
+    sink: &mut dyn Sink,
+    progress: &mut dyn FnMut(Progress),
+    stop: &AtomicBool,
+) -> Result<SimSummary, SimError> {
+    let nominal = &robot.chain;
+    let p = &scene.probing;
+    // Fail fast, before any physics, on a plate the nominal arm cannot reach.
+    let mut pre = rng(scene.seed, Stream::Targets);
+    pre.set_stream(Stream::Targets as u64 + 100);
+    for plate in &scene.plates {
+        let reachable = (0..PRECHECK_CANDIDATES).any(|_| {
+            probe::plan(nominal, plate, &robot.home, robot.ball_radius, p.transit, p.tilt, p.tool_axis, &mut pre).is_some()
+        });
+        if !reachable {
+            return Err(SimError::Unreachable { plate: plate.name.clone(), candidates: PRECHECK_CANDIDATES });
+        }
+    }
+    let mut world = build_world(scene, robot, setup);
+    let sequential = scene.layout == Layout::Sequential;
+    for k in 0..setup.plates.len() {
+        world.set_plate_present(k, !sequential);
+    }
+    let mut cell = Cell::new(
+        nominal,
+        &setup.actual,
+        p,
+        world,
+        robot.home.clone(),
+        sink,
+        stop,
+        rng(scene.seed, Stream::JointStateNoise),
+        scene.noise.joint,
+    );
+    let mut targets = rng(scene.seed, Stream::Targets);
+    let mut contact_noise = rng(scene.seed, Stream::ContactNoise);
+    let total: usize = scene.plates.iter().map(|p| p.points).sum();
+    let mut stats: Vec<PlateStats> = Vec::new();
+    let mut done = 0;
+    let mut interrupted = false;
+    'plates: for (k, plate) in scene.plates.iter().enumerate() {
+        if sequential {
+            cell.world.set_plate_present(k, true);
+        }
+        let mut st = PlateStats { name: plate.name.clone(), requested: plate.points, ..Default::default() };
+        let home = robot.home.clone();
+        match cell.tick(home, None) {
+            Ok(()) => {}
+            Err(Abort::Collision(hit)) => {
+                let what = match hit.obstacle {
+                    Obstacle::Pedestal => "the pedestal".to_string(),
+                    Obstacle::Plate(j) => format!("plate `{}`", scene.plates[j].name),
+                };
+                return Err(SimError::HomeCollides { plate: plate.name.clone(), what });
+            }
+            Err(Abort::Interrupted) => {
+                interrupted = true;
+                stats.push(st);
+                break 'plates;
+            }
+            Err(Abort::Sink(e)) => return Err(SimError::Sink(e)),
+            Err(_) => unreachable!("a tick only fails by collision, interruption or the sink"),
+        }
+        let budget = plate.points * p.max_candidates;
+        while st.probed < plate.points && st.candidates() < budget {
+            let Some(target) = probe::plan(nominal, plate, &cell.q, robot.ball_radius, p.transit, p.tilt, p.tool_axis, &mut targets) else {
+                st.unreachable += 1;
+                continue;
+            };
+            match cell.probe(&target, k) {
+                Ok(touch) => {
+                    let time_ns = cell.time_ns();
+                    let readings = Cell::read_encoders(&mut contact_noise, &touch.q, scene.noise.joint);
+                    let contact = Contact { time_ns, plate: k, index: st.probed, readings, approach: -target.normal.into_inner() };
+                    let truth = TruthContact {
+                        time_ns,
+                        plate: k,
+                        index: st.probed,
+                        tip_center: cell.ball_centre(&touch.q),
+                        joints: touch.q,
+                        contact_point: touch.point,
+                    };
+                    cell.sink.contact(&contact, &truth).map_err(SimError::Sink)?;
+                    st.probed += 1;
+                    done += 1;
+                }
+                Err(Abort::Unreachable) => st.unreachable += 1,
+                Err(Abort::Collision(_)) => st.collision += 1,
+                Err(Abort::NoContact) => st.no_contact += 1,
+                Err(Abort::Interrupted) => {
+                    interrupted = true;
+                    stats.push(st);
+                    break 'plates;
+                }
+                Err(Abort::Sink(e)) => return Err(SimError::Sink(e)),
+            }
+            cell.sink.checkpoint().map_err(SimError::Sink)?;
+            progress(Progress { probed: done, total, sim_time: cell.time() });
+        }
+        if st.probed == 0 {
+            return Err(SimError::NothingProbed {
+                plate: st.name.clone(),
+                candidates: st.candidates(),
+                unreachable: st.unreachable,
+                collision: st.collision,
+                no_contact: st.no_contact,
+            });
+        }
+        stats.push(st);
+        // Back home before the plate is moved (or the run ends).
+        match cell.joint_move(&robot.home) {
+            Ok(()) => {}
+            Err(Abort::Interrupted) => {
+                interrupted = true;
+                break 'plates;
+            }
+            Err(Abort::Sink(e)) => return Err(SimError::Sink(e)),
+            Err(Abort::Collision(hit)) => {
+                let what = match hit.obstacle {
+                    Obstacle::Pedestal => "the pedestal".to_string(),
+                    Obstacle::Plate(j) => format!("plate `{}`", scene.plates[j].name),
+                };
+                return Err(SimError::HomeCollides { plate: plate.name.clone(), what });
+            }
+            Err(_) => unreachable!("a joint move fails only by collision, interruption or the sink"),
+        }
+        if sequential {
+            cell.world.set_plate_present(k, false);
+        }
+    }
+    Ok(SimSummary { plates: stats, sim_time: cell.time(), ticks: cell.ticks, interrupted })
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,124 @@
+//! The simulated cell at run time: the world, the arm's true joint angles,
+//! the clock and the joint-state log. One [`Cell::tick`] = one control period.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use nalgebra::Point3;
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
+
+use super::world::{Hit, World};
+use super::{Sink, SinkError};
+use crate::robot::Chain;
+use crate::scene::Probing;
+
+/// Why a probing attempt stopped early.
+#[derive(Debug)]
+pub enum Abort {
+    /// Inverse kinematics found no pose (or lost the path).
+    Unreachable,
+    /// A link other than the probe touched a plate or the pedestal.
+    Collision(Hit),
+    /// No contact within the maximum travel.
+    NoContact,
+    /// Ctrl-C.
+    Interrupted,
+    /// The recording could not be written.
+    Sink(SinkError),
+}
+
+pub struct Cell<'a> {
+    pub nominal: &'a Chain,
+    pub actual: &'a Chain,
+    pub probing: &'a Probing,
+    pub world: World,
+    /// True joint angles now (position control tracks the command exactly).
+    pub q: Vec<f64>,
+    pub ticks: u64,
+    /// Every commanded pose since the last safe one, for retreating.
+    pub history: Vec<Vec<f64>>,
+    pub sink: &'a mut dyn Sink,
+    pub stop: &'a AtomicBool,
+    js_every: u64,
+    js_noise: ChaCha8Rng,
+    joint_noise: f64,
+}
+
+impl<'a> Cell<'a> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        nominal: &'a Chain,
+        actual: &'a Chain,
+        probing: &'a Probing,
+        world: World,
+        home: Vec<f64>,
+        sink: &'a mut dyn Sink,
+        stop: &'a AtomicBool,
+        js_noise: ChaCha8Rng,
+        joint_noise: f64,
+    ) -> Cell<'a> {
+        let js_every = (probing.rate / probing.joint_states_rate).round().max(1.0) as u64;
+        Cell { nominal, actual, probing, world, q: home, ticks: 0, history: Vec::new(), sink, stop, js_every, js_noise, joint_noise }
+    }
+
+    /// Simulated time now, s.
+    pub fn time(&self) -> f64 {
+        self.ticks as f64 / self.probing.rate
+    }
+
+    /// Simulated time now, ns (MCAP log time).
+    pub fn time_ns(&self) -> u64 {
+        (self.ticks as f64 * 1e9 / self.probing.rate).round() as u64
+    }
+
+    /// Actual ball centre at true joint angles `q`, world m.
+    pub fn ball_centre(&self, q: &[f64]) -> Point3<f64> {
+        Point3::from(self.actual.tip_pose(q).translation.vector)
+    }
+
+    /// Encoder readings for true angles `q`: uniform noise of ± the scene's bound.
+    pub fn read_encoders(rng: &mut ChaCha8Rng, q: &[f64], bound: f64) -> Vec<f64> {
+        q.iter().map(|v| if bound > 0.0 { v + rng.random_range(-bound..=bound) } else { *v }).collect()
+    }
+
+    /// One control period: pose the actual arm at `q`, step the world, log,
+    /// and report a collision (contacts of the probe with plate `probing` are
+    /// expected and skipped).
+    pub fn tick(&mut self, q: Vec<f64>, probing: Option<usize>) -> Result<(), Abort> {
+        if self.stop.load(Ordering::Relaxed) {
+            return Err(Abort::Interrupted);
+        }
+        self.world.step_to(&self.actual.link_poses(&q));
+        self.ticks += 1;
+        self.history.push(q.clone());
+        self.q = q;
+        if self.ticks % self.js_every == 0 {
+            let readings = Self::read_encoders(&mut self.js_noise, &self.q, self.joint_noise);
+            self.sink.joint_state(self.time_ns(), &readings).map_err(Abort::Sink)?;
+        }
+        match self.world.collision(probing) {
+            Some(hit) => Err(Abort::Collision(hit)),
+            None => Ok(()),
+        }
+    }
+
+    /// Plays the moves since the last safe pose backwards, back to it.
+    pub fn retreat(&mut self) -> Result<(), Abort> {
+        let mut path = std::mem::take(&mut self.history);
+        path.pop(); // the pose we are in
+        while let Some(q) = path.pop() {
+            if self.stop.load(Ordering::Relaxed) {
+                return Err(Abort::Interrupted);
+            }
+            self.world.step_to(&self.actual.link_poses(&q));
+            self.ticks += 1;
+            self.q = q;
+            if self.ticks % self.js_every == 0 {
+                let readings = Self::read_encoders(&mut self.js_noise, &self.q, self.joint_noise);
+                self.sink.joint_state(self.time_ns(), &readings).map_err(Abort::Sink)?;
+            }
+        }
+        self.history.clear();
+        Ok(())
+    }
+}

@@ -1,0 +1,134 @@
+//! One probing attempt: pick a target on the NOMINAL plate, reach above it,
+//! touch twice (fast, back off, slow) and latch the joints at the trigger.
+
+use nalgebra::{Point3, Unit, Vector3};
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
+
+use super::cell::{Abort, Cell};
+use super::motion::Touch;
+use crate::robot::ik::{self, Goal, IkOptions};
+use crate::robot::Chain;
+use crate::scene::{PlateSpec, ToolAxis};
+
+/// Candidates keep this far (m) from a plate's edge so the ball lands on it.
+pub const EDGE_MARGIN: f64 = 5e-3;
+
+/// A planned contact, from the nominal model only.
+#[derive(Debug, Clone)]
+pub struct Target {
+    /// Nominal plate normal (towards the robot).
+    pub normal: Unit<Vector3<f64>>,
+    /// Commanded probe axis (tip frame z), or free.
+    pub axis: Option<Unit<Vector3<f64>>>,
+    /// Joint angles at the transit pose above the target.
+    pub q_transit: Vec<f64>,
+}
+
+/// A uniform draw over the plate area (less the edge margin), world m.
+pub fn sample_point(plate: &PlateSpec, rng: &mut ChaCha8Rng) -> Point3<f64> {
+    let hx = (plate.size[0] / 2.0 - EDGE_MARGIN).max(0.0);
+    let hy = (plate.size[1] / 2.0 - EDGE_MARGIN).max(0.0);
+    let u = if hx > 0.0 { rng.random_range(-hx..=hx) } else { 0.0 };
+    let v = if hy > 0.0 { rng.random_range(-hy..=hy) } else { 0.0 };
+    plate.pose * Point3::new(u, v, 0.0)
+}
+
+/// A probe axis pointing into the plate, tilted from −normal by up to `tilt`
+/// rad, uniform over the spherical cap.
+pub fn sample_axis(normal: &Unit<Vector3<f64>>, tilt: f64, rng: &mut ChaCha8Rng) -> Unit<Vector3<f64>> {
+    let cos_t = rng.random_range(tilt.cos()..=1.0);
+    let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+    let phi = rng.random_range(0.0..std::f64::consts::TAU);
+    let helper = if normal.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let u = normal.cross(&helper).normalize();
+    let v = normal.cross(&u);
+    Unit::new_normalize(-(normal.into_inner() * cos_t + (u * phi.cos() + v * phi.sin()) * sin_t))
+}
+
+/// Random joint angles within the limits (±π for unlimited joints).
+pub fn random_q(chain: &Chain, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    chain
+        .movable_joints()
+        .map(|j| match j.limit {
+            Some(l) => rng.random_range(l.lower..=l.upper),
+            None => rng.random_range(-std::f64::consts::PI..=std::f64::consts::PI),
+        })
+        .collect()
+}
+
+/// Number of random IK seeds tried after the warm start.
+const RANDOM_SEEDS: usize = 8;
+
+/// Plans a target with the nominal model: the transit pose must be solvable,
+/// and so must the nominal contact pose (so the path is likely reachable).
+pub fn plan(
+    nominal: &Chain,
+    plate: &PlateSpec,
+    q_now: &[f64],
+    ball_radius: f64,
+    transit: f64,
+    tilt: f64,
+    tool_axis: ToolAxis,
+    rng: &mut ChaCha8Rng,
+) -> Option<Target> {
+    let point = sample_point(plate, rng);
+    let normal = plate.plane().normal;
+    let axis = match tool_axis {
+        ToolAxis::Normal => Some(sample_axis(&normal, tilt, rng)),
+        ToolAxis::Free => None,
+    };
+    // Warm start from the current pose with the last joint (the roll about the
+    // probe axis, nearly free) drawn at random, so every joint gets exercised.
+    let mut warm = q_now.to_vec();
+    if let (Some(last), Some(j)) = (warm.last_mut(), nominal.movable_joints().last()) {
+        if let Some(l) = j.limit {
+            *last = rng.random_range(l.lower..=l.upper);
+        }
+    }
+    let mut seeds = vec![warm];
+    seeds.extend((0..RANDOM_SEEDS).map(|_| random_q(nominal, rng)));
+    let contact = point + normal.into_inner() * ball_radius;
+    let opt = IkOptions::default();
+    let goal = Goal { position: contact + normal.into_inner() * transit, tool_axis: axis };
+    let q_transit = ik::solve(nominal, &goal, seeds.iter().map(|s| s.as_slice()), &opt).ok()?;
+    let touch = Goal { position: contact, tool_axis: axis };
+    ik::solve(nominal, &touch, [q_transit.as_slice()], &opt).ok()?;
+    Some(Target { normal, axis, q_transit })
+}
+
+impl Cell<'_> {
+    /// Runs one target from the current (safe) pose; on any abort the arm
+    /// retreats along its own path to where it started.
+    pub fn probe(&mut self, target: &Target, plate: usize) -> Result<Touch, Abort> {
+        self.history.clear();
+        self.history.push(self.q.clone());
+        match self.probe_inner(target, plate) {
+            Ok(t) => Ok(t),
+            Err(Abort::Interrupted) => Err(Abort::Interrupted),
+            Err(Abort::Sink(e)) => Err(Abort::Sink(e)),
+            Err(why) => {
+                self.retreat()?;
+                Err(why)
+            }
+        }
+    }
+
+    fn probe_inner(&mut self, t: &Target, plate: usize) -> Result<Touch, Abort> {
+        let p = self.probing;
+        let down = -t.normal;
+        self.joint_move(&t.q_transit.clone())?;
+        // Rapid descent to the standoff, then a fast approach until the first touch.
+        self.linear_move(&down, p.transit - p.standoff, p.rapid, t.axis, None, None)?;
+        let _first = self
+            .linear_move(&down, p.max_travel, p.fast, t.axis, Some(plate), None)?
+            .ok_or(Abort::NoContact)?;
+        // Back off and come in slowly: the second touch is the measurement.
+        self.linear_move(&t.normal, p.back_off, p.fast, t.axis, None, Some(plate))?;
+        let touch = self
+            .linear_move(&down, 2.0 * p.back_off, p.slow, t.axis, Some(plate), None)?
+            .ok_or(Abort::NoContact)?;
+        self.linear_move(&t.normal, p.transit, p.rapid, t.axis, None, Some(plate))?;
+        Ok(touch)
+    }
+}
