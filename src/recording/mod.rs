@@ -1,1 +1,21 @@
+//! The `recording` stage: MCAP files with JSON messages and JSON Schemas,
+//! readable by the official mcap tools and Foxglove. Times are simulated time.
 
+mod reader;
+pub mod schema;
+mod writer;
+
+pub use reader::{Observed, RecordedPlate, Recording, RecordingInfo, Truth};
+pub use writer::{Header, RecordingWriter, partial_path};
+
+/// Problems reading or writing a recording; each names the file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RecordingError {
+    #[error("{path}: cannot read: {message}")]
+    Read { path: String, message: String },
+    #[error("{path}: {message}")]
+    Format { path: String, message: String },
+    #[error("{path}: cannot write: {message}")]
+    Write { path: String, message: String },
+}

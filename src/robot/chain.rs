@@ -160,11 +160,17 @@ impl Chain {
 
     /// Whether every reading lies within its joint's limits.
     pub fn within_limits(&self, q: &[f64]) -> bool {
-        self.movable_joints().zip(q).all(|(j, &v)| j.within_limits(v))
+        self.movable_joints()
+            .zip(q)
+            .all(|(j, &v)| j.within_limits(v))
     }
 
     fn check_len(&self, q: &[f64]) {
-        assert_eq!(q.len(), self.dof(), "joint vector length does not match the chain");
+        assert_eq!(
+            q.len(),
+            self.dof(),
+            "joint vector length does not match the chain"
+        );
     }
 
     /// Pose of every link frame in the base frame (`links` order).
@@ -175,7 +181,11 @@ impl Chain {
         poses.push(t);
         let mut qi = q.iter();
         for j in &self.joints {
-            let v = if j.is_movable() { *qi.next().unwrap() } else { 0.0 };
+            let v = if j.is_movable() {
+                *qi.next().unwrap()
+            } else {
+                0.0
+            };
             t = t * j.origin * j.motion(v);
             poses.push(t);
         }
@@ -274,10 +284,22 @@ pub(crate) mod tests {
         let (st, ct) = theta.sin_cos();
         let (sa, ca) = alpha.sin_cos();
         Matrix4::new(
-            ct, -st * ca, st * sa, a * ct, //
-            st, ct * ca, -ct * sa, a * st, //
-            0.0, sa, ca, d, //
-            0.0, 0.0, 0.0, 1.0,
+            ct,
+            -st * ca,
+            st * sa,
+            a * ct, //
+            st,
+            ct * ca,
+            -ct * sa,
+            a * st, //
+            0.0,
+            sa,
+            ca,
+            d, //
+            0.0,
+            0.0,
+            0.0,
+            1.0,
         )
     }
 
@@ -353,7 +375,11 @@ pub(crate) mod tests {
         assert!(d.translation.vector.norm() < 1e-14 && d.rotation.angle() < 1e-14);
     }
 
-    fn central_difference(c: &Chain, q: &[f64], f: impl Fn(&Isometry3<f64>) -> Vector3<f64>) -> Matrix3xX<f64> {
+    fn central_difference(
+        c: &Chain,
+        q: &[f64],
+        f: impl Fn(&Isometry3<f64>) -> Vector3<f64>,
+    ) -> Matrix3xX<f64> {
         let h = 1e-6;
         let mut jac = Matrix3xX::zeros(q.len());
         for k in 0..q.len() {

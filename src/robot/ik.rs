@@ -6,7 +6,7 @@
 
 use nalgebra::{DMatrix, DVector, Point3, Unit, Vector3};
 
-use super::chain::{direction_jacobian, position_jacobian, Chain};
+use super::chain::{Chain, direction_jacobian, position_jacobian};
 
 /// What the tip should do.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,7 +50,9 @@ impl Default for IkOptions {
 
 /// No seed reached the goal.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-#[error("inverse kinematics failed after {seeds} seeds: best position error {position_error:.3e} m, axis error {axis_error:.3e} rad")]
+#[error(
+    "inverse kinematics failed after {seeds} seeds: best position error {position_error:.3e} m, axis error {axis_error:.3e} rad"
+)]
 pub struct IkFailure {
     pub seeds: usize,
     pub position_error: f64,
@@ -88,13 +90,19 @@ pub fn refine(chain: &Chain, goal: &Goal, seed: &[f64], opt: &IkOptions) -> (Vec
         for d in 0..rows {
             jjt[(d, d)] += lambda * lambda;
         }
-        let Some(y) = jjt.cholesky().map(|c| c.solve(&e)) else { break };
+        let Some(y) = jjt.cholesky().map(|c| c.solve(&e)) else {
+            break;
+        };
         let mut dq = jac.transpose() * y;
         let big = dq.amax();
         if big > opt.max_step {
             dq *= opt.max_step / big;
         }
-        let trial: Vec<f64> = joints.iter().enumerate().map(|(k, j)| j.clamp(q[k] + dq[k])).collect();
+        let trial: Vec<f64> = joints
+            .iter()
+            .enumerate()
+            .map(|(k, j)| j.clamp(q[k] + dq[k]))
+            .collect();
         let (e2, jac2) = residual(chain, goal, &trial, rows, opt);
         if e2.norm() < e.norm() {
             q = trial;
@@ -113,14 +121,21 @@ pub fn refine(chain: &Chain, goal: &Goal, seed: &[f64], opt: &IkOptions) -> (Vec
 }
 
 /// Stacked residual [p_goal − p; −w·(z × a)] and its Jacobian.
-fn residual(chain: &Chain, goal: &Goal, q: &[f64], rows: usize, opt: &IkOptions) -> (DVector<f64>, DMatrix<f64>) {
+fn residual(
+    chain: &Chain,
+    goal: &Goal,
+    q: &[f64],
+    rows: usize,
+    opt: &IkOptions,
+) -> (DVector<f64>, DMatrix<f64>) {
     let n = q.len();
     let (tip, frames) = chain.frames(q);
     let p = Point3::from(tip.translation.vector);
     let mut e = DVector::zeros(rows);
     let mut jac = DMatrix::zeros(rows, n);
     e.fixed_rows_mut::<3>(0).copy_from(&(goal.position - p));
-    jac.view_mut((0, 0), (3, n)).copy_from(&position_jacobian(&p, &frames));
+    jac.view_mut((0, 0), (3, n))
+        .copy_from(&position_jacobian(&p, &frames));
     if let Some(a) = goal.tool_axis {
         let z = tip.rotation * Vector3::z();
         // z × a is zero when aligned; its derivative is (ω × z) × a.
@@ -131,7 +146,11 @@ fn residual(chain: &Chain, goal: &Goal, q: &[f64], rows: usize, opt: &IkOptions)
         }
         // Anti-aligned also zeroes z × a: push it away with a unit residual.
         let c = z.cross(&a);
-        let c = if z.dot(&a) < 0.0 && c.norm() < 0.5 { c + z.cross(&Vector3::x()).normalize() } else { c };
+        let c = if z.dot(&a) < 0.0 && c.norm() < 0.5 {
+            c + z.cross(&Vector3::x()).normalize()
+        } else {
+            c
+        };
         e.fixed_rows_mut::<3>(3).copy_from(&(-c * opt.axis_weight));
     }
     (e, jac)
@@ -140,7 +159,11 @@ fn residual(chain: &Chain, goal: &Goal, q: &[f64], rows: usize, opt: &IkOptions)
 /// Position (m) and approximate axis (rad) error of a stacked residual.
 fn split_error(e: &DVector<f64>, opt: &IkOptions) -> (f64, f64) {
     let pe = e.fixed_rows::<3>(0).norm();
-    let ae = if e.len() > 3 { e.fixed_rows::<3>(3).norm() / opt.axis_weight } else { 0.0 };
+    let ae = if e.len() > 3 {
+        e.fixed_rows::<3>(3).norm() / opt.axis_weight
+    } else {
+        0.0
+    };
     (pe, ae)
 }
 
@@ -152,7 +175,11 @@ pub fn solve<'a>(
     seeds: impl IntoIterator<Item = &'a [f64]>,
     opt: &IkOptions,
 ) -> Result<Vec<f64>, IkFailure> {
-    let mut best = IkFailure { seeds: 0, position_error: f64::INFINITY, axis_error: f64::INFINITY };
+    let mut best = IkFailure {
+        seeds: 0,
+        position_error: f64::INFINITY,
+        axis_error: f64::INFINITY,
+    };
     for seed in seeds {
         best.seeds += 1;
         let (q, pe, ae) = refine(chain, goal, seed, opt);
@@ -216,10 +243,19 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(2);
         for _ in 0..20 {
             let q_true = random_q(&c, &mut rng);
-            let goal = Goal { position: Point3::from(c.tip_pose(&q_true).translation.vector), tool_axis: None };
+            let goal = Goal {
+                position: Point3::from(c.tip_pose(&q_true).translation.vector),
+                tool_axis: None,
+            };
             // Near a joint limit one elbow branch is cut off: several seeds find the other.
             let seeds: Vec<Vec<f64>> = (0..8).map(|_| random_q(&c, &mut rng)).collect();
-            let q = solve(&c, &goal, seeds.iter().map(|s| s.as_slice()), &IkOptions::default()).unwrap();
+            let q = solve(
+                &c,
+                &goal,
+                seeds.iter().map(|s| s.as_slice()),
+                &IkOptions::default(),
+            )
+            .unwrap();
             assert!(goal_error(&c, &goal, &q).0 <= 1e-10);
         }
     }
@@ -227,9 +263,18 @@ mod tests {
     #[test]
     fn reports_failure_for_an_unreachable_goal() {
         let c = puma();
-        let goal = Goal { position: Point3::new(2.0, 0.0, 0.0), tool_axis: None };
+        let goal = Goal {
+            position: Point3::new(2.0, 0.0, 0.0),
+            tool_axis: None,
+        };
         let seeds = [vec![0.0; 6], vec![0.5; 6]];
-        let err = solve(&c, &goal, seeds.iter().map(|s| s.as_slice()), &IkOptions::default()).unwrap_err();
+        let err = solve(
+            &c,
+            &goal,
+            seeds.iter().map(|s| s.as_slice()),
+            &IkOptions::default(),
+        )
+        .unwrap_err();
         assert_eq!(err.seeds, 2);
         assert!(err.position_error > 0.5);
     }
@@ -238,10 +283,28 @@ mod tests {
     fn respects_joint_limits() {
         // Straight up needs q3 = 90°; with q3 capped below that the arm cannot stretch.
         let mut c = puma();
-        let straight = c.tip_pose(&[0.0, -std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2, 0.0, 0.0, 0.0]);
+        let straight = c.tip_pose(&[
+            0.0,
+            -std::f64::consts::FRAC_PI_2,
+            std::f64::consts::FRAC_PI_2,
+            0.0,
+            0.0,
+            0.0,
+        ]);
         c.joints[2].limit.as_mut().unwrap().upper = 1.0;
-        let goal = Goal { position: Point3::from(straight.translation.vector), tool_axis: None };
+        let goal = Goal {
+            position: Point3::from(straight.translation.vector),
+            tool_axis: None,
+        };
         let seeds = [vec![0.0, -1.5, 0.9, 0.0, 0.0, 0.0]];
-        assert!(solve(&c, &goal, seeds.iter().map(|s| s.as_slice()), &IkOptions::default()).is_err());
+        assert!(
+            solve(
+                &c,
+                &goal,
+                seeds.iter().map(|s| s.as_slice()),
+                &IkOptions::default()
+            )
+            .is_err()
+        );
     }
 }

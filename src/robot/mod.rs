@@ -7,10 +7,10 @@ mod perturb;
 mod urdf;
 
 pub use chain::{
-    direction_jacobian, position_jacobian, Chain, Collision, Joint, JointFrame, JointKind, Limit,
-    Link, Shape,
+    Chain, Collision, Joint, JointFrame, JointKind, Limit, Link, Shape, direction_jacobian,
+    position_jacobian,
 };
-pub use perturb::{perturb, PerturbationBounds};
+pub use perturb::{PerturbationBounds, perturb};
 pub use urdf::write_with_origins;
 
 /// Errors from loading or writing a robot description; each names the document.
@@ -30,15 +30,33 @@ pub enum RobotError {
     #[error("{src}: joint `{joint}` has no usable <limit> (needs lower < upper)")]
     MissingLimit { src: String, joint: String },
     #[error("{src}: {element}: non-finite number {value}")]
-    NonFinite { src: String, element: String, value: f64 },
-    #[error("{src}: joint `{joint}`: {kind} joints are not supported (revolute, continuous, prismatic, fixed)")]
-    UnsupportedJoint { src: String, joint: String, kind: String },
-    #[error("{src}: link `{link}`: {kind} collision geometry is not supported (box, cylinder, capsule, sphere)")]
-    UnsupportedGeometry { src: String, link: String, kind: String },
+    NonFinite {
+        src: String,
+        element: String,
+        value: f64,
+    },
+    #[error(
+        "{src}: joint `{joint}`: {kind} joints are not supported (revolute, continuous, prismatic, fixed)"
+    )]
+    UnsupportedJoint {
+        src: String,
+        joint: String,
+        kind: String,
+    },
+    #[error(
+        "{src}: link `{link}`: {kind} collision geometry is not supported (box, cylinder, capsule, sphere)"
+    )]
+    UnsupportedGeometry {
+        src: String,
+        link: String,
+        kind: String,
+    },
     #[error("{src}: {element}: dimensions must be positive")]
     BadGeometry { src: String, element: String },
     #[error("{src}: joint `{joint}` has a zero axis")]
     ZeroAxis { src: String, joint: String },
-    #[error("{src}: tip link `{tip}` has no sphere collision centred on its frame (the probe ball)")]
+    #[error(
+        "{src}: tip link `{tip}` has no sphere collision centred on its frame (the probe ball)"
+    )]
     NoProbeBall { src: String, tip: String },
 }

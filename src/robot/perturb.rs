@@ -17,12 +17,19 @@ pub struct PerturbationBounds {
 
 impl Default for PerturbationBounds {
     fn default() -> Self {
-        Self { length: 1e-3, angle: 0.1_f64.to_radians() }
+        Self {
+            length: 1e-3,
+            angle: 0.1_f64.to_radians(),
+        }
     }
 }
 
 fn uniform<R: Rng>(rng: &mut R, half: f64) -> f64 {
-    if half > 0.0 { rng.random_range(-half..=half) } else { 0.0 }
+    if half > 0.0 {
+        rng.random_range(-half..=half)
+    } else {
+        0.0
+    }
 }
 
 /// Nominal + errors: origin xyz by ±length, origin rpy by ±angle, zero offsets
@@ -90,9 +97,14 @@ mod tests {
     #[test]
     fn moves_the_tip_by_millimetres() {
         let nominal = puma();
-        let actual = perturb(&nominal, &PerturbationBounds::default(), &mut ChaCha8Rng::seed_from_u64(5));
+        let actual = perturb(
+            &nominal,
+            &PerturbationBounds::default(),
+            &mut ChaCha8Rng::seed_from_u64(5),
+        );
         let q = [0.3, -0.5, 1.2, 0.4, -0.6, 0.9];
-        let d = (actual.tip_pose(&q).translation.vector - nominal.tip_pose(&q).translation.vector).norm();
+        let d = (actual.tip_pose(&q).translation.vector - nominal.tip_pose(&q).translation.vector)
+            .norm();
         assert!(d > 5e-4 && d < 2e-2, "tip moved {d} m");
     }
 }

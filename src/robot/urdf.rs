@@ -4,8 +4,8 @@ use std::collections::HashMap;
 
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 
-use super::chain::{Chain, Collision, Joint, JointKind, Limit, Link, Shape};
 use super::RobotError;
+use super::chain::{Chain, Collision, Joint, JointKind, Limit, Link, Shape};
 
 fn iso(pose: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = *pose.xyz;
@@ -18,7 +18,11 @@ fn iso(pose: &urdf_rs::Pose) -> Isometry3<f64> {
 
 fn finite(src: &str, element: String, values: &[f64]) -> Result<(), RobotError> {
     match values.iter().find(|v| !v.is_finite()) {
-        Some(&value) => Err(RobotError::NonFinite { src: src.into(), element, value }),
+        Some(&value) => Err(RobotError::NonFinite {
+            src: src.into(),
+            element,
+            value,
+        }),
         None => Ok(()),
     }
 }
@@ -28,23 +32,33 @@ fn first_line(msg: &str) -> String {
 }
 
 fn parse(text: &str, src: &str) -> Result<urdf_rs::Robot, RobotError> {
-    urdf_rs::read_from_string(text)
-        .map_err(|e| RobotError::Parse { src: src.into(), message: first_line(&e.to_string()) })
+    urdf_rs::read_from_string(text).map_err(|e| RobotError::Parse {
+        src: src.into(),
+        message: first_line(&e.to_string()),
+    })
 }
 
 fn convert_link(src: &str, link: &urdf_rs::Link) -> Result<Link, RobotError> {
     let mut collisions = Vec::new();
     for (k, c) in link.collision.iter().enumerate() {
         let element = format!("link `{}` collision {}", link.name, k + 1);
-        finite(src, element.clone(), &[&c.origin.xyz[..], &c.origin.rpy[..]].concat())?;
+        finite(
+            src,
+            element.clone(),
+            &[&c.origin.xyz[..], &c.origin.rpy[..]].concat(),
+        )?;
         let shape = match &c.geometry {
-            urdf_rs::Geometry::Box { size } => Shape::Box { size: Vector3::from(size.0) },
-            urdf_rs::Geometry::Cylinder { radius, length } => {
-                Shape::Cylinder { radius: *radius, length: *length }
-            }
-            urdf_rs::Geometry::Capsule { radius, length } => {
-                Shape::Capsule { radius: *radius, length: *length }
-            }
+            urdf_rs::Geometry::Box { size } => Shape::Box {
+                size: Vector3::from(size.0),
+            },
+            urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder {
+                radius: *radius,
+                length: *length,
+            },
+            urdf_rs::Geometry::Capsule { radius, length } => Shape::Capsule {
+                radius: *radius,
+                length: *length,
+            },
             urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: *radius },
             urdf_rs::Geometry::Mesh { .. } => {
                 return Err(RobotError::UnsupportedGeometry {
@@ -63,16 +77,29 @@ fn convert_link(src: &str, link: &urdf_rs::Link) -> Result<Link, RobotError> {
         };
         finite(src, element.clone(), &dims)?;
         if dims.iter().any(|&d| d <= 0.0) {
-            return Err(RobotError::BadGeometry { src: src.into(), element });
+            return Err(RobotError::BadGeometry {
+                src: src.into(),
+                element,
+            });
         }
-        collisions.push(Collision { origin: iso(&c.origin), shape });
+        collisions.push(Collision {
+            origin: iso(&c.origin),
+            shape,
+        });
     }
-    Ok(Link { name: link.name.clone(), collisions })
+    Ok(Link {
+        name: link.name.clone(),
+        collisions,
+    })
 }
 
 fn convert_joint(src: &str, j: &urdf_rs::Joint) -> Result<Joint, RobotError> {
     let element = format!("joint `{}`", j.name);
-    finite(src, element.clone(), &[&j.origin.xyz[..], &j.origin.rpy[..], &j.axis.xyz[..]].concat())?;
+    finite(
+        src,
+        element.clone(),
+        &[&j.origin.xyz[..], &j.origin.rpy[..], &j.axis.xyz[..]].concat(),
+    )?;
     let kind = match j.joint_type {
         urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute,
         urdf_rs::JointType::Prismatic => JointKind::Prismatic,
@@ -88,18 +115,34 @@ fn convert_joint(src: &str, j: &urdf_rs::Joint) -> Result<Joint, RobotError> {
     let axis = Vector3::from(j.axis.xyz.0);
     let axis = match kind {
         JointKind::Fixed => Vector3::z_axis(),
-        _ => Unit::try_new(axis, 1e-9)
-            .ok_or_else(|| RobotError::ZeroAxis { src: src.into(), joint: j.name.clone() })?,
+        _ => Unit::try_new(axis, 1e-9).ok_or_else(|| RobotError::ZeroAxis {
+            src: src.into(),
+            joint: j.name.clone(),
+        })?,
     };
-    let bounded = matches!(j.joint_type, urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic);
+    let bounded = matches!(
+        j.joint_type,
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic
+    );
     let limit = if bounded {
         let l = &j.limit;
-        finite(src, format!("{element} <limit>"), &[l.lower, l.upper, l.velocity])?;
+        finite(
+            src,
+            format!("{element} <limit>"),
+            &[l.lower, l.upper, l.velocity],
+        )?;
         // urdf-rs fills an absent <limit> with zeros, so lower = upper = 0 means "missing".
         if l.lower >= l.upper {
-            return Err(RobotError::MissingLimit { src: src.into(), joint: j.name.clone() });
+            return Err(RobotError::MissingLimit {
+                src: src.into(),
+                joint: j.name.clone(),
+            });
         }
-        Some(Limit { lower: l.lower, upper: l.upper, velocity: l.velocity.max(0.0) })
+        Some(Limit {
+            lower: l.lower,
+            upper: l.upper,
+            velocity: l.velocity.max(0.0),
+        })
     } else {
         None
     };
@@ -117,13 +160,21 @@ fn convert_joint(src: &str, j: &urdf_rs::Joint) -> Result<Joint, RobotError> {
 impl Chain {
     /// Builds the chain from `base` to `tip` out of URDF text; `src` names the
     /// document in error messages.
-    pub fn from_urdf_str(text: &str, src: &str, base: &str, tip: &str) -> Result<Chain, RobotError> {
+    pub fn from_urdf_str(
+        text: &str,
+        src: &str,
+        base: &str,
+        tip: &str,
+    ) -> Result<Chain, RobotError> {
         let robot = parse(text, src)?;
         let links: HashMap<&str, &urdf_rs::Link> =
             robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
         for name in [base, tip] {
             if !links.contains_key(name) {
-                return Err(RobotError::UnknownLink { src: src.into(), link: name.into() });
+                return Err(RobotError::UnknownLink {
+                    src: src.into(),
+                    link: name.into(),
+                });
             }
         }
         // Each link may have one parent joint; a second one breaks the tree.
@@ -131,7 +182,10 @@ impl Chain {
         for j in &robot.joints {
             for l in [&j.parent.link, &j.child.link] {
                 if !links.contains_key(l.as_str()) {
-                    return Err(RobotError::UnknownLink { src: src.into(), link: l.clone() });
+                    return Err(RobotError::UnknownLink {
+                        src: src.into(),
+                        link: l.clone(),
+                    });
                 }
             }
             if let Some(other) = parent_of.insert(j.child.link.as_str(), j) {
@@ -153,7 +207,10 @@ impl Chain {
                 detail: format!("tip link `{tip}` is not below base link `{base}`"),
             })?;
             if path.len() > robot.joints.len() {
-                return Err(RobotError::NotSerial { src: src.into(), detail: "joint loop".into() });
+                return Err(RobotError::NotSerial {
+                    src: src.into(),
+                    detail: "joint loop".into(),
+                });
             }
             path.push(*j);
             at = j.parent.link.as_str();
@@ -165,7 +222,11 @@ impl Chain {
             joints.push(convert_joint(src, j)?);
             chain_links.push(convert_link(src, links[j.child.link.as_str()])?);
         }
-        Ok(Chain { robot_name: robot.name.clone(), links: chain_links, joints })
+        Ok(Chain {
+            robot_name: robot.name.clone(),
+            links: chain_links,
+            joints,
+        })
     }
 
     /// Reads a URDF file and builds the chain; errors name the file.
@@ -175,8 +236,10 @@ impl Chain {
         tip: &str,
     ) -> Result<(Chain, String), RobotError> {
         let src = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| RobotError::Io { src: src.clone(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| RobotError::Io {
+            src: src.clone(),
+            message: e.to_string(),
+        })?;
         Ok((Chain::from_urdf_str(&text, &src, base, tip)?, text))
     }
 }
@@ -192,21 +255,26 @@ pub fn write_with_origins(text: &str, src: &str, chain: &Chain) -> Result<String
             .joints
             .iter_mut()
             .find(|j| j.name == cj.name)
-            .ok_or_else(|| RobotError::UnknownJoint { src: src.into(), joint: cj.name.clone() })?;
+            .ok_or_else(|| RobotError::UnknownJoint {
+                src: src.into(),
+                joint: cj.name.clone(),
+            })?;
         let folded = cj.origin * cj.motion(0.0);
         let t = folded.translation.vector;
         let (r, p, y) = folded.rotation.euler_angles();
         uj.origin.xyz = urdf_rs::Vec3([t.x, t.y, t.z]);
         uj.origin.rpy = urdf_rs::Vec3([r, p, y]);
     }
-    urdf_rs::write_to_string(&robot)
-        .map_err(|e| RobotError::Parse { src: src.into(), message: first_line(&e.to_string()) })
+    urdf_rs::write_to_string(&robot).map_err(|e| RobotError::Parse {
+        src: src.into(),
+        message: first_line(&e.to_string()),
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::robot::{perturb, PerturbationBounds};
+    use crate::robot::{PerturbationBounds, perturb};
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
@@ -219,12 +287,18 @@ mod tests {
     #[test]
     fn actual_urdf_reproduces_the_actual_fk() {
         let nominal = load(PUMA, "base_link", "probe_tip").unwrap();
-        let actual = perturb(&nominal, &PerturbationBounds::default(), &mut ChaCha8Rng::seed_from_u64(11));
+        let actual = perturb(
+            &nominal,
+            &PerturbationBounds::default(),
+            &mut ChaCha8Rng::seed_from_u64(11),
+        );
         let written = write_with_origins(PUMA, "puma560.urdf", &actual).unwrap();
         let reread = load(&written, "base_link", "probe_tip").unwrap();
         assert!(reread.joints.iter().all(|j| j.offset == 0.0));
         for k in 0..10 {
-            let q: Vec<f64> = (0..6).map(|i| ((k * 5 + i * 3) % 11) as f64 * 0.2 - 1.0).collect();
+            let q: Vec<f64> = (0..6)
+                .map(|i| ((k * 5 + i * 3) % 11) as f64 * 0.2 - 1.0)
+                .collect();
             let a = actual.tip_pose(&q).translation.vector;
             let b = reread.tip_pose(&q).translation.vector;
             assert!((a - b).norm() < 1e-12, "{}", (a - b).norm());
@@ -232,7 +306,10 @@ mod tests {
         // Collision geometry and limits survive the round trip.
         assert_eq!(reread.links, nominal.links);
         let limits: Vec<_> = reread.joints.iter().map(|j| j.limit).collect();
-        assert_eq!(limits, nominal.joints.iter().map(|j| j.limit).collect::<Vec<_>>());
+        assert_eq!(
+            limits,
+            nominal.joints.iter().map(|j| j.limit).collect::<Vec<_>>()
+        );
     }
 
     #[test]
@@ -254,7 +331,10 @@ mod tests {
             "<joint name=\"extra\" type=\"fixed\"><parent link=\"link1\"/><child link=\"probe\"/></joint>\n<joint name=\"tool_joint\" type=\"fixed\">",
         );
         let e = load(&text, "base_link", "probe_tip").unwrap_err();
-        assert!(e.to_string().contains("link `probe` has two parent joints"), "{e}");
+        assert!(
+            e.to_string().contains("link `probe` has two parent joints"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -264,14 +344,27 @@ mod tests {
             "",
         );
         let e = load(&text, "base_link", "probe_tip").unwrap_err();
-        assert_eq!(e, RobotError::MissingLimit { src: "test.urdf".into(), joint: "joint5".into() });
+        assert_eq!(
+            e,
+            RobotError::MissingLimit {
+                src: "test.urdf".into(),
+                joint: "joint5".into()
+            }
+        );
     }
 
     #[test]
     fn non_finite_numbers_are_named() {
-        let text = PUMA.replace("<origin xyz=\"0.4318 0 0.14909\"", "<origin xyz=\"0.4318 NaN 0.14909\"");
+        let text = PUMA.replace(
+            "<origin xyz=\"0.4318 0 0.14909\"",
+            "<origin xyz=\"0.4318 NaN 0.14909\"",
+        );
         let e = load(&text, "base_link", "probe_tip").unwrap_err();
-        assert!(e.to_string().starts_with("test.urdf: joint `joint3`: non-finite number"), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("test.urdf: joint `joint3`: non-finite number"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Vector3};
 
-pub use plate::{relative_pose, Plane, PlateSpec, Role};
+pub use plate::{Plane, PlateSpec, Role, relative_pose};
 use raw::{RawPlate, RawScene};
 
 use crate::robot::{Chain, JointKind, PerturbationBounds, RobotError};
@@ -21,11 +21,24 @@ pub enum SceneError {
     #[error("{src}: cannot read: {message}")]
     Io { src: String, message: String },
     #[error("{src}:{line}:{column}: {message}")]
-    Syntax { src: String, line: usize, column: usize, message: String },
+    Syntax {
+        src: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
     #[error("{src}: {key}: {message}")]
-    Invalid { src: String, key: String, message: String },
+    Invalid {
+        src: String,
+        key: String,
+        message: String,
+    },
     #[error("{src}: robot.urdf: {error}")]
-    Robot { src: String, #[source] error: RobotError },
+    Robot {
+        src: String,
+        #[source]
+        error: RobotError,
+    },
 }
 
 /// Paper Table 3 joint-reading noise types (uniform, ± µrad).
@@ -175,8 +188,10 @@ impl Scene {
     /// Reads and validates a scene file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
         let src = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SceneError::Io { src: src.clone(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+            src: src.clone(),
+            message: e.to_string(),
+        })?;
         Scene::from_str(&text, path)
     }
 
@@ -191,10 +206,16 @@ impl Scene {
     /// Loads the robot's URDF and checks it against the scene (home length, probe ball).
     pub fn load_robot(&self) -> Result<LoadedRobot, SceneError> {
         let src = self.path.display().to_string();
-        let robot_err = |error| SceneError::Robot { src: src.clone(), error };
-        let (chain, urdf_text) =
-            Chain::from_urdf_file(&self.robot.urdf, &self.robot.base_link, &self.robot.tip_link)
-                .map_err(robot_err)?;
+        let robot_err = |error| SceneError::Robot {
+            src: src.clone(),
+            error,
+        };
+        let (chain, urdf_text) = Chain::from_urdf_file(
+            &self.robot.urdf,
+            &self.robot.base_link,
+            &self.robot.tip_link,
+        )
+        .map_err(robot_err)?;
         let ball_radius = chain.tip_ball_radius().ok_or_else(|| {
             robot_err(RobotError::NoProbeBall {
                 src: self.robot.urdf.display().to_string(),
@@ -214,7 +235,13 @@ impl Scene {
             Some(h) => h
                 .iter()
                 .zip(&kinds)
-                .map(|(v, k)| if *k == JointKind::Prismatic { v / 1e3 } else { v.to_radians() })
+                .map(|(v, k)| {
+                    if *k == JointKind::Prismatic {
+                        v / 1e3
+                    } else {
+                        v.to_radians()
+                    }
+                })
                 .collect(),
         };
         if !chain.within_limits(&home) {
@@ -224,7 +251,12 @@ impl Scene {
                 message: "outside the URDF joint limits".into(),
             });
         }
-        Ok(LoadedRobot { chain, urdf_text, home, ball_radius })
+        Ok(LoadedRobot {
+            chain,
+            urdf_text,
+            home,
+            ball_radius,
+        })
     }
 
     pub fn calibration_plates(&self) -> impl Iterator<Item = &PlateSpec> {
@@ -243,7 +275,12 @@ fn syntax_error(src: &str, text: &str, e: &toml::de::Error) -> SceneError {
         None => (0, 0),
     };
     let message = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
-    SceneError::Syntax { src: src.into(), line, column, message }
+    SceneError::Syntax {
+        src: src.into(),
+        line,
+        column,
+        message,
+    }
 }
 
 struct Validator<'a> {
@@ -252,31 +289,54 @@ struct Validator<'a> {
 
 impl Validator<'_> {
     fn err(&self, key: impl Into<String>, message: impl Into<String>) -> SceneError {
-        SceneError::Invalid { src: self.src.into(), key: key.into(), message: message.into() }
+        SceneError::Invalid {
+            src: self.src.into(),
+            key: key.into(),
+            message: message.into(),
+        }
     }
 
     /// A finite number within [lo, hi] (or > lo when `open`), or its default.
-    fn num(&self, key: &str, v: Option<f64>, default: f64, lo: f64, hi: f64, open: bool) -> Result<f64, SceneError> {
+    fn num(
+        &self,
+        key: &str,
+        v: Option<f64>,
+        default: f64,
+        lo: f64,
+        hi: f64,
+        open: bool,
+    ) -> Result<f64, SceneError> {
         let x = v.unwrap_or(default);
         let ok = x.is_finite() && x <= hi && if open { x > lo } else { x >= lo };
         if ok {
             Ok(x)
         } else {
-            let range = if open { format!("> {lo}") } else { format!(">= {lo}") };
-            Err(self.err(key, format!("{x} is out of range (must be finite, {range}, <= {hi})")))
+            let range = if open {
+                format!("> {lo}")
+            } else {
+                format!(">= {lo}")
+            };
+            Err(self.err(
+                key,
+                format!("{x} is out of range (must be finite, {range}, <= {hi})"),
+            ))
         }
     }
 
     fn scene(&self, raw: RawScene, text: &str, path: &Path) -> Result<Scene, SceneError> {
         let name = raw.name.clone().unwrap_or_else(|| {
-            path.file_stem().map_or("scene".into(), |s| s.to_string_lossy().into_owned())
+            path.file_stem()
+                .map_or("scene".into(), |s| s.to_string_lossy().into_owned())
         });
         let _ = raw.description;
         let layout = match raw.layout.as_deref() {
             None | Some("sequential") => Layout::Sequential,
             Some("simultaneous") => Layout::Simultaneous,
             Some(other) => {
-                return Err(self.err("layout", format!("`{other}`: expected `sequential` or `simultaneous`")));
+                return Err(self.err(
+                    "layout",
+                    format!("`{other}`: expected `sequential` or `simultaneous`"),
+                ));
             }
         };
         let dir = path.parent().unwrap_or(Path::new("."));
@@ -293,27 +353,64 @@ impl Validator<'_> {
         };
         let n = &raw.noise;
         let joint = match (&n.kind, n.joint_urad) {
-            (Some(_), Some(_)) => return Err(self.err("noise", "give `type` or `joint_urad`, not both")),
+            (Some(_), Some(_)) => {
+                return Err(self.err("noise", "give `type` or `joint_urad`, not both"));
+            }
             (Some(t), None) => NoiseType::parse(t)
                 .ok_or_else(|| self.err("noise.type", format!("`{t}`: expected I, II or III")))?
                 .joint_rad(),
             (None, v) => self.num("noise.joint_urad", v, 50.0, 0.0, 1e6, false)? / 1e6,
         };
-        let noise = Noise { joint, roughness: self.num("noise.roughness_um", n.roughness_um, 10.0, 0.0, 1e4, false)? / 1e6 };
+        let noise = Noise {
+            joint,
+            roughness: self.num("noise.roughness_um", n.roughness_um, 10.0, 0.0, 1e4, false)? / 1e6,
+        };
         let p = &raw.perturbation;
         let perturbation = Perturbation {
             robot: PerturbationBounds {
-                length: self.num("perturbation.length_mm", p.length_mm, 1.0, 0.0, 100.0, false)? / 1e3,
-                angle: self.num("perturbation.angle_deg", p.angle_deg, 0.1, 0.0, 10.0, false)?.to_radians(),
+                length: self.num(
+                    "perturbation.length_mm",
+                    p.length_mm,
+                    1.0,
+                    0.0,
+                    100.0,
+                    false,
+                )? / 1e3,
+                angle: self
+                    .num("perturbation.angle_deg", p.angle_deg, 0.1, 0.0, 10.0, false)?
+                    .to_radians(),
             },
-            plate_position: self.num("perturbation.plate_position_mm", p.plate_position_mm, 0.0, 0.0, 100.0, false)? / 1e3,
-            plate_angle: self.num("perturbation.plate_angle_deg", p.plate_angle_deg, 0.0, 0.0, 10.0, false)?.to_radians(),
+            plate_position: self.num(
+                "perturbation.plate_position_mm",
+                p.plate_position_mm,
+                0.0,
+                0.0,
+                100.0,
+                false,
+            )? / 1e3,
+            plate_angle: self
+                .num(
+                    "perturbation.plate_angle_deg",
+                    p.plate_angle_deg,
+                    0.0,
+                    0.0,
+                    10.0,
+                    false,
+                )?
+                .to_radians(),
         };
         let probing = self.probing(&raw.probing)?;
         let s = &raw.surface;
         let surface = Surface {
             grid: self.num("surface.grid_mm", s.grid_mm, 5.0, 0.0, 1000.0, true)? / 1e3,
-            thickness: self.num("surface.thickness_mm", s.thickness_mm, 20.0, 0.0, 1000.0, true)? / 1e3,
+            thickness: self.num(
+                "surface.thickness_mm",
+                s.thickness_mm,
+                20.0,
+                0.0,
+                1000.0,
+                true,
+            )? / 1e3,
         };
         if probing.back_off <= 2.0 * noise.roughness {
             return Err(self.err("probing.back_off_mm", "must exceed twice the roughness"));
@@ -338,11 +435,30 @@ impl Validator<'_> {
         let tool_axis = match p.tool_axis.as_deref() {
             None | Some("normal") => ToolAxis::Normal,
             Some("free") => ToolAxis::Free,
-            Some(o) => return Err(self.err("probing.tool_axis", format!("`{o}`: expected `normal` or `free`"))),
+            Some(o) => {
+                return Err(self.err(
+                    "probing.tool_axis",
+                    format!("`{o}`: expected `normal` or `free`"),
+                ));
+            }
         };
-        let standoff = self.num("probing.standoff_mm", p.standoff_mm, 10.0, 0.0, 1000.0, true)? / 1e3;
+        let standoff = self.num(
+            "probing.standoff_mm",
+            p.standoff_mm,
+            10.0,
+            0.0,
+            1000.0,
+            true,
+        )? / 1e3;
         let transit = self.num("probing.transit_mm", p.transit_mm, 60.0, 0.0, 1000.0, true)? / 1e3;
-        let max_travel = self.num("probing.max_travel_mm", p.max_travel_mm, 30.0, 0.0, 1000.0, true)? / 1e3;
+        let max_travel = self.num(
+            "probing.max_travel_mm",
+            p.max_travel_mm,
+            30.0,
+            0.0,
+            1000.0,
+            true,
+        )? / 1e3;
         if transit < standoff {
             return Err(self.err("probing.transit_mm", "must be at least probing.standoff_mm"));
         }
@@ -350,7 +466,14 @@ impl Validator<'_> {
             return Err(self.err("probing.max_travel_mm", "must exceed probing.standoff_mm"));
         }
         let rate = self.num("probing.rate_hz", p.rate_hz, 1000.0, 1.0, 1e5, false)?;
-        let joint_states_rate = self.num("probing.joint_states_hz", p.joint_states_hz, 100.0, 0.0, rate, true)?;
+        let joint_states_rate = self.num(
+            "probing.joint_states_hz",
+            p.joint_states_hz,
+            100.0,
+            0.0,
+            rate,
+            true,
+        )?;
         Ok(Probing {
             rate,
             standoff,
@@ -360,10 +483,26 @@ impl Validator<'_> {
             fast: self.num("probing.fast_mm_s", p.fast_mm_s, 50.0, 0.0, 1e4, true)? / 1e3,
             slow: self.num("probing.slow_mm_s", p.slow_mm_s, 5.0, 0.0, 1e4, true)? / 1e3,
             rapid: self.num("probing.rapid_mm_s", p.rapid_mm_s, 200.0, 0.0, 1e4, true)? / 1e3,
-            tilt: self.num("probing.tilt_deg", p.tilt_deg, 30.0, 0.0, 80.0, false)?.to_radians(),
+            tilt: self
+                .num("probing.tilt_deg", p.tilt_deg, 30.0, 0.0, 80.0, false)?
+                .to_radians(),
             tool_axis,
-            joint_speed_scale: self.num("probing.joint_speed_scale", p.joint_speed_scale, 1.0, 0.0, 1.0, true)?,
-            joint_accel_time: self.num("probing.joint_accel_time_s", p.joint_accel_time_s, 0.3, 0.0, 100.0, true)?,
+            joint_speed_scale: self.num(
+                "probing.joint_speed_scale",
+                p.joint_speed_scale,
+                1.0,
+                0.0,
+                1.0,
+                true,
+            )?,
+            joint_accel_time: self.num(
+                "probing.joint_accel_time_s",
+                p.joint_accel_time_s,
+                0.3,
+                0.0,
+                100.0,
+                true,
+            )?,
             joint_states_rate,
             max_candidates: p.max_candidates.unwrap_or(10).max(1) as usize,
         })
@@ -394,13 +533,25 @@ impl Validator<'_> {
             let role = match p.role.as_str() {
                 "calibration" => Role::Calibration,
                 "verification" => Role::Verification,
-                o => return Err(self.err(key("role"), format!("`{o}`: expected `calibration` or `verification`"))),
+                o => {
+                    return Err(self.err(
+                        key("role"),
+                        format!("`{o}`: expected `calibration` or `verification`"),
+                    ));
+                }
             };
             if p.points == 0 {
                 return Err(self.err(key("points"), "must be at least 1"));
             }
             for (k, v) in p.size_mm.iter().enumerate() {
-                self.num(&key(&format!("size_mm[{k}]")), Some(*v), 0.0, 0.0, 1e5, true)?;
+                self.num(
+                    &key(&format!("size_mm[{k}]")),
+                    Some(*v),
+                    0.0,
+                    0.0,
+                    1e5,
+                    true,
+                )?;
             }
             plates.push(PlateSpec {
                 name: p.name.clone(),
@@ -414,7 +565,10 @@ impl Validator<'_> {
             return Err(self.err("plates", "no plate has role = \"calibration\""));
         }
         if !plates.iter().any(|p| p.role == Role::Verification) {
-            return Err(self.err("plates", "no plate has role = \"verification\" (needed to check the calibration)"));
+            return Err(self.err(
+                "plates",
+                "no plate has role = \"verification\" (needed to check the calibration)",
+            ));
         }
         Ok(plates)
     }
@@ -433,13 +587,30 @@ impl Validator<'_> {
         let p = &raw[i];
         let key = |k: &str| format!("plates[{i}] (`{}`).{k}", p.name);
         if depth > raw.len() {
-            return Err(self.err(key("relative_to"), "placements refer to each other in a loop"));
+            return Err(self.err(
+                key("relative_to"),
+                "placements refer to each other in a loop",
+            ));
         }
         for (k, v) in p.rotation_deg.iter().enumerate() {
-            self.num(&key(&format!("rotation_deg[{k}]")), Some(*v), 0.0, -360.0, 360.0, false)?;
+            self.num(
+                &key(&format!("rotation_deg[{k}]")),
+                Some(*v),
+                0.0,
+                -360.0,
+                360.0,
+                false,
+            )?;
         }
         for (k, v) in p.translation_mm.iter().enumerate() {
-            self.num(&key(&format!("translation_mm[{k}]")), Some(*v), 0.0, -1e5, 1e5, false)?;
+            self.num(
+                &key(&format!("translation_mm[{k}]")),
+                Some(*v),
+                0.0,
+                -1e5,
+                1e5,
+                false,
+            )?;
         }
         let rel = relative_pose(
             p.rotation_deg[0].to_radians(),
@@ -449,9 +620,9 @@ impl Validator<'_> {
         let pose = match &p.relative_to {
             None => rel,
             Some(parent) => {
-                let &j = index
-                    .get(parent.as_str())
-                    .ok_or_else(|| self.err(key("relative_to"), format!("no plate named `{parent}`")))?;
+                let &j = index.get(parent.as_str()).ok_or_else(|| {
+                    self.err(key("relative_to"), format!("no plate named `{parent}`"))
+                })?;
                 self.resolve_pose(raw, index, j, poses, depth + 1)? * rel
             }
         };

@@ -35,7 +35,10 @@ impl Plane {
     /// The plane z = 0 of a plate frame.
     pub fn of_pose(pose: &Isometry3<f64>) -> Plane {
         let normal = pose.rotation * Vector3::z_axis();
-        Plane { normal, offset: -normal.dot(&pose.translation.vector) }
+        Plane {
+            normal,
+            offset: -normal.dot(&pose.translation.vector),
+        }
     }
 
     /// Signed distance of `p` from the plane, positive on the normal's side, m.
@@ -91,7 +94,10 @@ mod tests {
         let pose = relative_pose(10f64.to_radians(), 0.0, Vector3::zeros());
         let n = pose.rotation * Vector3::z();
         // Rx(10°) tips the normal towards -y.
-        assert!((n - Vector3::new(0.0, -10f64.to_radians().sin(), 10f64.to_radians().cos())).norm() < 1e-15);
+        assert!(
+            (n - Vector3::new(0.0, -10f64.to_radians().sin(), 10f64.to_radians().cos())).norm()
+                < 1e-15
+        );
         let both = relative_pose(0.1, 0.2, Vector3::zeros());
         let n = both.rotation * Vector3::z();
         let (sx, cx) = 0.1f64.sin_cos();

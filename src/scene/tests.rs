@@ -75,7 +75,10 @@ fn relative_to_chains_compose() {
 #[test]
 fn unknown_keys_and_wrong_units_are_named() {
     let m = message(&MINIMAL.replace("[robot]", "[probing]\nstandoff_m = 0.01\n[robot]"));
-    assert!(m.starts_with("scenes/test.toml:3:1: unknown field `standoff_m`"), "{m}");
+    assert!(
+        m.starts_with("scenes/test.toml:3:1: unknown field `standoff_m`"),
+        "{m}"
+    );
 }
 
 #[test]
@@ -88,19 +91,28 @@ fn wrong_types_are_syntax_errors_with_position() {
 #[test]
 fn relative_to_a_missing_plate() {
     let m = message(&MINIMAL.replace("relative_to = \"a\"", "relative_to = \"zz\""));
-    assert_eq!(m, "scenes/test.toml: plates[1] (`b`).relative_to: no plate named `zz`");
+    assert_eq!(
+        m,
+        "scenes/test.toml: plates[1] (`b`).relative_to: no plate named `zz`"
+    );
 }
 
 #[test]
 fn relative_to_loops() {
-    let t = MINIMAL.replace("translation_mm = [0, 0, -500]", "relative_to = \"b\"\ntranslation_mm = [0, 0, -500]");
+    let t = MINIMAL.replace(
+        "translation_mm = [0, 0, -500]",
+        "relative_to = \"b\"\ntranslation_mm = [0, 0, -500]",
+    );
     assert!(message(&t).contains("loop"));
 }
 
 #[test]
 fn zero_points() {
     let m = message(&MINIMAL.replace("points = 2", "points = 0"));
-    assert_eq!(m, "scenes/test.toml: plates[1] (`b`).points: must be at least 1");
+    assert_eq!(
+        m,
+        "scenes/test.toml: plates[1] (`b`).points: must be at least 1"
+    );
 }
 
 #[test]
@@ -112,15 +124,26 @@ fn missing_verification_plate() {
 #[test]
 fn non_finite_numbers() {
     let m = message(&MINIMAL.replace("[robot]", "[noise]\nroughness_um = nan\n[robot]"));
-    assert!(m.starts_with("scenes/test.toml: noise.roughness_um: NaN is out of range"), "{m}");
-    let m = message(&MINIMAL.replace("translation_mm = [0, 0, 100]", "translation_mm = [0, inf, 100]"));
+    assert!(
+        m.starts_with("scenes/test.toml: noise.roughness_um: NaN is out of range"),
+        "{m}"
+    );
+    let m = message(&MINIMAL.replace(
+        "translation_mm = [0, 0, 100]",
+        "translation_mm = [0, inf, 100]",
+    ));
     assert!(m.contains("plates[1] (`b`).translation_mm[1]"), "{m}");
 }
 
 #[test]
 fn duplicate_names_and_bad_roles() {
-    assert!(message(&MINIMAL.replace("name = \"b\"", "name = \"a\"")).contains("`a` is used twice"));
-    assert!(message(&MINIMAL.replace("role = \"verification\"", "role = \"check\"")).contains("`check`"));
+    assert!(
+        message(&MINIMAL.replace("name = \"b\"", "name = \"a\"")).contains("`a` is used twice")
+    );
+    assert!(
+        message(&MINIMAL.replace("role = \"verification\"", "role = \"check\""))
+            .contains("`check`")
+    );
 }
 
 #[test]
@@ -135,19 +158,32 @@ fn noise_type_or_value_not_both() {
 fn missing_urdf_names_the_scene_and_the_file() {
     let s = scene(&MINIMAL.replace("puma560.urdf", "nope.urdf")).unwrap();
     let m = s.load_robot().unwrap_err().to_string();
-    assert!(m.starts_with("scenes/test.toml: robot.urdf: scenes/../robots/nope.urdf: cannot read"), "{m}");
+    assert!(
+        m.starts_with("scenes/test.toml: robot.urdf: scenes/../robots/nope.urdf: cannot read"),
+        "{m}"
+    );
 }
 
 #[test]
 fn home_of_the_wrong_length() {
-    let s = scene(&MINIMAL.replace("urdf = \"../robots/puma560.urdf\"", "urdf = \"../robots/puma560.urdf\"\nhome = [0, 0]")).unwrap();
+    let s = scene(&MINIMAL.replace(
+        "urdf = \"../robots/puma560.urdf\"",
+        "urdf = \"../robots/puma560.urdf\"\nhome = [0, 0]",
+    ))
+    .unwrap();
     let m = s.load_robot().unwrap_err().to_string();
-    assert_eq!(m, "scenes/test.toml: robot.home: 2 values for a robot with 6 joints");
+    assert_eq!(
+        m,
+        "scenes/test.toml: robot.home: 2 values for a robot with 6 joints"
+    );
 }
 
 #[test]
 fn names_resolve_to_scene_files() {
-    assert_eq!(resolve("three_plates"), Path::new("scenes/three_plates.toml"));
+    assert_eq!(
+        resolve("three_plates"),
+        Path::new("scenes/three_plates.toml")
+    );
     assert_eq!(resolve("/tmp/x.toml"), Path::new("/tmp/x.toml"));
     assert_eq!(resolve("cell.toml"), Path::new("cell.toml"));
 }

@@ -58,7 +58,20 @@ impl<'a> Cell<'a> {
         joint_noise: f64,
     ) -> Cell<'a> {
         let js_every = (probing.rate / probing.joint_states_rate).round().max(1.0) as u64;
-        Cell { nominal, actual, probing, world, q: home, ticks: 0, history: Vec::new(), sink, stop, js_every, js_noise, joint_noise }
+        Cell {
+            nominal,
+            actual,
+            probing,
+            world,
+            q: home,
+            ticks: 0,
+            history: Vec::new(),
+            sink,
+            stop,
+            js_every,
+            js_noise,
+            joint_noise,
+        }
     }
 
     /// Simulated time now, s.
@@ -78,7 +91,15 @@ impl<'a> Cell<'a> {
 
     /// Encoder readings for true angles `q`: uniform noise of ± the scene's bound.
     pub fn read_encoders(rng: &mut ChaCha8Rng, q: &[f64], bound: f64) -> Vec<f64> {
-        q.iter().map(|v| if bound > 0.0 { v + rng.random_range(-bound..=bound) } else { *v }).collect()
+        q.iter()
+            .map(|v| {
+                if bound > 0.0 {
+                    v + rng.random_range(-bound..=bound)
+                } else {
+                    *v
+                }
+            })
+            .collect()
     }
 
     /// One control period: pose the actual arm at `q`, step the world, log,
@@ -94,7 +115,9 @@ impl<'a> Cell<'a> {
         self.q = q;
         if self.ticks % self.js_every == 0 {
             let readings = Self::read_encoders(&mut self.js_noise, &self.q, self.joint_noise);
-            self.sink.joint_state(self.time_ns(), &readings).map_err(Abort::Sink)?;
+            self.sink
+                .joint_state(self.time_ns(), &readings)
+                .map_err(Abort::Sink)?;
         }
         match self.world.collision(probing) {
             Some(hit) => Err(Abort::Collision(hit)),
@@ -115,7 +138,9 @@ impl<'a> Cell<'a> {
             self.q = q;
             if self.ticks % self.js_every == 0 {
                 let readings = Self::read_encoders(&mut self.js_noise, &self.q, self.joint_noise);
-                self.sink.joint_state(self.time_ns(), &readings).map_err(Abort::Sink)?;
+                self.sink
+                    .joint_state(self.time_ns(), &readings)
+                    .map_err(Abort::Sink)?;
             }
         }
         self.history.clear();

@@ -13,7 +13,10 @@ pub fn from_vec(v: Vector) -> Vector3<f64> {
 
 pub fn to_pose(iso: &Isometry3<f64>) -> Pose {
     let q = iso.rotation.quaternion();
-    Pose::from_parts(to_vec(&iso.translation.vector), Rotation::from_xyzw(q.i, q.j, q.k, q.w))
+    Pose::from_parts(
+        to_vec(&iso.translation.vector),
+        Rotation::from_xyzw(q.i, q.j, q.k, q.w),
+    )
 }
 
 pub fn to_iso(pose: &Pose) -> Isometry3<f64> {

@@ -15,7 +15,7 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::robot::{perturb, Chain};
+use crate::robot::{Chain, perturb};
 use crate::scene::{Layout, LoadedRobot, Plane, Role, Scene};
 pub use cell::Abort;
 use cell::Cell;
@@ -137,12 +137,22 @@ pub struct SimSummary {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimError {
-    #[error("plate `{plate}`: no reachable point among {candidates} candidates (is it within the arm's reach?)")]
+    #[error(
+        "plate `{plate}`: no reachable point among {candidates} candidates (is it within the arm's reach?)"
+    )]
     Unreachable { plate: String, candidates: usize },
     #[error("plate `{plate}`: the arm at or on its way to its home pose touches {what}")]
     HomeCollides { plate: String, what: String },
-    #[error("plate `{plate}`: no point could be probed in {candidates} attempts ({unreachable} unreachable, {collision} collisions, {no_contact} without contact)")]
-    NothingProbed { plate: String, candidates: usize, unreachable: usize, collision: usize, no_contact: usize },
+    #[error(
+        "plate `{plate}`: no point could be probed in {candidates} attempts ({unreachable} unreachable, {collision} collisions, {no_contact} without contact)"
+    )]
+    NothingProbed {
+        plate: String,
+        candidates: usize,
+        unreachable: usize,
+        collision: usize,
+        no_contact: usize,
+    },
     #[error("writing the recording: {0}")]
     Sink(SinkError),
 }
@@ -156,10 +166,23 @@ pub struct Setup {
 
 impl Setup {
     pub fn new(scene: &Scene, robot: &LoadedRobot) -> Setup {
-        let actual = perturb(&robot.chain, &scene.perturbation.robot, &mut rng(scene.seed, Stream::Robot));
+        let actual = perturb(
+            &robot.chain,
+            &scene.perturbation.robot,
+            &mut rng(scene.seed, Stream::Robot),
+        );
         let mut placement = rng(scene.seed, Stream::PlatePlacement);
-        let (dp, da) = (scene.perturbation.plate_position, scene.perturbation.plate_angle);
-        let mut u = |h: f64| if h > 0.0 { placement.random_range(-h..=h) } else { 0.0 };
+        let (dp, da) = (
+            scene.perturbation.plate_position,
+            scene.perturbation.plate_angle,
+        );
+        let mut u = |h: f64| {
+            if h > 0.0 {
+                placement.random_range(-h..=h)
+            } else {
+                0.0
+            }
+        };
         let plates = scene
             .plates
             .iter()
@@ -193,7 +216,14 @@ pub struct Progress {
 
 /// The physical cell of a run (deterministic: the relief comes from the seed).
 pub fn build_world(scene: &Scene, robot: &LoadedRobot, setup: &Setup) -> World {
-    let bodies: Vec<PlateBody> = setup.plates.iter().map(|t| PlateBody { pose: t.actual_pose, size: t.size }).collect();
+    let bodies: Vec<PlateBody> = setup
+        .plates
+        .iter()
+        .map(|t| PlateBody {
+            pose: t.actual_pose,
+            size: t.size,
+        })
+        .collect();
     let mut world = World::new(
         &setup.actual,
         robot.ball_radius,
@@ -210,7 +240,38 @@ pub fn build_world(scene: &Scene, robot: &LoadedRobot, setup: &Setup) -> World {
 /// Candidates tried per plate by the reachability pre-check.
 const PRECHECK_CANDIDATES: usize = 50;
 
-/// Runs the scene: every plate in file order, its points one by one.
+/// Fails fast, before any physics, on a plate the nominal arm cannot reach:
+/// some of `PRECHECK_CANDIDATES` random targets must have an IK solution.
+pub fn precheck(scene: &Scene, robot: &LoadedRobot) -> Result<(), SimError> {
+    let p = &scene.probing;
+    let mut pre = rng(scene.seed, Stream::Targets);
+    pre.set_stream(Stream::Targets as u64 + 100);
+    for plate in &scene.plates {
+        let reachable = (0..PRECHECK_CANDIDATES).any(|_| {
+            probe::plan(
+                &robot.chain,
+                plate,
+                &robot.home,
+                robot.ball_radius,
+                p.transit,
+                p.tilt,
+                p.tool_axis,
+                &mut pre,
+            )
+            .is_some()
+        });
+        if !reachable {
+            return Err(SimError::Unreachable {
+                plate: plate.name.clone(),
+                candidates: PRECHECK_CANDIDATES,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Runs the scene: every plate in file order, its points one by one (call
+/// [`precheck`] first to reject an unreachable plate quickly).
 /// `stop` (Ctrl-C) ends the run early with `interrupted` set.
 pub fn run(
     scene: &Scene,
@@ -222,17 +283,6 @@ pub fn run(
 ) -> Result<SimSummary, SimError> {
     let nominal = &robot.chain;
     let p = &scene.probing;
-    // Fail fast, before any physics, on a plate the nominal arm cannot reach.
-    let mut pre = rng(scene.seed, Stream::Targets);
-    pre.set_stream(Stream::Targets as u64 + 100);
-    for plate in &scene.plates {
-        let reachable = (0..PRECHECK_CANDIDATES).any(|_| {
-            probe::plan(nominal, plate, &robot.home, robot.ball_radius, p.transit, p.tilt, p.tool_axis, &mut pre).is_some()
-        });
-        if !reachable {
-            return Err(SimError::Unreachable { plate: plate.name.clone(), candidates: PRECHECK_CANDIDATES });
-        }
-    }
     let mut world = build_world(scene, robot, setup);
     let sequential = scene.layout == Layout::Sequential;
     for k in 0..setup.plates.len() {
@@ -259,7 +309,11 @@ pub fn run(
         if sequential {
             cell.world.set_plate_present(k, true);
         }
-        let mut st = PlateStats { name: plate.name.clone(), requested: plate.points, ..Default::default() };
+        let mut st = PlateStats {
+            name: plate.name.clone(),
+            requested: plate.points,
+            ..Default::default()
+        };
         let home = robot.home.clone();
         match cell.tick(home, None) {
             Ok(()) => {}
@@ -268,7 +322,10 @@ pub fn run(
                     Obstacle::Pedestal => "the pedestal".to_string(),
                     Obstacle::Plate(j) => format!("plate `{}`", scene.plates[j].name),
                 };
-                return Err(SimError::HomeCollides { plate: plate.name.clone(), what });
+                return Err(SimError::HomeCollides {
+                    plate: plate.name.clone(),
+                    what,
+                });
             }
             Err(Abort::Interrupted) => {
                 interrupted = true;
@@ -280,15 +337,31 @@ pub fn run(
         }
         let budget = plate.points * p.max_candidates;
         while st.probed < plate.points && st.candidates() < budget {
-            let Some(target) = probe::plan(nominal, plate, &cell.q, robot.ball_radius, p.transit, p.tilt, p.tool_axis, &mut targets) else {
+            let Some(target) = probe::plan(
+                nominal,
+                plate,
+                &cell.q,
+                robot.ball_radius,
+                p.transit,
+                p.tilt,
+                p.tool_axis,
+                &mut targets,
+            ) else {
                 st.unreachable += 1;
                 continue;
             };
             match cell.probe(&target, k) {
                 Ok(touch) => {
                     let time_ns = cell.time_ns();
-                    let readings = Cell::read_encoders(&mut contact_noise, &touch.q, scene.noise.joint);
-                    let contact = Contact { time_ns, plate: k, index: st.probed, readings, approach: -target.normal.into_inner() };
+                    let readings =
+                        Cell::read_encoders(&mut contact_noise, &touch.q, scene.noise.joint);
+                    let contact = Contact {
+                        time_ns,
+                        plate: k,
+                        index: st.probed,
+                        readings,
+                        approach: -target.normal.into_inner(),
+                    };
                     let truth = TruthContact {
                         time_ns,
                         plate: k,
@@ -297,7 +370,9 @@ pub fn run(
                         joints: touch.q,
                         contact_point: touch.point,
                     };
-                    cell.sink.contact(&contact, &truth).map_err(SimError::Sink)?;
+                    cell.sink
+                        .contact(&contact, &truth)
+                        .map_err(SimError::Sink)?;
                     st.probed += 1;
                     done += 1;
                 }
@@ -312,7 +387,11 @@ pub fn run(
                 Err(Abort::Sink(e)) => return Err(SimError::Sink(e)),
             }
             cell.sink.checkpoint().map_err(SimError::Sink)?;
-            progress(Progress { probed: done, total, sim_time: cell.time() });
+            progress(Progress {
+                probed: done,
+                total,
+                sim_time: cell.time(),
+            });
         }
         if st.probed == 0 {
             return Err(SimError::NothingProbed {
@@ -337,15 +416,25 @@ pub fn run(
                     Obstacle::Pedestal => "the pedestal".to_string(),
                     Obstacle::Plate(j) => format!("plate `{}`", scene.plates[j].name),
                 };
-                return Err(SimError::HomeCollides { plate: plate.name.clone(), what });
+                return Err(SimError::HomeCollides {
+                    plate: plate.name.clone(),
+                    what,
+                });
             }
-            Err(_) => unreachable!("a joint move fails only by collision, interruption or the sink"),
+            Err(_) => {
+                unreachable!("a joint move fails only by collision, interruption or the sink")
+            }
         }
         if sequential {
             cell.world.set_plate_present(k, false);
         }
     }
-    Ok(SimSummary { plates: stats, sim_time: cell.time(), ticks: cell.ticks, interrupted })
+    Ok(SimSummary {
+        plates: stats,
+        sim_time: cell.time(),
+        ticks: cell.ticks,
+        interrupted,
+    })
 }
 
 #[cfg(test)]

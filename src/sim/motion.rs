@@ -64,8 +64,16 @@ impl Cell<'_> {
             s.min(1.0)
         };
         for k in 1..=ticks {
-            let s = if k == ticks { 1.0 } else { s_of(k as f64 / self.probing.rate) };
-            let q: Vec<f64> = start.iter().zip(target).map(|(a, b)| a + s * (b - a)).collect();
+            let s = if k == ticks {
+                1.0
+            } else {
+                s_of(k as f64 / self.probing.rate)
+            };
+            let q: Vec<f64> = start
+                .iter()
+                .zip(target)
+                .map(|(a, b)| a + s * (b - a))
+                .collect();
             self.tick(q, None)?;
         }
         Ok(())
@@ -91,7 +99,10 @@ impl Cell<'_> {
         let ticks = (distance / step).ceil().max(1.0) as usize;
         for k in 1..=ticks {
             let travelled = (k as f64 * step).min(distance);
-            let goal = Goal { position: from + dir.into_inner() * travelled, tool_axis: axis };
+            let goal = Goal {
+                position: from + dir.into_inner() * travelled,
+                tool_axis: axis,
+            };
             let (q, pe, ae) = ik::refine(self.nominal, &goal, &self.q, &TRACK);
             if pe > TRACK_ACCEPT || ae > TRACK_ACCEPT || !self.nominal.within_limits(&q) {
                 return Err(Abort::Unreachable);
@@ -102,9 +113,17 @@ impl Cell<'_> {
                 if let Some(hit) = self.world.cast_ball(plate, &c0, &c1) {
                     // The trigger latches mid-tick: interpolate the joints to it.
                     let f = hit.fraction;
-                    let qt: Vec<f64> = self.q.iter().zip(&q).map(|(a, b)| a + f * (b - a)).collect();
+                    let qt: Vec<f64> = self
+                        .q
+                        .iter()
+                        .zip(&q)
+                        .map(|(a, b)| a + f * (b - a))
+                        .collect();
                     self.tick(qt.clone(), Some(plate))?;
-                    return Ok(Some(Touch { q: qt, point: hit.point }));
+                    return Ok(Some(Touch {
+                        q: qt,
+                        point: hit.point,
+                    }));
                 }
             }
             self.tick(q, armed.or(touching))?;

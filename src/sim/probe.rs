@@ -7,8 +7,8 @@ use rand_chacha::ChaCha8Rng;
 
 use super::cell::{Abort, Cell};
 use super::motion::Touch;
-use crate::robot::ik::{self, Goal, IkOptions};
 use crate::robot::Chain;
+use crate::robot::ik::{self, Goal, IkOptions};
 use crate::scene::{PlateSpec, ToolAxis};
 
 /// Candidates keep this far (m) from a plate's edge so the ball lands on it.
@@ -29,18 +29,34 @@ pub struct Target {
 pub fn sample_point(plate: &PlateSpec, rng: &mut ChaCha8Rng) -> Point3<f64> {
     let hx = (plate.size[0] / 2.0 - EDGE_MARGIN).max(0.0);
     let hy = (plate.size[1] / 2.0 - EDGE_MARGIN).max(0.0);
-    let u = if hx > 0.0 { rng.random_range(-hx..=hx) } else { 0.0 };
-    let v = if hy > 0.0 { rng.random_range(-hy..=hy) } else { 0.0 };
+    let u = if hx > 0.0 {
+        rng.random_range(-hx..=hx)
+    } else {
+        0.0
+    };
+    let v = if hy > 0.0 {
+        rng.random_range(-hy..=hy)
+    } else {
+        0.0
+    };
     plate.pose * Point3::new(u, v, 0.0)
 }
 
 /// A probe axis pointing into the plate, tilted from −normal by up to `tilt`
 /// rad, uniform over the spherical cap.
-pub fn sample_axis(normal: &Unit<Vector3<f64>>, tilt: f64, rng: &mut ChaCha8Rng) -> Unit<Vector3<f64>> {
+pub fn sample_axis(
+    normal: &Unit<Vector3<f64>>,
+    tilt: f64,
+    rng: &mut ChaCha8Rng,
+) -> Unit<Vector3<f64>> {
     let cos_t = rng.random_range(tilt.cos()..=1.0);
     let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
     let phi = rng.random_range(0.0..std::f64::consts::TAU);
-    let helper = if normal.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let helper = if normal.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let u = normal.cross(&helper).normalize();
     let v = normal.cross(&u);
     Unit::new_normalize(-(normal.into_inner() * cos_t + (u * phi.cos() + v * phi.sin()) * sin_t))
@@ -90,11 +106,21 @@ pub fn plan(
     seeds.extend((0..RANDOM_SEEDS).map(|_| random_q(nominal, rng)));
     let contact = point + normal.into_inner() * ball_radius;
     let opt = IkOptions::default();
-    let goal = Goal { position: contact + normal.into_inner() * transit, tool_axis: axis };
+    let goal = Goal {
+        position: contact + normal.into_inner() * transit,
+        tool_axis: axis,
+    };
     let q_transit = ik::solve(nominal, &goal, seeds.iter().map(|s| s.as_slice()), &opt).ok()?;
-    let touch = Goal { position: contact, tool_axis: axis };
+    let touch = Goal {
+        position: contact,
+        tool_axis: axis,
+    };
     ik::solve(nominal, &touch, [q_transit.as_slice()], &opt).ok()?;
-    Some(Target { normal, axis, q_transit })
+    Some(Target {
+        normal,
+        axis,
+        q_transit,
+    })
 }
 
 impl Cell<'_> {

@@ -3,13 +3,13 @@ use std::path::Path;
 
 #[derive(Default)]
 pub struct VecSink {
-    pub joint_states: usize,
+    pub joint_states: Vec<(u64, Vec<f64>)>,
     pub contacts: Vec<(Contact, TruthContact)>,
 }
 
 impl Sink for VecSink {
-    fn joint_state(&mut self, _t: u64, _r: &[f64]) -> Result<(), SinkError> {
-        self.joint_states += 1;
+    fn joint_state(&mut self, t: u64, r: &[f64]) -> Result<(), SinkError> {
+        self.joint_states.push((t, r.to_vec()));
         Ok(())
     }
     fn contact(&mut self, c: &Contact, t: &TruthContact) -> Result<(), SinkError> {
@@ -18,38 +18,135 @@ impl Sink for VecSink {
     }
 }
 
-#[test]
-#[ignore]
-fn timing_three_plates() {
-    let scene = Scene::load(Path::new("scenes/three_plates.toml")).unwrap();
+fn small() -> (Scene, LoadedRobot) {
+    let scene = Scene::load(Path::new("tests/fixtures/small.toml")).unwrap();
     let robot = scene.load_robot().unwrap();
-    let setup = Setup::new(&scene, &robot);
+    (scene, robot)
+}
+
+fn run_small(scene: &Scene, robot: &LoadedRobot) -> (Setup, SimSummary, VecSink) {
+    let setup = Setup::new(scene, robot);
     let mut sink = VecSink::default();
-    let stop = AtomicBool::new(false);
-    let t0 = std::time::Instant::now();
-    let s = run(&scene, &robot, &setup, &mut sink, &mut |_| {}, &stop).unwrap();
-    eprintln!("{:?} wall {:?} contacts {}", s, t0.elapsed(), sink.contacts.len());
+    let summary = run(
+        scene,
+        robot,
+        &setup,
+        &mut sink,
+        &mut |_| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    (setup, summary, sink)
 }
 
 #[test]
-#[ignore]
-fn accuracy_three_plates() {
-    let scene = Scene::load(Path::new("scenes/three_plates.toml")).unwrap();
-    let robot = scene.load_robot().unwrap();
-    let setup = Setup::new(&scene, &robot);
-    let mut sink = VecSink::default();
-    let stop = AtomicBool::new(false);
-    run(&scene, &robot, &setup, &mut sink, &mut |_| {}, &stop).unwrap();
+fn contacts_lie_on_the_actual_rough_surface_within_a_micrometre() {
+    let (scene, robot) = small();
+    let (setup, summary, sink) = run_small(&scene, &robot);
+    assert_eq!(sink.contacts.len(), 11);
+    assert!(summary.plates.iter().all(|p| p.probed == p.requested));
     let world = build_world(&scene, &robot, &setup);
-    let mut worst: f64 = 0.0;
+    let mut off_plane: f64 = 0.0;
     for (c, t) in &sink.contacts {
+        // The ball centre is one radius from the rough surface...
         let gap = world.surface_distance(c.plate, &t.tip_center) - robot.ball_radius;
-        let fk = setup.actual.tip_pose(&t.joints).translation.vector;
-        assert!((fk - t.tip_center.coords).norm() < 1e-15);
+        assert!(
+            gap.abs() < 1e-6,
+            "contact {} on plate {}: gap {gap:e} m",
+            c.index,
+            c.plate
+        );
+        // ...the recorded touch point is on the ball...
         let w = (t.contact_point - t.tip_center).norm() - robot.ball_radius;
-        let plane = setup.plates[c.plate].actual_plane().signed_distance(&t.tip_center) - robot.ball_radius;
-        eprintln!("gap {:.3e} witness {:.3e} plane {:.3e}", gap, w, plane);
-        worst = worst.max(gap.abs());
+        assert!(w.abs() < 1e-6, "witness off the ball by {w:e} m");
+        // ...and the truth is FK of the actual robot at the true joints.
+        let fk = setup.actual.tip_pose(&t.joints).translation.vector;
+        assert!((fk - t.tip_center.coords).norm() < 1e-12);
+        // The relief is physical: the centre is not exactly one radius off the mean plane.
+        let d = setup.plates[c.plate]
+            .actual_plane()
+            .signed_distance(&t.tip_center)
+            - robot.ball_radius;
+        assert!(d.abs() <= scene.noise.roughness + 1e-6, "{d:e}");
+        off_plane = off_plane.max(d.abs());
     }
-    eprintln!("worst {worst:e}");
+    assert!(off_plane > 1e-7, "no relief seen: {off_plane:e}");
+}
+
+#[test]
+fn readings_are_truth_plus_bounded_noise() {
+    let (scene, robot) = small();
+    let (_, _, sink) = run_small(&scene, &robot);
+    let mut largest: f64 = 0.0;
+    for (c, t) in &sink.contacts {
+        for (r, q) in c.readings.iter().zip(&t.joints) {
+            let e = r - q;
+            assert!(e.abs() <= scene.noise.joint, "{e}");
+            largest = largest.max(e.abs());
+        }
+    }
+    assert!(largest > 0.5 * scene.noise.joint);
+}
+
+#[test]
+fn same_seed_same_run() {
+    let (scene, robot) = small();
+    let (_, s1, a) = run_small(&scene, &robot);
+    let (_, s2, b) = run_small(&scene, &robot);
+    assert_eq!(s1, s2);
+    assert_eq!(a.contacts, b.contacts);
+    assert_eq!(a.joint_states, b.joint_states);
+}
+
+#[test]
+fn the_controller_never_sees_the_actual_robot() {
+    // With zero perturbation and no noise, nominal = actual: the latched joints
+    // put the nominal tip one radius off the nominal plane (up to the relief).
+    let (mut scene, robot) = small();
+    scene.perturbation.robot = crate::robot::PerturbationBounds {
+        length: 0.0,
+        angle: 0.0,
+    };
+    scene.noise.joint = 0.0;
+    let (_, _, sink) = run_small(&scene, &robot);
+    for (c, _) in &sink.contacts {
+        let tip = Point3::from(robot.chain.tip_pose(&c.readings).translation.vector);
+        let d = scene.plates[c.plate].plane().signed_distance(&tip) - robot.ball_radius;
+        assert!(d.abs() <= scene.noise.roughness + 1e-9, "{d:e}");
+    }
+}
+
+#[test]
+fn an_unreachable_plate_is_an_error_before_any_physics() {
+    let (mut scene, robot) = small();
+    scene.plates[1].pose.translation.vector.z = 5.0;
+    let err = precheck(&scene, &robot).unwrap_err();
+    assert!(
+        err.to_string()
+            .starts_with("plate `plate2`: no reachable point"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_stop_request_ends_the_run_cleanly() {
+    let (scene, robot) = small();
+    let setup = Setup::new(&scene, &robot);
+    let stop = AtomicBool::new(false);
+    let mut sink = VecSink::default();
+    let summary = run(
+        &scene,
+        &robot,
+        &setup,
+        &mut sink,
+        &mut |p| {
+            if p.probed >= 2 {
+                stop.store(true, std::sync::atomic::Ordering::Relaxed);
+            }
+        },
+        &stop,
+    )
+    .unwrap();
+    assert!(summary.interrupted);
+    assert_eq!(sink.contacts.len(), 2);
 }

@@ -103,16 +103,27 @@ impl World {
         let n_links = links.len();
         let sensor = |c: ColliderBuilder| {
             c.sensor(true)
-                .active_collision_types(ActiveCollisionTypes::default() | ActiveCollisionTypes::KINEMATIC_FIXED)
-                .collision_groups(InteractionGroups::new(ROBOT, OBSTACLE, InteractionTestMode::And))
+                .active_collision_types(
+                    ActiveCollisionTypes::default() | ActiveCollisionTypes::KINEMATIC_FIXED,
+                )
+                .collision_groups(InteractionGroups::new(
+                    ROBOT,
+                    OBSTACLE,
+                    InteractionTestMode::And,
+                ))
         };
         let obstacle = |c: ColliderBuilder| {
-            c.collision_groups(InteractionGroups::new(OBSTACLE, ROBOT, InteractionTestMode::And))
+            c.collision_groups(InteractionGroups::new(
+                OBSTACLE,
+                ROBOT,
+                InteractionTestMode::And,
+            ))
         };
         let base = pw.insert_body(RigidBodyBuilder::fixed());
         let mut pedestal = Vec::new();
         for c in &links[0].collisions {
-            let b = obstacle(collider_for(&c.shape)).position(to_pose(&(c.origin * shape_frame(&c.shape))));
+            let b = obstacle(collider_for(&c.shape))
+                .position(to_pose(&(c.origin * shape_frame(&c.shape))));
             pedestal.push(pw.insert_collider(b, Some(base)));
         }
         let mut bodies = vec![None];
@@ -120,7 +131,8 @@ impl World {
         for (i, link) in links.iter().enumerate().skip(1) {
             let body = pw.insert_body(RigidBodyBuilder::kinematic_position_based());
             for c in &link.collisions {
-                let b = sensor(collider_for(&c.shape)).position(to_pose(&(c.origin * shape_frame(&c.shape))));
+                let b = sensor(collider_for(&c.shape))
+                    .position(to_pose(&(c.origin * shape_frame(&c.shape))));
                 link_of.insert(pw.insert_collider(b, Some(body)), i);
             }
             bodies.push(Some(body));
@@ -133,13 +145,21 @@ impl World {
             let cols = (p.size[0] / grid).ceil() as usize + 1;
             let rows = (p.size[1] / grid).ceil() as usize + 1;
             let heights: Vec<f64> = (0..rows * cols)
-                .map(|_| if roughness > 0.0 { relief.random_range(-roughness..=roughness) } else { 0.0 })
+                .map(|_| {
+                    if roughness > 0.0 {
+                        relief.random_range(-roughness..=roughness)
+                    } else {
+                        0.0
+                    }
+                })
                 .collect();
             let hf = ColliderBuilder::heightfield(
                 Array2::new(rows, cols, heights),
                 Vector::new(p.size[0], 1.0, p.size[1]),
             )
-            .position(to_pose(&Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2)));
+            .position(to_pose(&Isometry3::rotation(
+                Vector3::x() * std::f64::consts::FRAC_PI_2,
+            )));
             let surface = pw.insert_collider(obstacle(hf), Some(body));
             let block = ColliderBuilder::cuboid(p.size[0] / 2.0, p.size[1] / 2.0, thickness / 2.0)
                 .translation(Vector::new(0.0, 0.0, -(roughness + 1e-6 + thickness / 2.0)));
@@ -158,7 +178,16 @@ impl World {
                 break;
             }
         }
-        World { pw, bodies, link_of, pedestal, plates: plate_colliders, probe_links, base_adjacent, ball: Ball::new(ball_radius) }
+        World {
+            pw,
+            bodies,
+            link_of,
+            pedestal,
+            plates: plate_colliders,
+            probe_links,
+            base_adjacent,
+            ball: Ball::new(ball_radius),
+        }
     }
 
     /// Puts a plate in the cell or takes it out (sequential layout).
@@ -193,7 +222,10 @@ impl World {
             if self.pedestal.contains(&h) {
                 return Some(Obstacle::Pedestal);
             }
-            self.plates.iter().position(|p| p.surface == h || p.block == h).map(Obstacle::Plate)
+            self.plates
+                .iter()
+                .position(|p| p.surface == h || p.block == h)
+                .map(Obstacle::Plate)
         };
         let mut hits: Vec<Hit> = self
             .pw
@@ -215,7 +247,13 @@ impl World {
             })
             .collect();
         // Pair order in the graph is not part of the contract: report the smallest.
-        hits.sort_by_key(|h| (h.link, matches!(h.obstacle, Obstacle::Plate(_)), obstacle_index(h.obstacle)));
+        hits.sort_by_key(|h| {
+            (
+                h.link,
+                matches!(h.obstacle, Obstacle::Plate(_)),
+                obstacle_index(h.obstacle),
+            )
+        });
         hits.first().copied()
     }
 
@@ -230,11 +268,22 @@ impl World {
             stop_at_penetration: true,
             compute_impact_geometry_on_penetration: true,
         };
-        let hit = pq::cast_shapes(&start, to_vec(&(to - from)), &self.ball, c.position(), Vector::ZERO, c.shape(), options)
-            .ok()??;
+        let hit = pq::cast_shapes(
+            &start,
+            to_vec(&(to - from)),
+            &self.ball,
+            c.position(),
+            Vector::ZERO,
+            c.shape(),
+            options,
+        )
+        .ok()??;
         // witness2 is in the surface's local frame.
         let point = to_iso(c.position()) * Point3::from(from_vec(hit.witness2));
-        Some(BallHit { fraction: hit.time_of_impact, point })
+        Some(BallHit {
+            fraction: hit.time_of_impact,
+            point,
+        })
     }
 
     /// Distance (m) from `p` to plate `plate`'s rough surface, for evaluation.

@@ -1,0 +1,12 @@
+//! One handler per subcommand; each returns an outcome or a classified failure.
+
+pub mod sim;
+
+/// Why a command failed, which decides the exit code (see the README).
+#[derive(Debug)]
+pub enum Failure {
+    /// Bad input: a scene, URDF, recording or flag. Exit 2.
+    Input(anyhow::Error),
+    /// The run itself failed (unreachable plate, unwritable output). Exit 1.
+    Run(anyhow::Error),
+}

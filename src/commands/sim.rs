@@ -1,0 +1,109 @@
+//! `planecal sim`: scene → physics run → MCAP recording.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use anyhow::anyhow;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::Failure;
+use crate::cli::SimArgs;
+use planecal::recording::{Header, RecordingWriter};
+use planecal::report::{SimReport, render_sim_summary};
+use planecal::robot::write_with_origins;
+use planecal::scene::{self, Scene};
+use planecal::sim::{self, Setup};
+
+/// Runs the simulation; returns the report (interrupted or not).
+pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> {
+    let path = scene::resolve(&args.scene);
+    let mut scene = Scene::load(&path).map_err(|e| Failure::Input(e.into()))?;
+    if let Some(seed) = args.seed {
+        scene.seed = seed;
+    }
+    if let Some(t) = args.noise_type {
+        scene.noise.joint = t.joint_rad();
+    }
+    let robot = scene.load_robot().map_err(|e| Failure::Input(e.into()))?;
+    sim::precheck(&scene, &robot).map_err(|e| Failure::Run(anyhow!("{}: {e}", path.display())))?;
+    let setup = Setup::new(&scene, &robot);
+    let actual_urdf = write_with_origins(
+        &robot.urdf_text,
+        &scene.robot.urdf.display().to_string(),
+        &setup.actual,
+    )
+    .map_err(|e| Failure::Input(e.into()))?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("recordings").join(format!("{}.mcap", scene.name)));
+    let header = Header {
+        scene: &scene,
+        robot: &robot,
+        plates: &setup.plates,
+        actual_urdf: &actual_urdf,
+        mode: "physics",
+    };
+    let mut writer = RecordingWriter::create(&out, &header).map_err(|e| Failure::Run(e.into()))?;
+
+    let total: usize = scene.plates.iter().map(|p| p.points).sum();
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(total as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} probes  {msg}",
+        )
+        .expect("static template"),
+    );
+    let started = Instant::now();
+    let result = sim::run(
+        &scene,
+        &robot,
+        &setup,
+        &mut writer,
+        &mut |p| {
+            bar.set_position(p.probed as u64);
+            bar.set_message(format!("sim {:.0} s", p.sim_time));
+        },
+        &stop,
+    );
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    match result {
+        Ok(summary) => {
+            let path = writer
+                .finish(&summary)
+                .map_err(|e| Failure::Run(e.into()))?;
+            Ok(SimReport {
+                scene: scene.name.clone(),
+                seed: scene.seed,
+                joint_noise: scene.noise.joint,
+                summary,
+                wall_time: wall,
+                output: path,
+            })
+        }
+        Err(e) => {
+            let empty = sim::SimSummary {
+                plates: vec![],
+                sim_time: 0.0,
+                ticks: 0,
+                interrupted: stop.load(Ordering::Relaxed),
+            };
+            let kept = writer
+                .abandon(&empty)
+                .map(|p| format!("; incomplete recording kept at {}", p.display()))
+                .unwrap_or_default();
+            Err(Failure::Run(anyhow!("{}: {e}{kept}", path.display())))
+        }
+    }
+}
+
+pub fn render(report: &SimReport) -> String {
+    render_sim_summary(report)
+}

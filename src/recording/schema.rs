@@ -1,0 +1,183 @@
+//! The recorded messages (JSON) and their JSON Schemas. Field names, units
+//! and frames are documented in the README's "Recording format" section.
+
+use serde::{Deserialize, Serialize};
+
+pub const JOINT_STATES: &str = "/joint_states";
+pub const PROBE_CONTACT: &str = "/probe/contact";
+pub const GROUND_TRUTH_CONTACT: &str = "/ground_truth/contact";
+
+/// Time as Foxglove's `time` (s + ns since the start of the run).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Time {
+    pub sec: u32,
+    pub nsec: u32,
+}
+
+impl Time {
+    pub fn from_ns(ns: u64) -> Time {
+        Time {
+            sec: (ns / 1_000_000_000) as u32,
+            nsec: (ns % 1_000_000_000) as u32,
+        }
+    }
+    pub fn ns(&self) -> u64 {
+        self.sec as u64 * 1_000_000_000 + self.nsec as u64
+    }
+}
+
+/// A 3-vector in metres (or unitless for directions), world frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Vec3 {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+impl From<nalgebra::Vector3<f64>> for Vec3 {
+    fn from(v: nalgebra::Vector3<f64>) -> Vec3 {
+        Vec3 {
+            x: v.x,
+            y: v.y,
+            z: v.z,
+        }
+    }
+}
+
+impl From<Vec3> for nalgebra::Vector3<f64> {
+    fn from(v: Vec3) -> Self {
+        nalgebra::Vector3::new(v.x, v.y, v.z)
+    }
+}
+
+/// `/joint_states`: encoder readings on the joint-state clock.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointState {
+    pub timestamp: Time,
+    pub name: Vec<String>,
+    /// rad (revolute) or m (prismatic).
+    pub position: Vec<f64>,
+}
+
+/// `/probe/contact`: one latched touch, as a real cell would log it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeContact {
+    pub timestamp: Time,
+    pub plate: String,
+    /// `calibration` or `verification`.
+    pub role: String,
+    pub index: u32,
+    pub joint_names: Vec<String>,
+    /// Noisy encoder readings at the trigger, rad or m.
+    pub joint_positions: Vec<f64>,
+    /// Commanded approach direction (unit, world frame).
+    pub approach_direction: Vec3,
+}
+
+/// `/ground_truth/contact`: the simulator's truth for the same touch.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GroundTruthContact {
+    pub timestamp: Time,
+    pub plate: String,
+    pub index: u32,
+    /// Noise-free joint angles at the trigger, rad or m.
+    pub joint_positions: Vec<f64>,
+    /// Actual probe ball centre, world frame, m.
+    pub tip_center: Vec3,
+    /// Touch point on the actual rough surface, world frame, m.
+    pub contact_point: Vec3,
+}
+
+const TIME: &str = r#"{"type":"object","description":"Simulated time since the start of the run","properties":{"sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}},"required":["sec","nsec"]}"#;
+
+fn vec3(description: &str) -> String {
+    format!(
+        r#"{{"type":"object","description":"{description}","properties":{{"x":{{"type":"number"}},"y":{{"type":"number"}},"z":{{"type":"number"}}}},"required":["x","y","z"]}}"#
+    )
+}
+
+/// (schema name, JSON Schema) of each channel.
+pub fn joint_state_schema() -> (&'static str, String) {
+    (
+        "planecal.JointState",
+        format!(
+            r#"{{"title":"planecal.JointState","description":"Encoder readings of the movable joints","type":"object","properties":{{"timestamp":{TIME},"name":{{"type":"array","items":{{"type":"string"}}}},"position":{{"type":"array","items":{{"type":"number"}},"description":"rad (revolute) or m (prismatic)"}}}},"required":["timestamp","name","position"],"additionalProperties":false}}"#
+        ),
+    )
+}
+
+pub fn probe_contact_schema() -> (&'static str, String) {
+    (
+        "planecal.ProbeContact",
+        format!(
+            r#"{{"title":"planecal.ProbeContact","description":"Joint readings latched at a touch-probe trigger","type":"object","properties":{{"timestamp":{TIME},"plate":{{"type":"string"}},"role":{{"type":"string","enum":["calibration","verification"]}},"index":{{"type":"integer","minimum":0}},"joint_names":{{"type":"array","items":{{"type":"string"}}}},"joint_positions":{{"type":"array","items":{{"type":"number"}},"description":"noisy encoder readings, rad or m"}},"approach_direction":{}}},"required":["timestamp","plate","role","index","joint_names","joint_positions","approach_direction"],"additionalProperties":false}}"#,
+            vec3("commanded approach direction, unit vector, world frame")
+        ),
+    )
+}
+
+pub fn ground_truth_schema() -> (&'static str, String) {
+    (
+        "planecal.GroundTruthContact",
+        format!(
+            r#"{{"title":"planecal.GroundTruthContact","description":"Simulator ground truth of a contact; for evaluation only","type":"object","properties":{{"timestamp":{TIME},"plate":{{"type":"string"}},"index":{{"type":"integer","minimum":0}},"joint_positions":{{"type":"array","items":{{"type":"number"}},"description":"noise-free joint angles, rad or m"}},"tip_center":{},"contact_point":{}}},"required":["timestamp","plate","index","joint_positions","tip_center","contact_point"],"additionalProperties":false}}"#,
+            vec3("actual probe ball centre, world frame, m"),
+            vec3("touch point on the actual surface, world frame, m")
+        ),
+    )
+}
+
+/// One plate in the `plates` metadata record (value of the plate's key, JSON).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlateRecord {
+    /// Position in the scene's plate list, from 0.
+    pub index: usize,
+    pub role: String,
+    /// Extent along the plate's x and y, m.
+    pub size_m: [f64; 2],
+    pub nominal: PlaneRecord,
+    pub actual: PlaneRecord,
+}
+
+/// A plane n·x + d = 0 (world frame) and the plate frame it comes from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneRecord {
+    /// Unit normal, pointing towards the robot.
+    pub normal: [f64; 3],
+    /// d, m.
+    pub offset_m: f64,
+    /// Plate frame origin (centre of the surface), m.
+    pub translation_m: [f64; 3],
+    /// Plate frame orientation, quaternion x, y, z, w.
+    pub rotation_xyzw: [f64; 4],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn schemas_are_json() {
+        for (name, s) in [
+            joint_state_schema(),
+            probe_contact_schema(),
+            ground_truth_schema(),
+        ] {
+            let v: serde_json::Value =
+                serde_json::from_str(&s).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(v["title"], name);
+        }
+    }
+
+    #[test]
+    fn time_round_trips() {
+        let t = Time::from_ns(3_000_000_123);
+        assert_eq!((t.sec, t.nsec), (3, 123));
+        assert_eq!(t.ns(), 3_000_000_123);
+    }
+}

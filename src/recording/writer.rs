@@ -1,0 +1,298 @@
+//! MCAP writer. Small zstd chunks (single-threaded, so the same scene and
+//! seed give the same bytes), closed and flushed after every probing attempt,
+//! so a killed run leaves every finished chunk readable. The file is written
+//! as `<out>.partial` and renamed only when complete.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Attachment, WriteOptions, Writer};
+
+use super::RecordingError;
+use super::schema::*;
+use crate::scene::{LoadedRobot, Scene};
+use crate::sim::{Contact, PlateTruth, SimSummary, Sink, SinkError, TruthContact};
+
+/// Uncompressed bytes after which a chunk is closed early.
+const CHUNK_SIZE: u64 = 64 * 1024;
+
+/// What goes at the head of a recording.
+pub struct Header<'a> {
+    pub scene: &'a Scene,
+    pub robot: &'a LoadedRobot,
+    pub plates: &'a [PlateTruth],
+    pub actual_urdf: &'a str,
+    /// Simulation mode, e.g. "physics".
+    pub mode: &'a str,
+}
+
+pub struct RecordingWriter {
+    mcap: Writer<BufWriter<File>>,
+    partial: PathBuf,
+    path: PathBuf,
+    joint_names: Vec<String>,
+    plates: Vec<(String, String)>,
+    channels: [u16; 3],
+    sequence: [u32; 3],
+}
+
+/// `<out>.partial`, the name a recording has until it is complete.
+pub fn partial_path(path: &Path) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(".partial");
+    PathBuf::from(s)
+}
+
+fn plane_record(pose: &nalgebra::Isometry3<f64>) -> PlaneRecord {
+    let plane = crate::scene::Plane::of_pose(pose);
+    let q = pose.rotation.quaternion();
+    PlaneRecord {
+        normal: plane.normal.into_inner().into(),
+        offset_m: plane.offset,
+        translation_m: pose.translation.vector.into(),
+        rotation_xyzw: [q.i, q.j, q.k, q.w],
+    }
+}
+
+impl RecordingWriter {
+    /// Starts `<path>.partial` and writes the scene, plates, run settings and
+    /// both URDFs.
+    pub fn create(path: &Path, h: &Header) -> Result<RecordingWriter, RecordingError> {
+        let partial = partial_path(path);
+        let err = |e: &dyn std::fmt::Display| RecordingError::Write {
+            path: partial.display().to_string(),
+            message: e.to_string(),
+        };
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| err(&e))?;
+        }
+        let file = File::create(&partial).map_err(|e| err(&e))?;
+        let options = WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .compression_threads(0)
+            .chunk_size(Some(CHUNK_SIZE))
+            .profile("");
+        let mut mcap = options.create(BufWriter::new(file)).map_err(|e| err(&e))?;
+        let mut add =
+            |(name, schema): (&str, String), topic: &str| -> Result<u16, RecordingError> {
+                let id = mcap
+                    .add_schema(name, "jsonschema", schema.as_bytes())
+                    .map_err(|e| err(&e))?;
+                mcap.add_channel(id, topic, "json", &BTreeMap::new())
+                    .map_err(|e| err(&e))
+            };
+        let channels = [
+            add(joint_state_schema(), JOINT_STATES)?,
+            add(probe_contact_schema(), PROBE_CONTACT)?,
+            add(ground_truth_schema(), GROUND_TRUTH_CONTACT)?,
+        ];
+        let scene = h.scene;
+        let meta = |name: &str, pairs: Vec<(&str, String)>| Metadata {
+            name: name.into(),
+            metadata: pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
+        };
+        let joint_names = h.robot.chain.joint_names();
+        let records = [
+            meta(
+                "scene",
+                vec![
+                    ("name", scene.name.clone()),
+                    ("path", scene.path.display().to_string()),
+                    ("text", scene.text.clone()),
+                ],
+            ),
+            meta(
+                "run",
+                vec![
+                    (
+                        "generator",
+                        format!("planecal {}", env!("CARGO_PKG_VERSION")),
+                    ),
+                    ("mode", h.mode.to_string()),
+                    ("seed", scene.seed.to_string()),
+                    ("joint_noise_rad", format!("{:e}", scene.noise.joint)),
+                    ("roughness_m", format!("{:e}", scene.noise.roughness)),
+                    ("ball_radius_m", format!("{:e}", h.robot.ball_radius)),
+                    ("base_link", h.robot.chain.base_link().to_string()),
+                    ("tip_link", h.robot.chain.tip_link().to_string()),
+                    (
+                        "joint_names",
+                        serde_json::to_string(&joint_names).expect("strings"),
+                    ),
+                    ("rate_hz", scene.probing.rate.to_string()),
+                ],
+            ),
+            meta(
+                "plates",
+                h.plates
+                    .iter()
+                    .enumerate()
+                    .map(|(index, p)| {
+                        let rec = PlateRecord {
+                            index,
+                            role: p.role.as_str().into(),
+                            size_m: p.size,
+                            nominal: plane_record(&p.nominal_pose),
+                            actual: plane_record(&p.actual_pose),
+                        };
+                        (
+                            p.name.as_str(),
+                            serde_json::to_string(&rec).expect("plain data"),
+                        )
+                    })
+                    .collect(),
+            ),
+        ];
+        for m in &records {
+            mcap.write_metadata(m).map_err(|e| err(&e))?;
+        }
+        for (name, text) in [
+            ("nominal.urdf", h.robot.urdf_text.as_str()),
+            ("actual.urdf", h.actual_urdf),
+        ] {
+            let a = Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: name.into(),
+                media_type: "application/xml".into(),
+                data: text.as_bytes().into(),
+            };
+            mcap.attach(&a).map_err(|e| err(&e))?;
+        }
+        mcap.flush().map_err(|e| err(&e))?;
+        let plates = h
+            .plates
+            .iter()
+            .map(|p| (p.name.clone(), p.role.as_str().to_string()))
+            .collect();
+        Ok(RecordingWriter {
+            mcap,
+            partial,
+            path: path.to_path_buf(),
+            joint_names,
+            plates,
+            channels,
+            sequence: [0; 3],
+        })
+    }
+
+    fn write<T: serde::Serialize>(
+        &mut self,
+        k: usize,
+        time_ns: u64,
+        msg: &T,
+    ) -> Result<(), SinkError> {
+        let data = serde_json::to_vec(msg)?;
+        self.sequence[k] += 1;
+        let header = MessageHeader {
+            channel_id: self.channels[k],
+            sequence: self.sequence[k],
+            log_time: time_ns,
+            publish_time: time_ns,
+        };
+        self.mcap.write_to_known_channel(&header, &data)?;
+        Ok(())
+    }
+
+    fn close(mut self, summary: &SimSummary, status: &str) -> Result<PathBuf, RecordingError> {
+        let err = |e: &dyn std::fmt::Display| RecordingError::Write {
+            path: self.partial.display().to_string(),
+            message: e.to_string(),
+        };
+        let plates = serde_json::to_string(
+            &summary
+                .plates
+                .iter()
+                .map(|p| {
+                    serde_json::json!({"name": p.name, "requested": p.requested, "probed": p.probed,
+                "unreachable": p.unreachable, "collision": p.collision, "no_contact": p.no_contact})
+                })
+                .collect::<Vec<_>>(),
+        )
+        .expect("plain data");
+        let m = Metadata {
+            name: "summary".into(),
+            metadata: [
+                ("status".to_string(), status.to_string()),
+                ("sim_time_s".to_string(), summary.sim_time.to_string()),
+                ("ticks".to_string(), summary.ticks.to_string()),
+                ("plates".to_string(), plates),
+            ]
+            .into_iter()
+            .collect(),
+        };
+        self.mcap.write_metadata(&m).map_err(|e| err(&e))?;
+        self.mcap.finish().map_err(|e| err(&e))?;
+        let file = self
+            .mcap
+            .into_inner()
+            .into_inner()
+            .map_err(|e| err(&e.error().to_string()))?;
+        file.sync_all().map_err(|e| err(&e))?;
+        Ok(self.partial)
+    }
+
+    /// Writes the summary, closes the file and gives it its final name.
+    /// `status` is "complete" or "interrupted".
+    pub fn finish(self, summary: &SimSummary) -> Result<PathBuf, RecordingError> {
+        let status = if summary.interrupted {
+            "interrupted"
+        } else {
+            "complete"
+        };
+        let path = self.path.clone();
+        let partial = self.close(summary, status)?;
+        std::fs::rename(&partial, &path).map_err(|e| RecordingError::Write {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Ok(path)
+    }
+
+    /// Closes the file after a failed run, keeping the `.partial` name.
+    pub fn abandon(self, summary: &SimSummary) -> Result<PathBuf, RecordingError> {
+        self.close(summary, "failed")
+    }
+}
+
+impl Sink for RecordingWriter {
+    fn joint_state(&mut self, time_ns: u64, readings: &[f64]) -> Result<(), SinkError> {
+        let msg = JointState {
+            timestamp: Time::from_ns(time_ns),
+            name: self.joint_names.clone(),
+            position: readings.to_vec(),
+        };
+        self.write(0, time_ns, &msg)
+    }
+
+    fn contact(&mut self, c: &Contact, t: &TruthContact) -> Result<(), SinkError> {
+        let (plate, role) = self.plates[c.plate].clone();
+        let msg = ProbeContact {
+            timestamp: Time::from_ns(c.time_ns),
+            plate: plate.clone(),
+            role,
+            index: c.index as u32,
+            joint_names: self.joint_names.clone(),
+            joint_positions: c.readings.clone(),
+            approach_direction: c.approach.into(),
+        };
+        self.write(1, c.time_ns, &msg)?;
+        let truth = GroundTruthContact {
+            timestamp: Time::from_ns(t.time_ns),
+            plate,
+            index: t.index as u32,
+            joint_positions: t.joints.clone(),
+            tip_center: t.tip_center.coords.into(),
+            contact_point: t.contact_point.coords.into(),
+        };
+        self.write(2, t.time_ns, &truth)
+    }
+
+    fn checkpoint(&mut self) -> Result<(), SinkError> {
+        self.mcap.flush()?;
+        Ok(())
+    }
+}

@@ -1,0 +1,205 @@
+//! Recording round trip, determinism, truncation and signals, through the
+//! real binary on a small scene.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use planecal::recording::{Recording, partial_path};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_planecal"))
+}
+
+fn sim(out: &Path, extra: &[&str]) -> std::process::Output {
+    bin()
+        .args([
+            "sim",
+            "--scene",
+            "tests/fixtures/small.toml",
+            "--quiet",
+            "--out",
+        ])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+#[test]
+fn round_trip_keeps_every_contact_and_separates_truth() {
+    let dir = tmp();
+    let out = dir.path().join("run.mcap");
+    let o = sim(&out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("real-time factor") && stderr.contains("wrote "),
+        "{stderr}"
+    );
+    assert!(!partial_path(&out).exists());
+    let r = Recording::read(&out).unwrap();
+    assert_eq!(r.info.status.as_deref(), Some("complete"));
+    assert_eq!(r.info.truncated, None);
+    assert_eq!(r.info.scene_name, "small");
+    assert_eq!(
+        r.info.scene_text,
+        std::fs::read_to_string("tests/fixtures/small.toml").unwrap()
+    );
+    let obs = &r.observed;
+    assert_eq!(obs.contacts.len(), 11);
+    assert_eq!(r.truth.contacts.len(), 11);
+    assert_eq!(
+        obs.joint_names,
+        ["joint1", "joint2", "joint3", "joint4", "joint5", "joint6"]
+    );
+    assert_eq!(obs.ball_radius, 0.0015);
+    assert_eq!(
+        obs.plates
+            .iter()
+            .map(|p| p.name.as_str())
+            .collect::<Vec<_>>(),
+        ["plate1", "plate2", "plate4"]
+    );
+    assert!(obs.nominal_urdf.contains("<robot name=\"puma560\">"));
+    assert!(r.truth.actual_urdf.as_deref().unwrap().contains("puma560"));
+    assert!(!obs.joint_states.is_empty());
+    // Per-plate indices run 0.. and readings differ from the truth by the noise only.
+    for (c, t) in obs.contacts.iter().zip(&r.truth.contacts) {
+        assert_eq!((c.plate, c.index, c.time_ns), (t.plate, t.index, t.time_ns));
+        for (a, b) in c.readings.iter().zip(&t.joints) {
+            assert!((a - b).abs() <= obs.joint_noise);
+        }
+    }
+    // The nominal plate 1 plane is the scene's: z = -0.74, normal up.
+    let p1 = &obs.plates[0].plane;
+    assert!((p1.offset - 0.74).abs() < 1e-15 && (p1.normal.z - 1.0).abs() < 1e-15);
+    // The actual URDF's FK at the true joints is the recorded tip centre.
+    let actual = planecal::robot::Chain::from_urdf_str(
+        r.truth.actual_urdf.as_deref().unwrap(),
+        "actual.urdf",
+        "base_link",
+        "probe_tip",
+    )
+    .unwrap();
+    for t in &r.truth.contacts {
+        let tip = actual.tip_pose(&t.joints).translation.vector;
+        assert!((tip - t.tip_center.coords).norm() < 1e-12);
+    }
+}
+
+#[test]
+fn same_scene_and_seed_give_identical_bytes() {
+    let dir = tmp();
+    let (a, b, c) = (
+        dir.path().join("a.mcap"),
+        dir.path().join("b.mcap"),
+        dir.path().join("c.mcap"),
+    );
+    assert!(sim(&a, &[]).status.success());
+    assert!(sim(&b, &[]).status.success());
+    assert!(sim(&c, &["--seed", "4"]).status.success());
+    let (a, b, c) = (
+        std::fs::read(a).unwrap(),
+        std::fs::read(b).unwrap(),
+        std::fs::read(c).unwrap(),
+    );
+    assert!(a == b, "two runs of one scene and seed differ");
+    assert!(a != c, "another seed gave the same file");
+}
+
+#[test]
+fn a_truncated_recording_still_yields_its_complete_chunks() {
+    let dir = tmp();
+    let out = dir.path().join("run.mcap");
+    assert!(sim(&out, &[]).status.success());
+    let bytes = std::fs::read(&out).unwrap();
+    let full = Recording::from_bytes(&bytes, "full").unwrap();
+    let mut counts = Vec::new();
+    for frac in [0.35, 0.6, 0.9] {
+        let cut = &bytes[..(bytes.len() as f64 * frac) as usize];
+        let r = Recording::from_bytes(cut, "cut").unwrap();
+        assert!(r.info.truncated.is_some());
+        assert_eq!(r.info.status, None);
+        // What survives is an exact prefix of the full run.
+        let n = r.observed.contacts.len();
+        assert_eq!(r.observed.contacts[..], full.observed.contacts[..n]);
+        counts.push(n);
+    }
+    assert!(
+        counts[0] > 0 && counts[0] <= counts[1] && counts[1] <= counts[2] && counts[2] < 11,
+        "{counts:?}"
+    );
+}
+
+/// Starts a run and waits until its partial file has grown past `bytes`.
+fn start_and_wait(out: &Path, bytes: u64) -> std::process::Child {
+    let child = bin()
+        .args([
+            "sim",
+            "--scene",
+            "tests/fixtures/small.toml",
+            "--quiet",
+            "--out",
+        ])
+        .arg(out)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let partial = partial_path(out);
+    let t0 = Instant::now();
+    while std::fs::metadata(&partial).map_or(0, |m| m.len()) < bytes {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the run did not get going"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child
+}
+
+fn signal(child: &std::process::Child, sig: &str) {
+    let ok = Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok);
+}
+
+#[test]
+fn sigkill_leaves_a_partial_file_whose_chunks_read() {
+    let dir = tmp();
+    let out = dir.path().join("run.mcap");
+    let mut child = start_and_wait(&out, 40_000);
+    signal(&child, "-KILL");
+    child.wait().unwrap();
+    assert!(!out.exists(), "a killed run must not look finished");
+    let r = Recording::read(&partial_path(&out)).unwrap();
+    assert_eq!(r.info.status, None);
+    assert!(!r.observed.joint_states.is_empty());
+}
+
+#[test]
+fn ctrl_c_finalises_the_recording() {
+    let dir = tmp();
+    let out: PathBuf = dir.path().join("run.mcap");
+    let child = start_and_wait(&out, 40_000);
+    signal(&child, "-INT");
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("INTERRUPTED"));
+    let r = Recording::read(&out).unwrap();
+    assert_eq!(r.info.status.as_deref(), Some("interrupted"));
+    assert_eq!(r.info.truncated, None);
+    assert!(r.observed.contacts.len() < 11);
+}
