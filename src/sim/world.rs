@@ -14,6 +14,8 @@ use crate::robot::{Chain, Shape};
 
 const ROBOT: Group = Group::GROUP_1;
 const OBSTACLE: Group = Group::GROUP_2;
+/// The rough surfaces: in the world, but outside the narrow phase (see `World::new`).
+const SURFACE: Group = Group::GROUP_3;
 
 /// A plate as it really is in the cell.
 #[derive(Debug, Clone)]
@@ -88,6 +90,8 @@ fn shape_frame(shape: &Shape) -> Isometry3<f64> {
 impl World {
     /// Builds the cell. `relief` draws the surface heights (uniform ±roughness, m)
     /// on a grid of `grid` m; `thickness` is the plate body below it.
+    /// Link collisions are checked against each plate's body, whose top is the
+    /// peak of the relief: conservative by at most twice the roughness.
     pub fn new<R: Rng>(
         actual: &Chain,
         ball_radius: f64,
@@ -160,9 +164,15 @@ impl World {
             .position(to_pose(&Isometry3::rotation(
                 Vector3::x() * std::f64::consts::FRAC_PI_2,
             )));
-            let surface = pw.insert_collider(obstacle(hf), Some(body));
-            let block = ColliderBuilder::cuboid(p.size[0] / 2.0, p.size[1] / 2.0, thickness / 2.0)
-                .translation(Vector::new(0.0, 0.0, -(roughness + 1e-6 + thickness / 2.0)));
+            // The probe finds the rough surface by shape casts of its ball; the
+            // narrow phase never tests it (a heightfield query per link per tick
+            // would dominate the run). The arm collides with the plate body, a
+            // block from `thickness` below the surface up to the relief's peaks.
+            let hf = hf.collision_groups(InteractionGroups::new(SURFACE, Group::NONE, InteractionTestMode::And));
+            let surface = pw.insert_collider(hf, Some(body));
+            let half = (thickness + roughness) / 2.0;
+            let block = ColliderBuilder::cuboid(p.size[0] / 2.0, p.size[1] / 2.0, half)
+                .translation(Vector::new(0.0, 0.0, roughness - half));
             let block = pw.insert_collider(obstacle(block), Some(body));
             plate_colliders.push(PlateColliders { surface, block });
         }
