@@ -29,7 +29,10 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 fn main() {
     // cargo passes `--bench`; take the first other argument as the scene, the second as runs.
-    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
     let name = args.first().map_or("three_plates", String::as_str);
     let runs: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(3);
     let scene = Scene::load(&scene::resolve(name)).unwrap_or_else(|e| panic!("{e}"));
@@ -40,15 +43,41 @@ fn main() {
         let mut sink = Count(0);
         let t0 = Instant::now();
         sim::precheck(&scene, &robot).unwrap();
-        let s = sim::run(&scene, &robot, &setup, &mut sink, &mut |_| {}, &AtomicBool::new(false)).unwrap();
+        let s = sim::run(
+            &scene,
+            &robot,
+            &setup,
+            &mut sink,
+            &mut |_| {},
+            &AtomicBool::new(false),
+        )
+        .unwrap();
         wall.push(t0.elapsed().as_secs_f64());
         probes = sink.0;
         sim_time = s.sim_time;
     }
     let w = median(wall);
     println!("{:<34} {:>5} {:>12}", "what", "runs", "median");
-    println!("{:<34} {:>5} {:>10.2} s", format!("sim {name}: wall time"), runs, w);
-    println!("{:<34} {:>5} {:>12.1}", format!("sim {name}: probes per second"), runs, probes as f64 / w);
-    println!("{:<34} {:>5} {:>12.1}", format!("sim {name}: real-time factor"), runs, sim_time / w);
-    println!("({probes} double-touch probes, {sim_time:.1} s simulated at {} Hz)", scene.probing.rate);
+    println!(
+        "{:<34} {:>5} {:>10.2} s",
+        format!("sim {name}: wall time"),
+        runs,
+        w
+    );
+    println!(
+        "{:<34} {:>5} {:>12.1}",
+        format!("sim {name}: probes per second"),
+        runs,
+        probes as f64 / w
+    );
+    println!(
+        "{:<34} {:>5} {:>12.1}",
+        format!("sim {name}: real-time factor"),
+        runs,
+        sim_time / w
+    );
+    println!(
+        "({probes} double-touch probes, {sim_time:.1} s simulated at {} Hz)",
+        scene.probing.rate
+    );
 }

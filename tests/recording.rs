@@ -208,9 +208,16 @@ fn ctrl_c_finalises_the_recording() {
 fn the_committed_recording_is_what_the_readme_command_makes() {
     let dir = tmp();
     let out = dir.path().join("three_plates.mcap");
-    let o = bin().args(["sim", "--scene", "three_plates", "--quiet", "--out"]).arg(&out).output().unwrap();
+    let o = bin()
+        .args(["sim", "--scene", "three_plates", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let fresh = std::fs::read(&out).unwrap();
     let committed = std::fs::read("recordings/three_plates.mcap").unwrap();
-    assert!(fresh == committed, "recordings/three_plates.mcap is stale: regenerate it with `cargo run sim --scene three_plates`");
+    assert!(
+        fresh == committed,
+        "recordings/three_plates.mcap is stale: regenerate it with `cargo run sim --scene three_plates`"
+    );
 }

@@ -109,20 +109,26 @@ impl<'a> Cell<'a> {
         if self.stop.load(Ordering::Relaxed) {
             return Err(Abort::Interrupted);
         }
+        self.history.push(q.clone());
+        self.advance(q)?;
+        match self.world.collision(probing) {
+            Some(hit) => Err(Abort::Collision(hit)),
+            None => Ok(()),
+        }
+    }
+
+    /// Poses the arm at `q`, steps the world and logs the joint state when due.
+    fn advance(&mut self, q: Vec<f64>) -> Result<(), Abort> {
         self.world.step_to(&self.actual.link_poses(&q));
         self.ticks += 1;
-        self.history.push(q.clone());
         self.q = q;
-        if self.ticks % self.js_every == 0 {
+        if self.ticks.is_multiple_of(self.js_every) {
             let readings = Self::read_encoders(&mut self.js_noise, &self.q, self.joint_noise);
             self.sink
                 .joint_state(self.time_ns(), &readings)
                 .map_err(Abort::Sink)?;
         }
-        match self.world.collision(probing) {
-            Some(hit) => Err(Abort::Collision(hit)),
-            None => Ok(()),
-        }
+        Ok(())
     }
 
     /// Plays the moves since the last safe pose backwards, back to it.
@@ -133,15 +139,7 @@ impl<'a> Cell<'a> {
             if self.stop.load(Ordering::Relaxed) {
                 return Err(Abort::Interrupted);
             }
-            self.world.step_to(&self.actual.link_poses(&q));
-            self.ticks += 1;
-            self.q = q;
-            if self.ticks % self.js_every == 0 {
-                let readings = Self::read_encoders(&mut self.js_noise, &self.q, self.joint_noise);
-                self.sink
-                    .joint_state(self.time_ns(), &readings)
-                    .map_err(Abort::Sink)?;
-            }
+            self.advance(q)?;
         }
         self.history.clear();
         Ok(())

@@ -141,7 +141,7 @@ pub enum SimError {
         "plate `{plate}`: no reachable point among {candidates} candidates (is it within the arm's reach?)"
     )]
     Unreachable { plate: String, candidates: usize },
-    #[error("plate `{plate}`: the arm at or on its way to its home pose touches {what}")]
+    #[error("plate `{plate}`: at or on the way to the home pose, {what}")]
     HomeCollides { plate: String, what: String },
     #[error(
         "plate `{plate}`: no point could be probed in {candidates} attempts ({unreachable} unreachable, {collision} collisions, {no_contact} without contact)"
@@ -214,6 +214,15 @@ pub struct Progress {
     pub sim_time: f64,
 }
 
+/// "link `x` and the pedestal", for messages.
+fn describe(scene: &Scene, chain: &Chain, hit: world::Hit) -> String {
+    let obstacle = match hit.obstacle {
+        Obstacle::Pedestal => "the pedestal".to_string(),
+        Obstacle::Plate(j) => format!("plate `{}`", scene.plates[j].name),
+    };
+    format!("link `{}` touches {obstacle}", chain.links[hit.link].name)
+}
+
 /// The physical cell of a run (deterministic: the relief comes from the seed).
 pub fn build_world(scene: &Scene, robot: &LoadedRobot, setup: &Setup) -> World {
     let bodies: Vec<PlateBody> = setup
@@ -224,7 +233,7 @@ pub fn build_world(scene: &Scene, robot: &LoadedRobot, setup: &Setup) -> World {
             size: t.size,
         })
         .collect();
-    let mut world = World::new(
+    World::new(
         &setup.actual,
         robot.ball_radius,
         &bodies,
@@ -232,9 +241,7 @@ pub fn build_world(scene: &Scene, robot: &LoadedRobot, setup: &Setup) -> World {
         scene.surface.grid,
         scene.surface.thickness,
         &mut rng(scene.seed, Stream::Relief),
-    );
-    world.set_timestep(1.0 / scene.probing.rate);
-    world
+    )
 }
 
 /// Candidates tried per plate by the reachability pre-check.
@@ -253,9 +260,7 @@ pub fn precheck(scene: &Scene, robot: &LoadedRobot) -> Result<(), SimError> {
                 plate,
                 &robot.home,
                 robot.ball_radius,
-                p.transit,
-                p.tilt,
-                p.tool_axis,
+                p,
                 &mut pre,
             )
             .is_some()
@@ -318,13 +323,9 @@ pub fn run(
         match cell.tick(home, None) {
             Ok(()) => {}
             Err(Abort::Collision(hit)) => {
-                let what = match hit.obstacle {
-                    Obstacle::Pedestal => "the pedestal".to_string(),
-                    Obstacle::Plate(j) => format!("plate `{}`", scene.plates[j].name),
-                };
                 return Err(SimError::HomeCollides {
                     plate: plate.name.clone(),
-                    what,
+                    what: describe(scene, &setup.actual, hit),
                 });
             }
             Err(Abort::Interrupted) => {
@@ -337,16 +338,9 @@ pub fn run(
         }
         let budget = plate.points * p.max_candidates;
         while st.probed < plate.points && st.candidates() < budget {
-            let Some(target) = probe::plan(
-                nominal,
-                plate,
-                &cell.q,
-                robot.ball_radius,
-                p.transit,
-                p.tilt,
-                p.tool_axis,
-                &mut targets,
-            ) else {
+            let Some(target) =
+                probe::plan(nominal, plate, &cell.q, robot.ball_radius, p, &mut targets)
+            else {
                 st.unreachable += 1;
                 continue;
             };
@@ -412,13 +406,9 @@ pub fn run(
             }
             Err(Abort::Sink(e)) => return Err(SimError::Sink(e)),
             Err(Abort::Collision(hit)) => {
-                let what = match hit.obstacle {
-                    Obstacle::Pedestal => "the pedestal".to_string(),
-                    Obstacle::Plate(j) => format!("plate `{}`", scene.plates[j].name),
-                };
                 return Err(SimError::HomeCollides {
                     plate: plate.name.clone(),
-                    what,
+                    what: describe(scene, &setup.actual, hit),
                 });
             }
             Err(_) => {

@@ -9,7 +9,7 @@ use super::cell::{Abort, Cell};
 use super::motion::Touch;
 use crate::robot::Chain;
 use crate::robot::ik::{self, Goal, IkOptions};
-use crate::scene::{PlateSpec, ToolAxis};
+use crate::scene::{PlateSpec, Probing, ToolAxis};
 
 /// Candidates keep this far (m) from a plate's edge so the ball lands on it.
 pub const EDGE_MARGIN: f64 = 5e-3;
@@ -83,31 +83,28 @@ pub fn plan(
     plate: &PlateSpec,
     q_now: &[f64],
     ball_radius: f64,
-    transit: f64,
-    tilt: f64,
-    tool_axis: ToolAxis,
+    probing: &Probing,
     rng: &mut ChaCha8Rng,
 ) -> Option<Target> {
     let point = sample_point(plate, rng);
     let normal = plate.plane().normal;
-    let axis = match tool_axis {
-        ToolAxis::Normal => Some(sample_axis(&normal, tilt, rng)),
+    let axis = match probing.tool_axis {
+        ToolAxis::Normal => Some(sample_axis(&normal, probing.tilt, rng)),
         ToolAxis::Free => None,
     };
     // Warm start from the current pose with the last joint (the roll about the
     // probe axis, nearly free) drawn at random, so every joint gets exercised.
     let mut warm = q_now.to_vec();
-    if let (Some(last), Some(j)) = (warm.last_mut(), nominal.movable_joints().last()) {
-        if let Some(l) = j.limit {
-            *last = rng.random_range(l.lower..=l.upper);
-        }
+    let last_limit = nominal.movable_joints().last().and_then(|j| j.limit);
+    if let (Some(last), Some(l)) = (warm.last_mut(), last_limit) {
+        *last = rng.random_range(l.lower..=l.upper);
     }
     let mut seeds = vec![warm];
     seeds.extend((0..RANDOM_SEEDS).map(|_| random_q(nominal, rng)));
     let contact = point + normal.into_inner() * ball_radius;
     let opt = IkOptions::default();
     let goal = Goal {
-        position: contact + normal.into_inner() * transit,
+        position: contact + normal.into_inner() * probing.transit,
         tool_axis: axis,
     };
     let q_transit = ik::solve(nominal, &goal, seeds.iter().map(|s| s.as_slice()), &opt).ok()?;

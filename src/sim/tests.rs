@@ -150,3 +150,23 @@ fn a_stop_request_ends_the_run_cleanly() {
     assert!(summary.interrupted);
     assert_eq!(sink.contacts.len(), 2);
 }
+
+#[test]
+fn the_scara_probes_a_wall_sideways_with_a_free_tool_axis() {
+    let scene = Scene::load(Path::new("scenes/scara_single_plate.toml")).unwrap();
+    let robot = scene.load_robot().unwrap();
+    precheck(&scene, &robot).unwrap();
+    let (setup, summary, sink) = run_small(&scene, &robot);
+    assert!(
+        summary.plates.iter().all(|p| p.probed == p.requested),
+        "{summary:?}"
+    );
+    let world = build_world(&scene, &robot, &setup);
+    for (c, t) in &sink.contacts {
+        let gap = world.surface_distance(c.plate, &t.tip_center) - robot.ball_radius;
+        assert!(gap.abs() < 1e-6, "{gap:e}");
+    }
+    // The wall's normal is -x: the approach is along +x.
+    let wall = sink.contacts.iter().find(|(c, _)| c.plate == 0).unwrap();
+    assert!((wall.0.approach - Vector3::x()).norm() < 1e-12);
+}

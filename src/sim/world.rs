@@ -168,7 +168,11 @@ impl World {
             // narrow phase never tests it (a heightfield query per link per tick
             // would dominate the run). The arm collides with the plate body, a
             // block from `thickness` below the surface up to the relief's peaks.
-            let hf = hf.collision_groups(InteractionGroups::new(SURFACE, Group::NONE, InteractionTestMode::And));
+            let hf = hf.collision_groups(InteractionGroups::new(
+                SURFACE,
+                Group::NONE,
+                InteractionTestMode::And,
+            ));
             let surface = pw.insert_collider(hf, Some(body));
             let half = (thickness + roughness) / 2.0;
             let block = ColliderBuilder::cuboid(p.size[0] / 2.0, p.size[1] / 2.0, half)
@@ -210,19 +214,18 @@ impl World {
         }
     }
 
-    /// Sets every link's next pose (base frame = world frame) and steps the world.
+    /// Poses every link (base frame = world frame) and steps the world's
+    /// collision detection. The world holds no dynamic bodies, so rapier's
+    /// collision pipeline is the whole step; unlike a physics step, whose
+    /// narrow phase runs before the kinematic bodies move, it reports the
+    /// contacts of the pose just set.
     pub fn step_to(&mut self, link_poses: &[Isometry3<f64>]) {
         for (body, pose) in self.bodies.iter().zip(link_poses) {
             if let Some(h) = body {
-                self.pw.bodies[*h].set_next_kinematic_position(to_pose(pose));
+                self.pw.bodies[*h].set_position(to_pose(pose), true);
             }
         }
-        self.pw.step();
-    }
-
-    /// Sets the control period, s.
-    pub fn set_timestep(&mut self, dt: f64) {
-        self.pw.integration_parameters.dt = dt;
+        self.pw.detect_collisions(&(), &());
     }
 
     /// The first link intersecting the pedestal or a plate, if any. Contacts of
@@ -309,5 +312,66 @@ fn obstacle_index(o: Obstacle) -> usize {
     match o {
         Obstacle::Pedestal => 0,
         Obstacle::Plate(k) => k,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn scara_world() -> (Chain, World) {
+        let text = include_str!("../../robots/scara_rrp.urdf");
+        let chain = Chain::from_urdf_str(text, "scara", "base_link", "probe_tip").unwrap();
+        let plate = PlateBody {
+            pose: Isometry3::translation(0.35, 0.30, -0.37),
+            size: [0.3, 0.3],
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let world = World::new(&chain, 0.0015, &[plate], 10e-6, 5e-3, 0.02, &mut rng);
+        (chain, world)
+    }
+
+    /// Regression: a physics step runs its narrow phase before moving the
+    /// kinematic bodies, so contacts lagged one tick behind the pose (the
+    /// first tick saw every link at the origin, inside the SCARA pedestal).
+    #[test]
+    fn contacts_are_those_of_the_pose_just_set() {
+        let (chain, mut world) = scara_world();
+        let home = [0.0, std::f64::consts::FRAC_PI_2, 0.0];
+        world.step_to(&chain.link_poses(&home));
+        assert_eq!(world.collision(None), None);
+        // Quill down over the plate: the stylus ball sinks into the plate body.
+        let down = [0.0, std::f64::consts::FRAC_PI_2, 0.15];
+        let tip = chain.tip_pose(&down).translation.vector;
+        assert!(tip.z < -0.37);
+        world.step_to(&chain.link_poses(&down));
+        let hit = world
+            .collision(None)
+            .expect("the probe is inside the plate");
+        assert_eq!(hit.obstacle, Obstacle::Plate(0));
+        // The expected touch of the probe links is not a collision.
+        assert_eq!(world.collision(Some(0)), None);
+        world.step_to(&chain.link_poses(&home));
+        assert_eq!(world.collision(None), None);
+    }
+
+    #[test]
+    fn the_ball_cast_stops_on_the_rough_surface() {
+        let (_, world) = scara_world();
+        let from = Point3::new(0.35, 0.30, -0.36);
+        let to = Point3::new(0.35, 0.30, -0.38);
+        let hit = world
+            .cast_ball(0, &from, &to)
+            .expect("the plate is in the way");
+        let centre = from + (to - from) * hit.fraction;
+        assert!((world.surface_distance(0, &centre) - 0.0015).abs() < 1e-9);
+        assert!((hit.point.z + 0.37).abs() <= 10e-6 + 1e-12);
+        // Moving away from the surface never hits.
+        assert!(
+            world
+                .cast_ball(0, &from, &Point3::new(0.35, 0.30, -0.35))
+                .is_none()
+        );
     }
 }
