@@ -102,41 +102,47 @@ fn unreachable_plate() {
     );
 }
 
-#[test]
-fn malformed_urdf() {
+/// Runs the small scene against URDF text written to a file named `name`.
+fn sim_with_urdf(name: &str, urdf_text: &str) -> (Option<i32>, String) {
     let dir = tempfile::tempdir().unwrap();
-    let urdf = dir.path().join("bad.urdf");
-    std::fs::write(&urdf, "<robot name=\"x\"><link name=\"a\"></robot>").unwrap();
+    let urdf = dir.path().join(name);
+    std::fs::write(&urdf, urdf_text).unwrap();
+    let robots = std::fs::canonicalize("robots").unwrap();
     let text = small_with("", "").replace(
-        &format!(
-            "{}/puma560.urdf",
-            std::fs::canonicalize("robots").unwrap().display()
-        ),
+        &format!("{}/puma560.urdf", robots.display()),
         urdf.to_str().unwrap(),
     );
     let (code, err, _d) = sim_scene(&text, &[]);
+    (code, err)
+}
+
+#[test]
+fn malformed_urdf() {
+    let (code, err) = sim_with_urdf("bad.urdf", "<robot name=\"x\"><link name=\"a\"></robot>");
     assert_one_line(&err, code, 2, "bad.urdf: not a valid URDF");
 }
 
 #[test]
 fn urdf_with_a_nan_origin() {
-    let dir = tempfile::tempdir().unwrap();
-    let urdf = dir.path().join("nan.urdf");
     let puma = std::fs::read_to_string("robots/puma560.urdf").unwrap();
-    std::fs::write(
-        &urdf,
-        puma.replace("xyz=\"0 0 0.43307\"", "xyz=\"0 0 nan\""),
-    )
-    .unwrap();
-    let text = small_with("", "").replace(
-        &format!(
-            "{}/puma560.urdf",
-            std::fs::canonicalize("robots").unwrap().display()
-        ),
-        urdf.to_str().unwrap(),
+    let (code, err) = sim_with_urdf(
+        "nan.urdf",
+        &puma.replace("xyz=\"0 0 0.43307\"", "xyz=\"0 0 nan\""),
     );
-    let (code, err, _d) = sim_scene(&text, &[]);
     assert_one_line(&err, code, 2, "joint `joint5`: non-finite number");
+}
+
+#[test]
+fn urdf_without_a_probe_ball() {
+    let puma = std::fs::read_to_string("robots/puma560.urdf").unwrap();
+    let (code, err) = sim_with_urdf(
+        "noball.urdf",
+        &puma.replace(
+            "<sphere radius=\"0.0015\"/>",
+            "<box size=\"0.003 0.003 0.003\"/>",
+        ),
+    );
+    assert_one_line(&err, code, 2, "no sphere collision centred on its frame");
 }
 
 #[test]

@@ -11,19 +11,22 @@ fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_planecal"))
 }
 
+/// `planecal sim` on the small fixture scene, writing `out`.
+fn small_sim(out: &Path) -> Command {
+    let mut c = bin();
+    c.args([
+        "sim",
+        "--scene",
+        "tests/fixtures/small.toml",
+        "--quiet",
+        "--out",
+    ])
+    .arg(out);
+    c
+}
+
 fn sim(out: &Path, extra: &[&str]) -> std::process::Output {
-    bin()
-        .args([
-            "sim",
-            "--scene",
-            "tests/fixtures/small.toml",
-            "--quiet",
-            "--out",
-        ])
-        .arg(out)
-        .args(extra)
-        .output()
-        .unwrap()
+    small_sim(out).args(extra).output().unwrap()
 }
 
 fn tmp() -> tempfile::TempDir {
@@ -138,18 +141,7 @@ fn a_truncated_recording_still_yields_its_complete_chunks() {
 
 /// Starts a run and waits until its partial file has grown past `bytes`.
 fn start_and_wait(out: &Path, bytes: u64) -> std::process::Child {
-    let child = bin()
-        .args([
-            "sim",
-            "--scene",
-            "tests/fixtures/small.toml",
-            "--quiet",
-            "--out",
-        ])
-        .arg(out)
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = small_sim(out).stderr(Stdio::piped()).spawn().unwrap();
     let partial = partial_path(out);
     let t0 = Instant::now();
     while std::fs::metadata(&partial).map_or(0, |m| m.len()) < bytes {

@@ -303,6 +303,16 @@ mod tests {
             let b = reread.tip_pose(&q).translation.vector;
             assert!((a - b).norm() < 1e-12, "{}", (a - b).norm());
         }
+        // Every written origin differs from the nominal one by the seeded
+        // amounts: xyz within ±1 mm, rotation within the rpy errors plus the
+        // folded zero offset (each ≤ 0.1°).
+        let b = PerturbationBounds::default();
+        for (n, r) in nominal.joints.iter().zip(&reread.joints) {
+            let dt = (r.origin.translation.vector - n.origin.translation.vector).amax();
+            assert!(dt > 0.0 && dt <= b.length, "{}: {dt}", n.name);
+            let da = (n.origin.rotation.inverse() * r.origin.rotation).angle();
+            assert!(da > 0.0 && da <= 4.0 * b.angle, "{}: {da}", n.name);
+        }
         // Collision geometry and limits survive the round trip.
         assert_eq!(reread.links, nominal.links);
         let limits: Vec<_> = reread.joints.iter().map(|j| j.limit).collect();

@@ -170,3 +170,47 @@ fn the_scara_probes_a_wall_sideways_with_a_free_tool_axis() {
     let wall = sink.contacts.iter().find(|(c, _)| c.plate == 0).unwrap();
     assert!((wall.0.approach - Vector3::x()).norm() < 1e-12);
 }
+
+#[test]
+fn plate_placement_errors_stay_within_their_bounds() {
+    let (mut scene, robot) = small();
+    scene.perturbation.plate_position = 2e-3;
+    scene.perturbation.plate_angle = 0.5f64.to_radians();
+    let setup = Setup::new(&scene, &robot);
+    for p in &setup.plates {
+        let err = p.nominal_pose.inverse() * p.actual_pose;
+        let dt = err.translation.vector.amax();
+        assert!(dt > 0.0 && dt <= 2e-3, "{dt}");
+        let tilt = (err.rotation * Vector3::z()).angle(&Vector3::z());
+        assert!(
+            tilt > 0.0 && tilt <= 2.0 * scene.perturbation.plate_angle,
+            "{tilt}"
+        );
+    }
+    // The robot does not change with the plate errors (separate streams).
+    let (clean, _) = small();
+    assert_eq!(setup.actual, Setup::new(&clean, &robot).actual);
+}
+
+#[test]
+fn simultaneous_plates_get_in_the_arms_way() {
+    // In the small scene plate 4 hangs 0.5 m above plate 1: with every plate
+    // present the arm cannot reach plate 1 without hitting the others.
+    let (mut scene, robot) = small();
+    let (_, sequential, _) = run_small(&scene, &robot);
+    scene.layout = crate::scene::Layout::Simultaneous;
+    let setup = Setup::new(&scene, &robot);
+    let outcome = run(
+        &scene,
+        &robot,
+        &setup,
+        &mut VecSink::default(),
+        &mut |_| {},
+        &AtomicBool::new(false),
+    );
+    let collisions = |s: &SimSummary| s.plates.iter().map(|p| p.collision).sum::<usize>();
+    match outcome {
+        Ok(s) => assert!(collisions(&s) > collisions(&sequential), "{s:?}"),
+        Err(e) => assert!(matches!(e, SimError::NothingProbed { .. }), "{e}"),
+    }
+}
