@@ -1,4 +1,5 @@
 use super::*;
+use nalgebra::Vector3;
 
 fn scene(text: &str) -> Result<Scene, SceneError> {
     Scene::from_str(text, Path::new("scenes/test.toml"))

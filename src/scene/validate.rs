@@ -1,0 +1,382 @@
+//! Raw scene → typed scene: ranges, units, names and placements checked,
+//! every error naming the file and the key.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use nalgebra::{Isometry3, Vector3};
+
+use super::raw::{self, RawPlate, RawScene};
+use super::*;
+
+pub(super) fn syntax_error(src: &str, text: &str, e: &toml::de::Error) -> SceneError {
+    let (line, column) = match e.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            (line, column)
+        }
+        None => (0, 0),
+    };
+    let message = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
+    SceneError::Syntax {
+        src: src.into(),
+        line,
+        column,
+        message,
+    }
+}
+
+pub(super) struct Validator<'a> {
+    pub(super) src: &'a str,
+}
+
+impl Validator<'_> {
+    fn err(&self, key: impl Into<String>, message: impl Into<String>) -> SceneError {
+        SceneError::Invalid {
+            src: self.src.into(),
+            key: key.into(),
+            message: message.into(),
+        }
+    }
+
+    /// A finite number within [lo, hi] (or > lo when `open`), or its default.
+    fn num(
+        &self,
+        key: &str,
+        v: Option<f64>,
+        default: f64,
+        lo: f64,
+        hi: f64,
+        open: bool,
+    ) -> Result<f64, SceneError> {
+        let x = v.unwrap_or(default);
+        let ok = x.is_finite() && x <= hi && if open { x > lo } else { x >= lo };
+        if ok {
+            Ok(x)
+        } else {
+            let range = if open {
+                format!("> {lo}")
+            } else {
+                format!(">= {lo}")
+            };
+            Err(self.err(
+                key,
+                format!("{x} is out of range (must be finite, {range}, <= {hi})"),
+            ))
+        }
+    }
+
+    pub(super) fn scene(
+        &self,
+        raw: RawScene,
+        text: &str,
+        path: &Path,
+    ) -> Result<Scene, SceneError> {
+        let name = raw.name.clone().unwrap_or_else(|| {
+            path.file_stem()
+                .map_or("scene".into(), |s| s.to_string_lossy().into_owned())
+        });
+        let _ = raw.description;
+        let layout = match raw.layout.as_deref() {
+            None | Some("sequential") => Layout::Sequential,
+            Some("simultaneous") => Layout::Simultaneous,
+            Some(other) => {
+                return Err(self.err(
+                    "layout",
+                    format!("`{other}`: expected `sequential` or `simultaneous`"),
+                ));
+            }
+        };
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let robot = RobotSpec {
+            urdf: dir.join(&raw.robot.urdf),
+            base_link: raw.robot.base_link.unwrap_or_else(|| "base_link".into()),
+            tip_link: raw.robot.tip_link.unwrap_or_else(|| "probe_tip".into()),
+            home: match raw.robot.home {
+                Some(h) if h.iter().any(|v| !v.is_finite()) => {
+                    return Err(self.err("robot.home", "non-finite value"));
+                }
+                h => h,
+            },
+        };
+        let n = &raw.noise;
+        let joint = match (&n.kind, n.joint_urad) {
+            (Some(_), Some(_)) => {
+                return Err(self.err("noise", "give `type` or `joint_urad`, not both"));
+            }
+            (Some(t), None) => NoiseType::parse(t)
+                .ok_or_else(|| self.err("noise.type", format!("`{t}`: expected I, II or III")))?
+                .joint_rad(),
+            (None, v) => self.num("noise.joint_urad", v, 50.0, 0.0, 1e6, false)? / 1e6,
+        };
+        let noise = Noise {
+            joint,
+            roughness: self.num("noise.roughness_um", n.roughness_um, 10.0, 0.0, 1e4, false)? / 1e6,
+        };
+        let p = &raw.perturbation;
+        let perturbation = Perturbation {
+            robot: PerturbationBounds {
+                length: self.num(
+                    "perturbation.length_mm",
+                    p.length_mm,
+                    1.0,
+                    0.0,
+                    100.0,
+                    false,
+                )? / 1e3,
+                angle: self
+                    .num("perturbation.angle_deg", p.angle_deg, 0.1, 0.0, 10.0, false)?
+                    .to_radians(),
+            },
+            plate_position: self.num(
+                "perturbation.plate_position_mm",
+                p.plate_position_mm,
+                0.0,
+                0.0,
+                100.0,
+                false,
+            )? / 1e3,
+            plate_angle: self
+                .num(
+                    "perturbation.plate_angle_deg",
+                    p.plate_angle_deg,
+                    0.0,
+                    0.0,
+                    10.0,
+                    false,
+                )?
+                .to_radians(),
+        };
+        let probing = self.probing(&raw.probing)?;
+        let s = &raw.surface;
+        let surface = Surface {
+            grid: self.num("surface.grid_mm", s.grid_mm, 5.0, 0.0, 1000.0, true)? / 1e3,
+            thickness: self.num(
+                "surface.thickness_mm",
+                s.thickness_mm,
+                20.0,
+                0.0,
+                1000.0,
+                true,
+            )? / 1e3,
+        };
+        if probing.back_off <= 2.0 * noise.roughness {
+            return Err(self.err("probing.back_off_mm", "must exceed twice the roughness"));
+        }
+        let plates = self.plates(&raw.plates)?;
+        Ok(Scene {
+            name,
+            path: path.to_path_buf(),
+            text: text.to_string(),
+            seed: raw.seed,
+            layout,
+            robot,
+            noise,
+            perturbation,
+            probing,
+            surface,
+            plates,
+        })
+    }
+
+    fn probing(&self, p: &raw::RawProbing) -> Result<Probing, SceneError> {
+        let tool_axis = match p.tool_axis.as_deref() {
+            None | Some("normal") => ToolAxis::Normal,
+            Some("free") => ToolAxis::Free,
+            Some(o) => {
+                return Err(self.err(
+                    "probing.tool_axis",
+                    format!("`{o}`: expected `normal` or `free`"),
+                ));
+            }
+        };
+        let standoff = self.num(
+            "probing.standoff_mm",
+            p.standoff_mm,
+            10.0,
+            0.0,
+            1000.0,
+            true,
+        )? / 1e3;
+        let transit = self.num("probing.transit_mm", p.transit_mm, 60.0, 0.0, 1000.0, true)? / 1e3;
+        let max_travel = self.num(
+            "probing.max_travel_mm",
+            p.max_travel_mm,
+            30.0,
+            0.0,
+            1000.0,
+            true,
+        )? / 1e3;
+        if transit < standoff {
+            return Err(self.err("probing.transit_mm", "must be at least probing.standoff_mm"));
+        }
+        if max_travel <= standoff {
+            return Err(self.err("probing.max_travel_mm", "must exceed probing.standoff_mm"));
+        }
+        let rate = self.num("probing.rate_hz", p.rate_hz, 1000.0, 1.0, 1e5, false)?;
+        let joint_states_rate = self.num(
+            "probing.joint_states_hz",
+            p.joint_states_hz,
+            100.0,
+            0.0,
+            rate,
+            true,
+        )?;
+        Ok(Probing {
+            rate,
+            standoff,
+            transit,
+            back_off: self.num("probing.back_off_mm", p.back_off_mm, 1.0, 0.0, 100.0, true)? / 1e3,
+            max_travel,
+            fast: self.num("probing.fast_mm_s", p.fast_mm_s, 50.0, 0.0, 1e4, true)? / 1e3,
+            slow: self.num("probing.slow_mm_s", p.slow_mm_s, 5.0, 0.0, 1e4, true)? / 1e3,
+            rapid: self.num("probing.rapid_mm_s", p.rapid_mm_s, 200.0, 0.0, 1e4, true)? / 1e3,
+            tilt: self
+                .num("probing.tilt_deg", p.tilt_deg, 30.0, 0.0, 80.0, false)?
+                .to_radians(),
+            tool_axis,
+            joint_speed_scale: self.num(
+                "probing.joint_speed_scale",
+                p.joint_speed_scale,
+                1.0,
+                0.0,
+                1.0,
+                true,
+            )?,
+            joint_accel_time: self.num(
+                "probing.joint_accel_time_s",
+                p.joint_accel_time_s,
+                0.3,
+                0.0,
+                100.0,
+                true,
+            )?,
+            joint_states_rate,
+            max_candidates: p.max_candidates.unwrap_or(10).max(1) as usize,
+        })
+    }
+
+    fn plates(&self, raw: &[RawPlate]) -> Result<Vec<PlateSpec>, SceneError> {
+        if raw.is_empty() {
+            return Err(self.err("plates", "no plates"));
+        }
+        let mut index = HashMap::new();
+        for (i, p) in raw.iter().enumerate() {
+            let key = format!("plates[{i}].name");
+            if p.name.is_empty() || p.name.contains(char::is_whitespace) {
+                return Err(self.err(key, "must be a non-empty word"));
+            }
+            if index.insert(p.name.as_str(), i).is_some() {
+                return Err(self.err(key, format!("`{}` is used twice", p.name)));
+            }
+        }
+        // Resolve placements, following `relative_to` chains (loops are errors).
+        let mut poses: Vec<Option<Isometry3<f64>>> = vec![None; raw.len()];
+        for i in 0..raw.len() {
+            self.resolve_pose(raw, &index, i, &mut poses, 0)?;
+        }
+        let mut plates = Vec::with_capacity(raw.len());
+        for (i, p) in raw.iter().enumerate() {
+            let key = |k: &str| format!("plates[{i}] (`{}`).{k}", p.name);
+            let role = match p.role.as_str() {
+                "calibration" => Role::Calibration,
+                "verification" => Role::Verification,
+                o => {
+                    return Err(self.err(
+                        key("role"),
+                        format!("`{o}`: expected `calibration` or `verification`"),
+                    ));
+                }
+            };
+            if p.points == 0 {
+                return Err(self.err(key("points"), "must be at least 1"));
+            }
+            for (k, v) in p.size_mm.iter().enumerate() {
+                self.num(
+                    &key(&format!("size_mm[{k}]")),
+                    Some(*v),
+                    0.0,
+                    0.0,
+                    1e5,
+                    true,
+                )?;
+            }
+            plates.push(PlateSpec {
+                name: p.name.clone(),
+                role,
+                points: p.points as usize,
+                size: [p.size_mm[0] / 1e3, p.size_mm[1] / 1e3],
+                pose: poses[i].expect("resolved above"),
+            });
+        }
+        if !plates.iter().any(|p| p.role == Role::Calibration) {
+            return Err(self.err("plates", "no plate has role = \"calibration\""));
+        }
+        if !plates.iter().any(|p| p.role == Role::Verification) {
+            return Err(self.err(
+                "plates",
+                "no plate has role = \"verification\" (needed to check the calibration)",
+            ));
+        }
+        Ok(plates)
+    }
+
+    fn resolve_pose(
+        &self,
+        raw: &[RawPlate],
+        index: &HashMap<&str, usize>,
+        i: usize,
+        poses: &mut [Option<Isometry3<f64>>],
+        depth: usize,
+    ) -> Result<Isometry3<f64>, SceneError> {
+        if let Some(p) = poses[i] {
+            return Ok(p);
+        }
+        let p = &raw[i];
+        let key = |k: &str| format!("plates[{i}] (`{}`).{k}", p.name);
+        if depth > raw.len() {
+            return Err(self.err(
+                key("relative_to"),
+                "placements refer to each other in a loop",
+            ));
+        }
+        for (k, v) in p.rotation_deg.iter().enumerate() {
+            self.num(
+                &key(&format!("rotation_deg[{k}]")),
+                Some(*v),
+                0.0,
+                -360.0,
+                360.0,
+                false,
+            )?;
+        }
+        for (k, v) in p.translation_mm.iter().enumerate() {
+            self.num(
+                &key(&format!("translation_mm[{k}]")),
+                Some(*v),
+                0.0,
+                -1e5,
+                1e5,
+                false,
+            )?;
+        }
+        let rel = relative_pose(
+            p.rotation_deg[0].to_radians(),
+            p.rotation_deg[1].to_radians(),
+            Vector3::from(p.translation_mm) / 1e3,
+        );
+        let pose = match &p.relative_to {
+            None => rel,
+            Some(parent) => {
+                let &j = index.get(parent.as_str()).ok_or_else(|| {
+                    self.err(key("relative_to"), format!("no plate named `{parent}`"))
+                })?;
+                self.resolve_pose(raw, index, j, poses, depth + 1)? * rel
+            }
+        };
+        poses[i] = Some(pose);
+        Ok(pose)
+    }
+}
