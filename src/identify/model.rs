@@ -1,0 +1,360 @@
+//! The error model: URDF-native parameters, so a result can be written back
+//! as a calibrated URDF. For every joint on the chain its origin error — a
+//! translation (dx, dy, dz) added to the URDF xyz (parent frame, m) and a
+//! small rotation (drx, dry, drz) applied after the URDF rotation (joint
+//! frame, rad) — and, for movable joints, its zero offset. With unknown
+//! planes, each estimated plate adds a tilt of its normal (two angles, rad)
+//! and an offset change (m): the paper's three unknowns a plate.
+
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use serde::Serialize;
+
+use crate::robot::{Chain, JointKind};
+use crate::scene::Plane;
+
+/// What a parameter changes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Kind {
+    /// Origin translation along the parent axis 0, 1, 2 (m).
+    Translation(usize),
+    /// Origin rotation about the joint-frame axis 0, 1, 2 (rad).
+    Rotation(usize),
+    /// Joint zero offset (rad, or m for a prismatic joint).
+    Offset,
+    /// Plate normal tilt along one of two fixed tangents (0, 1) of the nominal plane (rad).
+    PlaneTilt(usize),
+    /// Plate offset d (m).
+    PlaneOffset,
+}
+
+/// One unknown of the identification.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Param {
+    /// e.g. `joint2.dx`, `joint3.offset`, `plate2.tilt_u`.
+    pub name: String,
+    pub kind: Kind,
+    /// Index into `Chain::joints`, for robot parameters.
+    pub joint: Option<usize>,
+    /// Index into the plate list, for plane parameters.
+    pub plate: Option<usize>,
+    /// Whether the parameter is an angle (rad) rather than a length (m).
+    pub angular: bool,
+}
+
+const TRANSLATION: [&str; 3] = ["dx", "dy", "dz"];
+const ROTATION: [&str; 3] = ["drx", "dry", "drz"];
+
+/// Which robot parameters take part (`--params`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Selection {
+    /// Every origin error and zero offset.
+    All,
+    /// A list of groups (`offsets`, `origins`, `tip`) and parameter names.
+    Some(Vec<String>),
+}
+
+impl Selection {
+    /// Parses `all` or a comma list of groups and names.
+    pub fn parse(s: &str) -> Selection {
+        if s == "all" {
+            Selection::All
+        } else {
+            Selection::Some(
+                s.split(',')
+                    .map(|t| t.trim().to_string())
+                    .filter(|t| !t.is_empty())
+                    .collect(),
+            )
+        }
+    }
+
+    fn keeps(&self, p: &Param, tip_joint: usize) -> bool {
+        match self {
+            Selection::All => true,
+            Selection::Some(items) => items.iter().any(|it| match it.as_str() {
+                "offsets" => p.kind == Kind::Offset,
+                "origins" => matches!(p.kind, Kind::Translation(_) | Kind::Rotation(_)),
+                "tip" => p.joint == Some(tip_joint) && matches!(p.kind, Kind::Translation(_)),
+                name => p.name == name,
+            }),
+        }
+    }
+}
+
+/// The parameter vector's layout: robot parameters first, then plane ones.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ErrorModel {
+    pub params: Vec<Param>,
+    /// How many of `params` belong to the robot.
+    pub robot_count: usize,
+}
+
+/// Every robot parameter of a chain, in chain order.
+pub fn robot_params(chain: &Chain) -> Vec<Param> {
+    let mut out = Vec::new();
+    for (j, joint) in chain.joints.iter().enumerate() {
+        for (k, n) in TRANSLATION.iter().enumerate() {
+            out.push(Param {
+                name: format!("{}.{n}", joint.name),
+                kind: Kind::Translation(k),
+                joint: Some(j),
+                plate: None,
+                angular: false,
+            });
+        }
+        for (k, n) in ROTATION.iter().enumerate() {
+            out.push(Param {
+                name: format!("{}.{n}", joint.name),
+                kind: Kind::Rotation(k),
+                joint: Some(j),
+                plate: None,
+                angular: true,
+            });
+        }
+        if joint.is_movable() {
+            let angular = joint.kind == JointKind::Revolute;
+            out.push(Param {
+                name: format!("{}.offset", joint.name),
+                kind: Kind::Offset,
+                joint: Some(j),
+                plate: None,
+                angular,
+            });
+        }
+    }
+    out
+}
+
+/// An unknown name in `--params`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "--params: `{0}` is neither a group (all, offsets, origins, tip) nor a parameter of this robot (e.g. joint2.dx, joint3.offset)"
+)]
+pub struct UnknownParam(pub String);
+
+impl ErrorModel {
+    /// The model for `chain` with the selected robot parameters and three
+    /// unknowns for each plate in `estimated_plates` (`names` label them).
+    pub fn new(
+        chain: &Chain,
+        selection: &Selection,
+        estimated_plates: &[(usize, String)],
+    ) -> Result<ErrorModel, UnknownParam> {
+        let all = robot_params(chain);
+        if let Selection::Some(items) = selection {
+            for it in items {
+                let known = matches!(it.as_str(), "offsets" | "origins" | "tip")
+                    || all.iter().any(|p| &p.name == it);
+                if !known {
+                    return Err(UnknownParam(it.clone()));
+                }
+            }
+        }
+        let tip = chain.joints.len() - 1;
+        let mut params: Vec<Param> = all
+            .into_iter()
+            .filter(|p| selection.keeps(p, tip))
+            .collect();
+        let robot_count = params.len();
+        for (plate, name) in estimated_plates {
+            for (k, n) in ["tilt_u", "tilt_v"].iter().enumerate() {
+                params.push(Param {
+                    name: format!("{name}.{n}"),
+                    kind: Kind::PlaneTilt(k),
+                    joint: None,
+                    plate: Some(*plate),
+                    angular: true,
+                });
+            }
+            params.push(Param {
+                name: format!("{name}.offset"),
+                kind: Kind::PlaneOffset,
+                joint: None,
+                plate: Some(*plate),
+                angular: false,
+            });
+        }
+        Ok(ErrorModel {
+            params,
+            robot_count,
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.params.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.params.is_empty()
+    }
+
+    /// The robot with parameter errors `x` (physical units) applied.
+    pub fn apply(&self, nominal: &Chain, x: &[f64]) -> Chain {
+        let mut chain = nominal.clone();
+        let mut dt = vec![Vector3::zeros(); chain.joints.len()];
+        let mut dr = vec![Vector3::zeros(); chain.joints.len()];
+        for (p, v) in self.params[..self.robot_count].iter().zip(x) {
+            let j = p.joint.expect("robot parameter");
+            match p.kind {
+                Kind::Translation(k) => dt[j][k] += v,
+                Kind::Rotation(k) => dr[j][k] += v,
+                Kind::Offset => chain.joints[j].offset += v,
+                _ => unreachable!("plane parameter among robot parameters"),
+            }
+        }
+        for (j, joint) in chain.joints.iter_mut().enumerate() {
+            let o = joint.origin;
+            joint.origin = Isometry3::from_parts(
+                Translation3::from(o.translation.vector + dt[j]),
+                o.rotation * UnitQuaternion::from_scaled_axis(dr[j]),
+            );
+        }
+        chain
+    }
+
+    /// The planes with plane parameters of `x` applied.
+    pub fn planes(&self, nominal: &[Plane], x: &[f64]) -> Vec<Plane> {
+        let mut planes = nominal.to_vec();
+        for (p, v) in self.params.iter().zip(x).skip(self.robot_count) {
+            let s = p.plate.expect("plane parameter");
+            let (u, w) = tangents(&nominal[s].normal);
+            let pl = &mut planes[s];
+            match p.kind {
+                Kind::PlaneTilt(0) => {
+                    pl.normal = Unit::new_normalize(pl.normal.into_inner() + u * *v)
+                }
+                Kind::PlaneTilt(_) => {
+                    pl.normal = Unit::new_normalize(pl.normal.into_inner() + w * *v)
+                }
+                Kind::PlaneOffset => pl.offset += v,
+                _ => unreachable!(),
+            }
+        }
+        planes
+    }
+
+    /// Rotation errors of `x` per joint (for the right Jacobian).
+    fn rotations(&self, joints: usize, x: &[f64]) -> Vec<Vector3<f64>> {
+        let mut dr = vec![Vector3::zeros(); joints];
+        for (p, v) in self.params[..self.robot_count].iter().zip(x) {
+            if let Kind::Rotation(k) = p.kind {
+                dr[p.joint.unwrap()][k] += v;
+            }
+        }
+        dr
+    }
+
+    /// Tip position at readings `q` of the robot `chain = apply(nominal, x)`,
+    /// and d(tip)/d(robot parameters) (3 × robot_count), exact at `x`.
+    pub fn tip_jacobian(
+        &self,
+        chain: &Chain,
+        x: &[f64],
+        q: &[f64],
+    ) -> (Point3<f64>, Vec<Vector3<f64>>) {
+        let dr = self.rotations(chain.joints.len(), x);
+        // World pose of each parent link and of each joint frame.
+        let mut parent = Vec::with_capacity(chain.joints.len());
+        let mut frame = Vec::with_capacity(chain.joints.len());
+        let mut t = Isometry3::identity();
+        let mut qi = q.iter();
+        for joint in &chain.joints {
+            parent.push(t);
+            let f = t * joint.origin;
+            frame.push(f);
+            let v = if joint.is_movable() {
+                *qi.next().expect("readings match the chain")
+            } else {
+                0.0
+            };
+            t = f * joint.motion(v);
+        }
+        let c = Point3::from(t.translation.vector);
+        let cols = self.params[..self.robot_count]
+            .iter()
+            .map(|p| {
+                let j = p.joint.unwrap();
+                let (f, joint) = (&frame[j], &chain.joints[j]);
+                let lever = c - Point3::from(f.translation.vector);
+                match p.kind {
+                    Kind::Translation(k) => parent[j].rotation * Vector3::<f64>::ith(k, 1.0),
+                    Kind::Rotation(k) => (f.rotation
+                        * (right_jacobian(&dr[j]) * Vector3::<f64>::ith(k, 1.0)))
+                    .cross(&lever),
+                    Kind::Offset => {
+                        let a = f.rotation * joint.axis.into_inner();
+                        if joint.kind == JointKind::Prismatic {
+                            a
+                        } else {
+                            a.cross(&lever)
+                        }
+                    }
+                    _ => unreachable!(),
+                }
+            })
+            .collect();
+        (c, cols)
+    }
+
+    /// d(plane distance of `c`)/d(plane parameters of plate `s`) at `x`, as
+    /// (parameter index, derivative) pairs.
+    pub fn plane_derivatives(
+        &self,
+        nominal: &[Plane],
+        x: &[f64],
+        s: usize,
+        c: &Point3<f64>,
+    ) -> Vec<(usize, f64)> {
+        let mut out = Vec::new();
+        let (u, w) = tangents(&nominal[s].normal);
+        // The raw normal n0 + a·u + b·w of this plate at x.
+        let mut raw = nominal[s].normal.into_inner();
+        for (p, v) in self.params.iter().zip(x).skip(self.robot_count) {
+            if p.plate == Some(s) {
+                match p.kind {
+                    Kind::PlaneTilt(0) => raw += u * *v,
+                    Kind::PlaneTilt(_) => raw += w * *v,
+                    _ => {}
+                }
+            }
+        }
+        let norm = raw.norm();
+        let n = raw / norm;
+        let project = Matrix3::identity() - n * n.transpose();
+        for (i, p) in self.params.iter().enumerate().skip(self.robot_count) {
+            if p.plate != Some(s) {
+                continue;
+            }
+            let d = match p.kind {
+                Kind::PlaneTilt(0) => (project * u / norm).dot(&c.coords),
+                Kind::PlaneTilt(_) => (project * w / norm).dot(&c.coords),
+                Kind::PlaneOffset => 1.0,
+                _ => unreachable!(),
+            };
+            out.push((i, d));
+        }
+        out
+    }
+}
+
+/// Two unit vectors completing `n` to a right-handed frame (fixed per plate).
+pub fn tangents(n: &Unit<Vector3<f64>>) -> (Vector3<f64>, Vector3<f64>) {
+    let helper = if n.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let u = (helper - n.into_inner() * n.dot(&helper)).normalize();
+    (u, n.cross(&u))
+}
+
+/// Right Jacobian of SO(3): d(R·Exp(φ)) = R·Exp(φ)·[J_r(φ)·dφ]×.
+fn right_jacobian(phi: &Vector3<f64>) -> Matrix3<f64> {
+    let t = phi.norm();
+    let k = phi.cross_matrix();
+    if t < 1e-8 {
+        return Matrix3::identity() - 0.5 * k;
+    }
+    Matrix3::identity() - (1.0 - t.cos()) / (t * t) * k + (t - t.sin()) / (t * t * t) * k * k
+}

@@ -1,0 +1,235 @@
+//! The least-squares problem of paper eq. (3)-(5): one residual per contact,
+//! the signed distance of the computed ball centre from its plate's plane
+//! minus the ball radius, divided by its predicted standard deviation.
+
+use nalgebra::{DMatrix, DVector, Point3};
+
+use super::model::ErrorModel;
+use crate::robot::Chain;
+use crate::scene::Plane;
+
+/// A contact used for identification: its plate and the joint readings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Touch {
+    pub plate: usize,
+    pub q: Vec<f64>,
+}
+
+/// Stated measurement noise, used to weight residuals.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoiseModel {
+    /// Joint reading noise, ± rad (uniform).
+    pub joint: f64,
+    /// Plate roughness, ± m (uniform).
+    pub roughness: f64,
+}
+
+/// Everything the identification sees. Built from observed data only.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    pub nominal: Chain,
+    /// Nominal planes of every plate in the data (index = plate).
+    pub planes: Vec<Plane>,
+    pub ball_radius: f64,
+    pub model: ErrorModel,
+    pub touches: Vec<Touch>,
+    /// Predicted standard deviation of each residual, m (1 when unweighted).
+    pub sigma: Vec<f64>,
+    pub weighted: bool,
+}
+
+/// Standard deviation (m) of a plane residual: joint noise through the plane
+/// normal and the joint Jacobian, plus roughness. Uniform ±a has variance a²/3.
+pub fn residual_sigma(chain: &Chain, plane: &Plane, q: &[f64], noise: &NoiseModel) -> f64 {
+    let (_, jq) = chain.tip_position_jacobian(q);
+    let through_normal = (plane.normal.transpose() * jq).norm_squared();
+    (noise.joint * noise.joint / 3.0 * through_normal + noise.roughness * noise.roughness / 3.0)
+        .sqrt()
+}
+
+impl Problem {
+    /// `noise = None`: unweighted (every residual counts 1 m⁻¹).
+    pub fn new(
+        nominal: Chain,
+        planes: Vec<Plane>,
+        ball_radius: f64,
+        model: ErrorModel,
+        touches: Vec<Touch>,
+        noise: Option<NoiseModel>,
+    ) -> Problem {
+        let sigma = touches
+            .iter()
+            .map(|t| match &noise {
+                Some(n) => residual_sigma(&nominal, &planes[t.plate], &t.q, n).max(1e-12),
+                None => 1.0,
+            })
+            .collect();
+        Problem {
+            nominal,
+            planes,
+            ball_radius,
+            model,
+            touches,
+            sigma,
+            weighted: noise.is_some(),
+        }
+    }
+
+    pub fn rows(&self) -> usize {
+        self.touches.len()
+    }
+
+    /// Unweighted residuals (m) at parameter errors `x`.
+    pub fn raw_residuals(&self, x: &[f64]) -> DVector<f64> {
+        let chain = self.model.apply(&self.nominal, x);
+        let planes = self.model.planes(&self.planes, x);
+        DVector::from_iterator(
+            self.rows(),
+            self.touches.iter().map(|t| {
+                let c = Point3::from(chain.tip_pose(&t.q).translation.vector);
+                planes[t.plate].signed_distance(&c) - self.ball_radius
+            }),
+        )
+    }
+
+    /// Weighted residuals and their Jacobian (rows × parameters) at `x`.
+    pub fn evaluate(&self, x: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
+        let chain = self.model.apply(&self.nominal, x);
+        let planes = self.model.planes(&self.planes, x);
+        let n = self.model.len();
+        let mut r = DVector::zeros(self.rows());
+        let mut jac = DMatrix::zeros(self.rows(), n);
+        for (i, t) in self.touches.iter().enumerate() {
+            let (c, cols) = self.model.tip_jacobian(&chain, x, &t.q);
+            let plane = &planes[t.plate];
+            let w = 1.0 / self.sigma[i];
+            r[i] = (plane.signed_distance(&c) - self.ball_radius) * w;
+            for (k, col) in cols.iter().enumerate() {
+                jac[(i, k)] = plane.normal.dot(col) * w;
+            }
+            for (k, d) in self.model.plane_derivatives(&self.planes, x, t.plate, &c) {
+                jac[(i, k)] = d * w;
+            }
+        }
+        (r, jac)
+    }
+
+    /// The unconstrained point-measurement Jacobian at the same poses: three
+    /// rows a contact (the tip's x, y, z), same weights, robot parameters only.
+    pub fn point_jacobian(&self, x: &[f64]) -> DMatrix<f64> {
+        let chain = self.model.apply(&self.nominal, x);
+        let n = self.model.robot_count;
+        let mut jac = DMatrix::zeros(3 * self.rows(), n);
+        for (i, t) in self.touches.iter().enumerate() {
+            let (_, cols) = self.model.tip_jacobian(&chain, x, &t.q);
+            let w = 1.0 / self.sigma[i];
+            for (k, col) in cols.iter().enumerate() {
+                for a in 0..3 {
+                    jac[(3 * i + a, k)] = col[a] * w;
+                }
+            }
+        }
+        jac
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::identify::model::Selection;
+    use crate::robot::Chain;
+    use crate::scene::relative_pose;
+    use nalgebra::Vector3;
+
+    fn puma() -> Chain {
+        Chain::from_urdf_str(
+            include_str!("../../robots/puma560.urdf"),
+            "puma",
+            "base_link",
+            "probe_tip",
+        )
+        .unwrap()
+    }
+
+    fn problem(x_planes: bool) -> (Problem, Vec<f64>) {
+        let chain = puma();
+        let planes: Vec<Plane> = [(0.0, 0.0, -0.74), (0.17, 0.0, -0.44), (-0.17, 0.09, -0.24)]
+            .iter()
+            .map(|&(a, b, z)| Plane::of_pose(&relative_pose(a, b, Vector3::new(0.0, 0.0, z))))
+            .collect();
+        let est: Vec<(usize, String)> = if x_planes {
+            vec![(1, "p1".into()), (2, "p2".into())]
+        } else {
+            vec![]
+        };
+        let model = ErrorModel::new(&chain, &Selection::All, &est).unwrap();
+        let touches = (0..12)
+            .map(|k| Touch {
+                plate: k % 3,
+                q: (0..6)
+                    .map(|i| ((k * 7 + i * 3) % 13) as f64 * 0.15 - 0.9)
+                    .collect(),
+            })
+            .collect();
+        let noise = NoiseModel {
+            joint: 50e-6,
+            roughness: 10e-6,
+        };
+        let n = model.len();
+        let x: Vec<f64> = (0..n)
+            .map(|k| ((k * 37 % 19) as f64 - 9.0) * 1e-4)
+            .collect();
+        (
+            Problem::new(chain, planes, 0.0015, model, touches, Some(noise)),
+            x,
+        )
+    }
+
+    #[test]
+    fn jacobian_matches_central_differences_away_from_nominal() {
+        for planes in [false, true] {
+            let (p, x) = problem(planes);
+            let (_, jac) = p.evaluate(&x);
+            // Residuals carry ~1e-16 m of rounding, ×1e5 by the weights: a step of
+            // 1e-5 keeps both rounding and truncation near 1e-6.
+            let h = 1e-5;
+            for k in 0..p.model.len() {
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[k] += h;
+                xm[k] -= h;
+                let fd = (p.evaluate(&xp).0 - p.evaluate(&xm).0) / (2.0 * h);
+                let err = (jac.column(k) - &fd).amax();
+                let scale = fd.amax().max(1.0);
+                assert!(
+                    err / scale < 1e-5,
+                    "{}: {err} vs {scale}",
+                    p.model.params[k].name
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn point_jacobian_rows_project_onto_plane_rows() {
+        let (p, x) = problem(false);
+        let (_, jac) = p.evaluate(&x);
+        let jp = p.point_jacobian(&x);
+        let planes = p.model.planes(&p.planes, &x);
+        for (i, t) in p.touches.iter().enumerate() {
+            let n = planes[t.plate].normal;
+            for k in 0..p.model.robot_count {
+                let v = n.x * jp[(3 * i, k)] + n.y * jp[(3 * i + 1, k)] + n.z * jp[(3 * i + 2, k)];
+                assert!((v - jac[(i, k)]).abs() < 1e-9 * jac[(i, k)].abs().max(1.0));
+            }
+        }
+    }
+
+    #[test]
+    fn weights_follow_the_stated_noise() {
+        let (p, _) = problem(false);
+        for s in &p.sigma {
+            // Roughness alone gives 10/√3 µm; joint noise through a ~1 m arm adds tens.
+            assert!(*s > 10e-6 / 3f64.sqrt() && *s < 200e-6, "{s}");
+        }
+    }
+}
