@@ -19,6 +19,65 @@ pub struct Cli {
 pub enum Command {
     /// Simulate a probing run in a rapier scene and record it to MCAP.
     Sim(SimArgs),
+    /// Identify the kinematic parameters from recordings and verify them.
+    Calibrate(CalibrateArgs),
+    /// Analyse a plate setup from its scene alone (nominal poses, no physics).
+    Analyze(AnalyzeArgs),
+}
+
+/// Options shared by `calibrate` and `analyze`.
+#[derive(Debug, clap::Args)]
+pub struct ModelArgs {
+    /// Plate planes as recorded (`known`, the paper's case) or estimated (`unknown`).
+    #[arg(long, value_name = "known|unknown", default_value = "known", value_parser = ["known", "unknown"])]
+    pub planes: String,
+    /// With --planes unknown: a calibration plate whose plane is known (fixes the scale). Repeatable.
+    #[arg(long, value_name = "PLATE")]
+    pub known_plate: Vec<String>,
+    /// Robot parameters to identify: `all`, or a comma list of groups
+    /// (`offsets`, `origins`, `tip`) and names (`joint2.dx`, `joint3.offset`).
+    #[arg(long, default_value = "all")]
+    pub params: String,
+    /// Do not weight residuals by the stated noise.
+    #[arg(long)]
+    pub unweighted: bool,
+    /// Error bound on lengths for column scaling and the practical rank, mm
+    /// [default: the scene's perturbation, else 1].
+    #[arg(long, value_name = "MM")]
+    pub length_bound_mm: Option<f64>,
+    /// Error bound on angles, deg [default: the scene's perturbation, else 0.1].
+    #[arg(long, value_name = "DEG")]
+    pub angle_bound_deg: Option<f64>,
+    /// Write the report as JSON too.
+    #[arg(long, value_name = "PATH")]
+    pub json: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct CalibrateArgs {
+    /// Recordings (MCAP) made by `sim` or in the same format.
+    #[arg(required = true, value_name = "RECORDING")]
+    pub recordings: Vec<PathBuf>,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Use this nominal URDF instead of the one attached to the recording.
+    #[arg(long, value_name = "PATH")]
+    pub urdf: Option<PathBuf>,
+    /// Write the calibrated URDF (corrected joint origins, offsets folded in).
+    #[arg(long, value_name = "PATH")]
+    pub urdf_out: Option<PathBuf>,
+    /// Calibrate the identifiable subspace even when the setup is unobservable.
+    #[arg(long)]
+    pub allow_partial: bool,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct AnalyzeArgs {
+    /// Scene name (resolves to scenes/<name>.toml) or path.
+    #[arg(long, value_name = "NAME|PATH")]
+    pub scene: String,
+    #[command(flatten)]
+    pub model: ModelArgs,
 }
 
 #[derive(Debug, clap::Args)]

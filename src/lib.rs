@@ -13,3 +13,4 @@ pub mod report;
 pub mod robot;
 pub mod scene;
 pub mod sim;
+pub mod verify;

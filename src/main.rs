@@ -15,7 +15,20 @@ use commands::Failure;
 /// Exit codes (README "Exit codes").
 const EXIT_RUN_FAILED: u8 = 1;
 const EXIT_BAD_INPUT: u8 = 2;
+const EXIT_UNOBSERVABLE: u8 = 3;
+const EXIT_NOT_CONVERGED: u8 = 4;
 const EXIT_INTERRUPTED: u8 = 130;
+
+/// What a successful command asks the process to exit with.
+fn report_code(r: &planecal::report::CalibrationReport) -> u8 {
+    if r.verdict == "unobservable" {
+        EXIT_UNOBSERVABLE
+    } else if r.solver.as_ref().is_some_and(|s| !s.converged) {
+        EXIT_NOT_CONVERGED
+    } else {
+        0
+    }
+}
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -49,12 +62,23 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Sim(args) => commands::sim::run(args, stop.clone()).map(|r| {
             eprint!("{}", commands::sim::render(&r));
-            r.summary.interrupted
+            if r.summary.interrupted {
+                EXIT_INTERRUPTED
+            } else {
+                0
+            }
+        }),
+        Command::Calibrate(args) => commands::calibrate::run(args).map(|o| {
+            print!("{}", planecal::report::render_calibration(&o.report));
+            report_code(&o.report)
+        }),
+        Command::Analyze(args) => commands::analyze::run(args).map(|r| {
+            print!("{}", planecal::report::render_calibration(&r));
+            report_code(&r)
         }),
     };
     match result {
-        Ok(false) => ExitCode::SUCCESS,
-        Ok(true) => ExitCode::from(EXIT_INTERRUPTED),
+        Ok(code) => ExitCode::from(code),
         Err(Failure::Input(e)) => {
             eprintln!("error: {e:#}");
             ExitCode::from(EXIT_BAD_INPUT)

@@ -1,5 +1,8 @@
 //! One handler per subcommand; each returns an outcome or a classified failure.
 
+pub mod analyze;
+pub mod calibrate;
+mod model;
 pub mod sim;
 
 /// Why a command failed, which decides the exit code (see the README).

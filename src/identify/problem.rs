@@ -30,12 +30,16 @@ pub struct Problem {
     pub nominal: Chain,
     /// Nominal planes of every plate in the data (index = plate).
     pub planes: Vec<Plane>,
+    /// Plate names, same order.
+    pub plate_names: Vec<String>,
     pub ball_radius: f64,
     pub model: ErrorModel,
     pub touches: Vec<Touch>,
     /// Predicted standard deviation of each residual, m (1 when unweighted).
     pub sigma: Vec<f64>,
     pub weighted: bool,
+    /// The stated noise the weights come from.
+    pub noise: Option<NoiseModel>,
 }
 
 /// Standard deviation (m) of a plane residual: joint noise through the plane
@@ -49,9 +53,11 @@ pub fn residual_sigma(chain: &Chain, plane: &Plane, q: &[f64], noise: &NoiseMode
 
 impl Problem {
     /// `noise = None`: unweighted (every residual counts 1 m⁻¹).
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         nominal: Chain,
         planes: Vec<Plane>,
+        plate_names: Vec<String>,
         ball_radius: f64,
         model: ErrorModel,
         touches: Vec<Touch>,
@@ -67,11 +73,13 @@ impl Problem {
         Problem {
             nominal,
             planes,
+            plate_names,
             ball_radius,
             model,
             touches,
             sigma,
             weighted: noise.is_some(),
+            noise,
         }
     }
 
@@ -163,7 +171,7 @@ mod tests {
             vec![]
         };
         let model = ErrorModel::new(&chain, &Selection::All, &est).unwrap();
-        let touches = (0..12)
+        let touches: Vec<Touch> = (0..12)
             .map(|k| Touch {
                 plate: k % 3,
                 q: (0..6)
@@ -175,12 +183,13 @@ mod tests {
             joint: 50e-6,
             roughness: 10e-6,
         };
+        let names = vec!["a".into(), "b".into(), "c".into()];
         let n = model.len();
         let x: Vec<f64> = (0..n)
             .map(|k| ((k * 37 % 19) as f64 - 9.0) * 1e-4)
             .collect();
         (
-            Problem::new(chain, planes, 0.0015, model, touches, Some(noise)),
+            Problem::new(chain, planes, names, 0.0015, model, touches, Some(noise)),
             x,
         )
     }

@@ -14,7 +14,7 @@ pub use perturb::{PerturbationBounds, perturb};
 pub use urdf::write_with_origins;
 
 /// Errors from loading or writing a robot description; each names the document.
-#[derive(Debug, thiserror::Error, PartialEq)]
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
 #[non_exhaustive]
 pub enum RobotError {
     #[error("{src}: cannot read: {message}")]

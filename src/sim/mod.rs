@@ -275,6 +275,30 @@ pub fn precheck(scene: &Scene, robot: &LoadedRobot) -> Result<(), SimError> {
     Ok(())
 }
 
+/// The contacts the controller would plan, with the nominal model only and
+/// no physics: for each plate, its number of points of nominal contact
+/// configurations (plate index, joint angles). For analysing a setup.
+pub fn planned_contacts(scene: &Scene, robot: &LoadedRobot) -> Vec<(usize, Vec<f64>)> {
+    let p = &scene.probing;
+    let mut targets = rng(scene.seed, Stream::Targets);
+    let mut out = Vec::new();
+    for (k, plate) in scene.plates.iter().enumerate() {
+        let mut q = robot.home.clone();
+        let (mut found, mut tried) = (0, 0);
+        while found < plate.points && tried < plate.points * p.max_candidates {
+            tried += 1;
+            if let Some(t) =
+                probe::plan(&robot.chain, plate, &q, robot.ball_radius, p, &mut targets)
+            {
+                q = t.q_transit.clone();
+                out.push((k, t.q_contact));
+                found += 1;
+            }
+        }
+    }
+    out
+}
+
 /// Runs the scene: every plate in file order, its points one by one (call
 /// [`precheck`] first to reject an unreachable plate quickly).
 /// `stop` (Ctrl-C) ends the run early with `interrupted` set.

@@ -23,6 +23,8 @@ pub struct Target {
     pub axis: Option<Unit<Vector3<f64>>>,
     /// Joint angles at the transit pose above the target.
     pub q_transit: Vec<f64>,
+    /// Joint angles at the nominal contact (ball touching the nominal plane).
+    pub q_contact: Vec<f64>,
 }
 
 /// A uniform draw over the plate area (less the edge margin), world m.
@@ -112,8 +114,9 @@ pub fn plan(
         position: contact,
         tool_axis: axis,
     };
-    ik::solve(nominal, &touch, [q_transit.as_slice()], &opt).ok()?;
+    let q_contact = ik::solve(nominal, &touch, [q_transit.as_slice()], &opt).ok()?;
     Some(Target {
+        q_contact,
         normal,
         axis,
         q_transit,

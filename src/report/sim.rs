@@ -1,4 +1,4 @@
-//! Rendering of results for people: pure functions from result structs to text.
+//! The `sim` summary.
 
 use std::path::PathBuf;
 

@@ -1,0 +1,65 @@
+//! `planecal analyze --scene`: the identifiability of a plate setup from the
+//! scene alone: nominal contact poses of the planned points, no physics.
+
+use anyhow::anyhow;
+
+use super::Failure;
+use super::model;
+use crate::cli::AnalyzeArgs;
+use planecal::identify::{DataPlate, Dataset, NoiseModel, Touch};
+use planecal::report::CalibrationReport;
+use planecal::scene::{self, Scene};
+use planecal::sim;
+
+pub fn run(args: &AnalyzeArgs) -> Result<CalibrationReport, Failure> {
+    let path = scene::resolve(&args.scene);
+    let scene = Scene::load(&path).map_err(|e| Failure::Input(e.into()))?;
+    let robot = scene.load_robot().map_err(|e| Failure::Input(e.into()))?;
+    let touches: Vec<Touch> = sim::planned_contacts(&scene, &robot)
+        .into_iter()
+        .map(|(plate, q)| Touch { plate, q })
+        .collect();
+    for (k, p) in scene.plates.iter().enumerate() {
+        if !touches.iter().any(|t| t.plate == k) {
+            return Err(Failure::Run(anyhow!(
+                "{}: plate `{}`: no reachable point planned",
+                path.display(),
+                p.name
+            )));
+        }
+    }
+    let data = Dataset {
+        nominal: robot.chain.clone(),
+        nominal_urdf: robot.urdf_text.clone(),
+        plates: scene
+            .plates
+            .iter()
+            .map(|p| DataPlate {
+                name: p.name.clone(),
+                role: p.role,
+                plane: p.plane(),
+            })
+            .collect(),
+        ball_radius: robot.ball_radius,
+        noise: Some(NoiseModel {
+            joint: scene.noise.joint,
+            roughness: scene.noise.roughness,
+        })
+        .filter(|n| n.joint > 0.0 || n.roughness > 0.0),
+        touches,
+    };
+    let scaling = model::scaling(&args.model, Some(&scene))?;
+    let (problem, id, estimated) = model::analyse(&data, &args.model, &scaling)?;
+    let report = model::report(
+        vec![format!("{} (planned, nominal poses)", path.display())],
+        vec![],
+        &data,
+        &problem,
+        &estimated,
+        id,
+    );
+    if let Some(p) = &args.model.json {
+        model::write_json(p, &report)?;
+    }
+    Ok(report)
+}

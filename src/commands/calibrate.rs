@@ -1,0 +1,97 @@
+//! `planecal calibrate`: recordings → identification → verification.
+
+use std::path::Path;
+
+use anyhow::anyhow;
+
+use super::Failure;
+use super::model;
+use crate::cli::CalibrateArgs;
+use planecal::identify::data::from_recordings;
+use planecal::identify::{self, Verdict, lm::LmOptions};
+use planecal::recording::Recording;
+use planecal::report::{CalibrationReport, ParameterValue};
+use planecal::robot::write_with_origins;
+use planecal::scene::Scene;
+use planecal::verify;
+
+/// The outcome, for the exit code.
+pub struct Outcome {
+    pub report: CalibrationReport,
+}
+
+pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
+    let mut recs = Vec::new();
+    let mut warnings = Vec::new();
+    for path in &args.recordings {
+        let src = path.display().to_string();
+        let rec = Recording::read(path).map_err(|e| Failure::Input(e.into()))?;
+        if let Some(why) = &rec.info.truncated {
+            warnings.push(format!(
+                "{src}: truncated ({why}); using the {} contacts of its complete chunks",
+                rec.observed.contacts.len()
+            ));
+        }
+        if rec.observed.contacts.is_empty() {
+            return Err(Failure::Input(anyhow!(
+                "{src}: no probe contacts in the recording"
+            )));
+        }
+        recs.push((src, rec));
+    }
+    let urdf = match &args.urdf {
+        Some(p) => Some((
+            std::fs::read_to_string(p)
+                .map_err(|e| Failure::Input(anyhow!("{}: cannot read: {e}", p.display())))?,
+            p.display().to_string(),
+        )),
+        None => None,
+    };
+    let (data, truth) =
+        from_recordings(&recs, urdf.as_ref().map(|(t, s)| (t.as_str(), s.as_str())))
+            .map_err(|e| Failure::Input(e.into()))?;
+    let info = &recs[0].1.info;
+    let scene = Scene::from_str(&info.scene_text, Path::new(&info.scene_path)).ok();
+    let scaling = model::scaling(&args.model, scene.as_ref())?;
+    let (problem, id, estimated) = model::analyse(&data, &args.model, &scaling)?;
+    let unobservable = id.verdict == Verdict::Unobservable;
+    let calibrate = !unobservable || args.allow_partial;
+    let calibration =
+        calibrate.then(|| identify::solve(&problem, &id, &scaling, &LmOptions::default()));
+    let verification = verify::verify(&data, &problem, &id, calibration.as_ref(), &scaling, &truth);
+    let inputs = recs.iter().map(|(s, _)| s.clone()).collect();
+    let std_of = |name: &str| {
+        id.standard_errors
+            .iter()
+            .find(|s| s.name == name)
+            .map(|s| s.value)
+    };
+    let mut report = model::report(inputs, warnings, &data, &problem, &estimated, id.clone());
+    report.partial = unobservable && calibrate;
+    report.verification = Some(verification);
+    if let Some(c) = &calibration {
+        report.solver = Some(c.solver.clone());
+        report.parameters = id
+            .selected
+            .iter()
+            .map(|&k| {
+                let p = &problem.model.params[k];
+                ParameterValue {
+                    name: p.name.clone(),
+                    value: c.x[k] * 1e3,
+                    standard_error: std_of(&p.name),
+                    unit: if p.angular { "mrad" } else { "mm" },
+                }
+            })
+            .collect();
+        if let Some(out) = &args.urdf_out {
+            let text = write_with_origins(&data.nominal_urdf, "nominal URDF", &c.chain)
+                .map_err(|e| Failure::Run(e.into()))?;
+            model::write_atomic(out, text.as_bytes())?;
+        }
+    }
+    if let Some(path) = &args.model.json {
+        model::write_json(path, &report)?;
+    }
+    Ok(Outcome { report })
+}

@@ -1,0 +1,627 @@
+//! Identifiability (the heart of the paper, sections 3-4): the plate-
+//! constrained identification Jacobian against the unconstrained point-
+//! measurement one at the same poses, with columns scaled by the stated
+//! error bounds (so lengths and angles compare) and rows weighted by the
+//! predicted noise (so a singular value of 1 means "known to ± the bound").
+
+use nalgebra::{DMatrix, DVector, SVD};
+use serde::Serialize;
+
+use super::model::Param;
+use super::problem::{Problem, Touch};
+
+/// Analysis settings; the defaults are documented in the README.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Thresholds {
+    /// Numerical rank: singular values below this fraction of the largest
+    /// count as zero. Default 1e-7.
+    pub rank_tolerance: f64,
+    /// Practical rank (weighted problems only): a direction whose predicted
+    /// standard deviation exceeds its error bound (scaled singular value < 1)
+    /// is not identifiable in practice. Default on.
+    pub practical: bool,
+    /// Plate-constrained rank: a direction counts as lost when the plates see
+    /// less than this fraction of what point measurement at the same poses
+    /// sees (generalised singular value). Default 1e-4.
+    pub visibility: f64,
+    /// Condition number of the identifiable part above which the setup is
+    /// ill-conditioned. Default 1e4.
+    pub max_condition: f64,
+    /// The calibration plates' unit normals span 3-D when the smallest
+    /// singular value of their stack exceeds this (≈ the smallest angle, rad).
+    /// Default 1e-4.
+    pub normal_span: f64,
+    /// With unknown planes, a plate's points count as collinear when their
+    /// spread across the best-fit line is below this, m. Default 1 mm.
+    pub collinear: f64,
+}
+
+impl Default for Thresholds {
+    fn default() -> Self {
+        Self {
+            rank_tolerance: 1e-7,
+            practical: true,
+            visibility: 1e-4,
+            max_condition: 1e4,
+            normal_span: 1e-4,
+            collinear: 1e-3,
+        }
+    }
+}
+
+/// Column scale: the stated error bounds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scaling {
+    /// m, for length parameters.
+    pub length: f64,
+    /// rad, for angle parameters.
+    pub angle: f64,
+}
+
+impl Scaling {
+    pub fn of(&self, p: &Param) -> f64 {
+        if p.angular { self.angle } else { self.length }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    Observable,
+    IllConditioned,
+    Deficient,
+    Unobservable,
+}
+
+impl Verdict {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Verdict::Observable => "observable",
+            Verdict::IllConditioned => "ill-conditioned",
+            Verdict::Deficient => "deficient",
+            Verdict::Unobservable => "unobservable",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Reason {
+    /// Not identifiable even from 3-D point measurements at these poses.
+    PointMeasurement,
+    /// Identifiable from points, lost because of the plate setup.
+    PlateSetup,
+    /// Identifiable, but its predicted standard deviation at the stated
+    /// noise exceeds its error bound: left at nominal.
+    Practical,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Excluded {
+    pub name: String,
+    pub reason: Reason,
+}
+
+/// Mean effect of one lost direction on one plate's contacts, mm.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlateEffect {
+    pub plate: String,
+    /// Change of the plane residual (what the plate can see).
+    pub residual_mm: f64,
+    /// Tip motion within the plate.
+    pub in_plane_mm: f64,
+}
+
+/// A direction of parameter space that point measurement sees and the
+/// plates do not, scaled so its largest component is 1 mm or 1 mrad.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LostDirection {
+    /// (parameter, mm or mrad), largest first; components under 1 % left out.
+    pub components: Vec<(String, f64)>,
+    /// Generalised singular value: how much of the point-measurement signal
+    /// the plates keep along it (0 = none, ~0.1-0.6 for a well-seen direction).
+    pub relative_visibility: f64,
+    pub plates: Vec<PlateEffect>,
+    /// Mean 3-D tip displacement it causes at the verification contacts, mm.
+    pub verification_mm: Option<f64>,
+    /// What it can leave there within the error bounds: `verification_mm`
+    /// times the bound of its largest component (in mm or mrad), mm.
+    pub worst_case_mm: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StandardError {
+    pub name: String,
+    /// mm or mrad.
+    pub value: f64,
+}
+
+/// The analysis of one data set, at the nominal parameters.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Identifiability {
+    pub verdict: Verdict,
+    /// Why the verdict is what it is, one sentence each.
+    pub notes: Vec<String>,
+    pub parameter_count: usize,
+    pub plane_parameter_count: usize,
+    pub contacts: usize,
+    pub rank_plane: usize,
+    /// Rank of the point-measurement Jacobian (robot parameters).
+    pub rank_point: usize,
+    /// Plate-constrained directions known to better than their bounds.
+    pub practical_rank: usize,
+    pub condition_number: f64,
+    /// Singular values of the scaled, weighted Jacobians, largest first.
+    pub singular_values_plane: Vec<f64>,
+    pub singular_values_point: Vec<f64>,
+    /// The parameters estimated.
+    pub identifiable: Vec<String>,
+    /// Names of the parameters left out.
+    pub unidentifiable: Vec<String>,
+    /// The same with the reason for each.
+    pub exclusions: Vec<Excluded>,
+    pub lost_directions: Vec<LostDirection>,
+    /// Predicted standard errors of the identifiable parameters (weighted runs).
+    pub standard_errors: Vec<StandardError>,
+    /// Predicted RMS 3-D error at the verification contacts after calibration,
+    /// including their own reading noise, mm (weighted runs).
+    pub predicted_verification_rms_mm: Option<f64>,
+    /// Indices of the parameters to estimate (identifiable, also in practice).
+    #[serde(skip)]
+    pub selected: Vec<usize>,
+    /// Orthonormal basis (columns) of the identifiable subspace, in
+    /// parameters scaled by their bounds: the right singular vectors of the
+    /// plate-constrained Jacobian above the rank tolerance.
+    #[serde(skip)]
+    pub identifiable_basis: DMatrix<f64>,
+}
+
+/// The right singular vectors of `m` (columns) for its `rank` largest singular values.
+fn row_space(m: &DMatrix<f64>, rank: usize) -> DMatrix<f64> {
+    if rank == 0 || m.ncols() == 0 {
+        return DMatrix::zeros(m.ncols(), 0);
+    }
+    let svd = SVD::new(m.clone(), false, true);
+    let v_t = svd.v_t.expect("requested");
+    v_t.rows(0, rank.min(v_t.nrows())).transpose()
+}
+
+fn singular_values(m: &DMatrix<f64>) -> Vec<f64> {
+    if m.ncols() == 0 || m.nrows() == 0 {
+        return vec![];
+    }
+    SVD::new(m.clone(), false, false)
+        .singular_values
+        .iter()
+        .copied()
+        .collect()
+}
+
+fn rank(s: &[f64], tol_rel: f64, floor: f64) -> usize {
+    let tol = (s.first().copied().unwrap_or(0.0) * tol_rel).max(floor);
+    s.iter().filter(|&&v| v > tol).count()
+}
+
+/// Greedy QR with column pivoting: picks `count` of `candidates`, each time
+/// the column with the largest part orthogonal to those already picked.
+fn pivot(m: &DMatrix<f64>, candidates: &[usize], count: usize) -> Vec<usize> {
+    let mut cols: Vec<(usize, DVector<f64>)> = candidates
+        .iter()
+        .map(|&c| (c, m.column(c).into_owned()))
+        .collect();
+    let mut picked = Vec::new();
+    while picked.len() < count && !cols.is_empty() {
+        let (best, _) = cols
+            .iter()
+            .enumerate()
+            .map(|(i, (_, v))| (i, v.norm_squared()))
+            .fold((0, -1.0), |a, b| if b.1 > a.1 { b } else { a });
+        let (c, v) = cols.swap_remove(best);
+        let norm = v.norm();
+        if norm == 0.0 {
+            break;
+        }
+        let q = v / norm;
+        for (_, w) in cols.iter_mut() {
+            let d = q.dot(w);
+            w.axpy(-d, &q, 1.0);
+        }
+        picked.push(c);
+    }
+    picked.sort_unstable();
+    picked
+}
+
+/// Scales the columns of `m` by `scale`.
+fn scaled(m: &DMatrix<f64>, scale: &[f64]) -> DMatrix<f64> {
+    let mut out = m.clone();
+    for (k, s) in scale.iter().enumerate() {
+        out.column_mut(k).scale_mut(*s);
+    }
+    out
+}
+
+/// Analyses `problem` at its nominal parameters. `verification` are the
+/// verification contacts (readings only), for predicted effects there.
+pub fn analyse(
+    problem: &Problem,
+    verification: &[Touch],
+    scaling: &Scaling,
+    th: &Thresholds,
+    notes_in: Vec<String>,
+) -> Identifiability {
+    let model = &problem.model;
+    let n = model.len();
+    let nr = model.robot_count;
+    let x0 = vec![0.0; n];
+    let scale: Vec<f64> = model.params.iter().map(|p| scaling.of(p)).collect();
+    let (_, jac) = problem.evaluate(&x0);
+    let js = scaled(&jac, &scale);
+    let jps = scaled(&problem.point_jacobian(&x0), &scale[..nr]);
+    let floor = if problem.weighted && th.practical {
+        1.0
+    } else {
+        0.0
+    };
+    let sv_plane = singular_values(&js);
+    let sv_point = singular_values(&jps);
+    let plane_params = n - nr;
+    // The point-measurement rank is numerical; the plate-constrained rank is
+    // measured against it: directions the plates see far less than points do
+    // are lost. The practical rank decides what is worth estimating.
+    let rank_point = rank(&sv_point, th.rank_tolerance, 0.0);
+    let robot: Vec<usize> = (0..nr).collect();
+    let point_set = pivot(&jps, &robot, rank_point);
+    let mut candidates = point_set.clone();
+    candidates.extend(nr..n);
+    let visibility = Visibility::new(&js, &jps, &point_set, &candidates);
+    let lost = visibility.as_ref().map_or(0, |v| {
+        v.gamma.iter().filter(|&&g| g < th.visibility).count()
+    });
+    let rank_plane = candidates.len() - lost;
+    let identifiable = pivot(&js, &candidates, rank_plane);
+    let sv_id = singular_values(&js.select_columns(&identifiable));
+    let practical_rank = rank(&sv_id, th.rank_tolerance, floor);
+    let selected = pivot(&js, &identifiable, practical_rank);
+    let mut exclusions = Vec::new();
+    for (k, p) in model.params.iter().enumerate() {
+        if selected.contains(&k) {
+            continue;
+        }
+        let reason = if identifiable.contains(&k) {
+            Reason::Practical
+        } else if k < nr && !point_set.contains(&k) {
+            Reason::PointMeasurement
+        } else {
+            Reason::PlateSetup
+        };
+        exclusions.push(Excluded {
+            name: p.name.clone(),
+            reason,
+        });
+    }
+    let condition_number = match (sv_id.first(), sv_id.last()) {
+        (Some(a), Some(b)) if *b > 0.0 => a / b,
+        _ => f64::INFINITY,
+    };
+    let js_sel = js.select_columns(&selected);
+
+    // Necessary conditions (paper section 4.3) and the verdict.
+    let mut notes = notes_in;
+    let structural = !notes.is_empty();
+    let verdict = if structural {
+        Verdict::Unobservable
+    } else if lost > 0 {
+        notes.push(format!(
+            "the plates lose {lost} direction(s) that point measurement at the same poses would see"
+        ));
+        Verdict::Deficient
+    } else if condition_number > th.max_condition {
+        notes.push(format!(
+            "condition number {condition_number:.0} exceeds {:.0}",
+            th.max_condition
+        ));
+        Verdict::IllConditioned
+    } else {
+        Verdict::Observable
+    };
+
+    let lost_directions = match &visibility {
+        Some(v) => lost_directions(problem, verification, v, &candidates, &scale, lost),
+        None => vec![],
+    };
+    let (standard_errors, predicted_verification_rms_mm) = if problem.weighted {
+        predictions(problem, verification, &js_sel, &selected, &scale)
+    } else {
+        (vec![], None)
+    };
+    Identifiability {
+        verdict,
+        notes,
+        parameter_count: n,
+        plane_parameter_count: plane_params,
+        contacts: problem.rows(),
+        rank_plane,
+        rank_point,
+        practical_rank,
+        condition_number,
+        singular_values_plane: sv_plane,
+        singular_values_point: sv_point,
+        identifiable: selected
+            .iter()
+            .map(|&k| model.params[k].name.clone())
+            .collect(),
+        unidentifiable: exclusions.iter().map(|e| e.name.clone()).collect(),
+        exclusions,
+        lost_directions,
+        standard_errors,
+        predicted_verification_rms_mm,
+        selected,
+        identifiable_basis: row_space(&js, rank_plane),
+    }
+}
+
+/// Generalised singular values of (plane Jacobian, reference) over the
+/// point-identifiable robot parameters and the plane parameters, where the
+/// reference is point measurement plus direct knowledge of the plane
+/// parameters: γ = ‖J_plane v‖ / ‖B v‖, ascending, with their directions.
+struct Visibility {
+    gamma: Vec<f64>,
+    /// Directions (columns, scaled parameters over the candidates), same order.
+    directions: Vec<DVector<f64>>,
+}
+
+impl Visibility {
+    fn new(
+        js: &DMatrix<f64>,
+        jps: &DMatrix<f64>,
+        point_set: &[usize],
+        cols: &[usize],
+    ) -> Option<Visibility> {
+        let k = cols.len();
+        if k == 0 {
+            return None;
+        }
+        let np = point_set.len();
+        let mut reference = DMatrix::zeros(jps.nrows() + (k - np), k);
+        reference
+            .view_mut((0, 0), (jps.nrows(), np))
+            .copy_from(&jps.select_columns(point_set));
+        for i in np..k {
+            reference[(jps.nrows() + i - np, i)] = 1.0;
+        }
+        let r_inv = reference.qr().r().try_inverse()?;
+        let svd = SVD::new(js.select_columns(cols) * &r_inv, false, true);
+        let v_t = svd.v_t?;
+        let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
+        order.sort_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]));
+        Some(Visibility {
+            gamma: order.iter().map(|&i| svd.singular_values[i]).collect(),
+            directions: order
+                .iter()
+                .map(|&i| &r_inv * v_t.row(i).transpose())
+                .collect(),
+        })
+    }
+}
+
+/// The `count` least visible directions, in physical units scaled so the
+/// largest component is 1 mm or 1 mrad, with their effect on each plate.
+fn lost_directions(
+    problem: &Problem,
+    verification: &[Touch],
+    vis: &Visibility,
+    cols: &[usize],
+    scale: &[f64],
+    count: usize,
+) -> Vec<LostDirection> {
+    let model = &problem.model;
+    let nr = model.robot_count;
+    let (tips, _) = tip_columns(problem, &problem.touches);
+    let (vtips, _) = tip_columns(problem, verification);
+    vis.directions
+        .iter()
+        .zip(&vis.gamma)
+        .take(count)
+        .map(|(v, &gamma)| {
+            // Physical units, then mm / mrad with the largest component = 1.
+            let mut phys = vec![0.0; model.len()];
+            for (j, &c) in cols.iter().enumerate() {
+                phys[c] = v[j] * scale[c];
+            }
+            let big = phys.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            let unit = if big > 0.0 { 1e-3 / big } else { 0.0 };
+            phys.iter_mut().for_each(|p| *p *= unit);
+            let mut components: Vec<(String, f64)> = phys
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| v.abs() >= 0.01e-3)
+                .map(|(c, v)| (model.params[c].name.clone(), v * 1e3))
+                .collect();
+            components.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+            let plates = plate_effects(problem, &tips, &phys);
+            let verification_mm = (!vtips.is_empty()).then(|| {
+                vtips
+                    .iter()
+                    .map(|cols| displacement(cols, &phys[..nr]).norm())
+                    .sum::<f64>()
+                    / vtips.len() as f64
+                    * 1e3
+            });
+            let worst_case_mm = verification_mm.map(|v| {
+                let lead = phys
+                    .iter()
+                    .enumerate()
+                    .fold(
+                        (0, 0.0f64),
+                        |a, (k, x)| if x.abs() > a.1 { (k, x.abs()) } else { a },
+                    )
+                    .0;
+                v * scale[lead] * 1e3
+            });
+            LostDirection {
+                components,
+                relative_visibility: gamma,
+                plates,
+                verification_mm,
+                worst_case_mm,
+            }
+        })
+        .collect()
+}
+
+type TipColumns = Vec<Vec<nalgebra::Vector3<f64>>>;
+
+/// d(tip)/d(robot parameters) at each touch, at the nominal parameters.
+fn tip_columns(problem: &Problem, touches: &[Touch]) -> (TipColumns, Vec<nalgebra::Point3<f64>>) {
+    let x0 = vec![0.0; problem.model.len()];
+    touches
+        .iter()
+        .map(|t| {
+            let (c, cols) = problem.model.tip_jacobian(&problem.nominal, &x0, &t.q);
+            (cols, c)
+        })
+        .unzip()
+}
+
+fn displacement(cols: &[nalgebra::Vector3<f64>], dp: &[f64]) -> nalgebra::Vector3<f64> {
+    cols.iter().zip(dp).map(|(c, v)| c * *v).sum()
+}
+
+fn plate_effects(problem: &Problem, tips: &TipColumns, phys: &[f64]) -> Vec<PlateEffect> {
+    let nr = problem.model.robot_count;
+    let x0 = vec![0.0; problem.model.len()];
+    let mut plates: Vec<usize> = problem.touches.iter().map(|t| t.plate).collect();
+    plates.sort_unstable();
+    plates.dedup();
+    plates
+        .into_iter()
+        .map(|s| {
+            let (mut res, mut inp, mut count) = (0.0, 0.0, 0.0);
+            for (t, cols) in problem.touches.iter().zip(tips) {
+                if t.plate != s {
+                    continue;
+                }
+                let d = displacement(cols, &phys[..nr]);
+                let n = problem.planes[s].normal;
+                let c = problem.model.tip_jacobian(&problem.nominal, &x0, &t.q).0;
+                let plane: f64 = problem
+                    .model
+                    .plane_derivatives(&problem.planes, &x0, s, &c)
+                    .iter()
+                    .map(|(k, dv)| dv * phys[*k])
+                    .sum();
+                res += (n.dot(&d) + plane).abs();
+                inp += (d - n.into_inner() * n.dot(&d)).norm();
+                count += 1.0;
+            }
+            PlateEffect {
+                plate: plate_name(problem, s),
+                residual_mm: res / count * 1e3,
+                in_plane_mm: inp / count * 1e3,
+            }
+        })
+        .collect()
+}
+
+fn plate_name(problem: &Problem, s: usize) -> String {
+    problem
+        .plate_names
+        .get(s)
+        .cloned()
+        .unwrap_or_else(|| format!("plate{s}"))
+}
+
+/// Standard errors of the identifiable parameters and the predicted RMS
+/// 3-D error at the verification contacts (parameter uncertainty plus their
+/// own reading noise), from the weighted, scaled Jacobian.
+fn predictions(
+    problem: &Problem,
+    verification: &[Touch],
+    js_sel: &DMatrix<f64>,
+    selected: &[usize],
+    scale: &[f64],
+) -> (Vec<StandardError>, Option<f64>) {
+    let Some(cov) = (js_sel.transpose() * js_sel).try_inverse() else {
+        return (vec![], None);
+    };
+    let model = &problem.model;
+    let se = selected
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| StandardError {
+            name: model.params[k].name.clone(),
+            value: scale[k] * cov[(i, i)].sqrt() * 1e3,
+        })
+        .collect();
+    let Some(noise) = problem.noise else {
+        return (se, None);
+    };
+    if verification.is_empty() {
+        return (se, None);
+    }
+    let (vtips, _) = tip_columns(problem, verification);
+    let mut total = 0.0;
+    for (t, cols) in verification.iter().zip(&vtips) {
+        // G: 3 × selected robot parameters, in scaled units.
+        let mut g = DMatrix::zeros(3, selected.len());
+        for (i, &k) in selected.iter().enumerate() {
+            if k < model.robot_count {
+                g.column_mut(i).copy_from(&(cols[k] * scale[k]));
+            }
+        }
+        let param = (&g * &cov * g.transpose()).trace();
+        let (_, jq) = problem.nominal.tip_position_jacobian(&t.q);
+        let reading = noise.joint * noise.joint / 3.0 * jq.norm_squared();
+        total += param + reading;
+    }
+    (se, Some((total / verification.len() as f64).sqrt() * 1e3))
+}
+
+/// The paper's necessary conditions that can be checked before any
+/// Jacobian: calibration plate normals spanning 3-D; with unknown planes,
+/// non-collinear points on each estimated plate and at least one known plate.
+pub fn necessary_conditions(
+    problem: &Problem,
+    estimated: &[usize],
+    th: &Thresholds,
+) -> Vec<String> {
+    let mut notes = Vec::new();
+    let mut plates: Vec<usize> = problem.touches.iter().map(|t| t.plate).collect();
+    plates.sort_unstable();
+    plates.dedup();
+    let normals = DMatrix::from_fn(plates.len(), 3, |i, j| problem.planes[plates[i]].normal[j]);
+    let s = singular_values(&normals);
+    let smallest = if s.len() < 3 { 0.0 } else { s[2] };
+    if smallest <= th.normal_span {
+        let what = match plates.len() {
+            1 => "a single calibration plate sees the tip error along its normal only".to_string(),
+            2 => "two calibration plates: their normals cannot span 3-D".to_string(),
+            k => format!("the {k} calibration plates are parallel or their normals share a plane"),
+        };
+        notes.push(format!("{what} (smallest singular value of the normals {smallest:.1e}); the paper's necessary condition 1 fails"));
+    }
+    for &s in estimated {
+        let pts: Vec<nalgebra::Point3<f64>> = problem
+            .touches
+            .iter()
+            .filter(|t| t.plate == s)
+            .map(|t| nalgebra::Point3::from(problem.nominal.tip_pose(&t.q).translation.vector))
+            .collect();
+        if pts.is_empty() {
+            continue;
+        }
+        let mean = pts.iter().map(|p| p.coords).sum::<nalgebra::Vector3<f64>>() / pts.len() as f64;
+        let centred = DMatrix::from_fn(pts.len(), 3, |i, j| pts[i].coords[j] - mean[j]);
+        let sv = singular_values(&centred);
+        let spread = sv.get(1).copied().unwrap_or(0.0) / (pts.len() as f64).sqrt();
+        if spread < th.collinear {
+            notes.push(format!("plate `{}`: its points are (nearly) collinear, so its unknown plane cannot be estimated", plate_name(problem, s)));
+        }
+    }
+    let estimated_calibration = plates.iter().filter(|p| estimated.contains(p)).count();
+    if !estimated.is_empty() && estimated_calibration == plates.len() {
+        notes.push("every calibration plane is unknown: a global scale of all lengths and plane offsets leaves the residuals unchanged (declare a plate known with --known-plate)".into());
+    }
+    notes
+}

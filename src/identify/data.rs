@@ -1,0 +1,152 @@
+//! Recordings → [`Dataset`]. The observed part of each recording feeds the
+//! identification; the truth part is collected separately, for verification.
+
+use std::collections::HashMap;
+
+use nalgebra::Point3;
+
+use super::{DataPlate, Dataset, NoiseModel, Touch};
+use crate::recording::Recording;
+use crate::robot::{Chain, RobotError};
+
+/// The simulator's truth aligned with `Dataset::touches`, for verification only.
+#[derive(Debug, Clone, Default)]
+pub struct TruthSet {
+    /// Actual ball centre of each touch, when recorded.
+    pub tips: Vec<Option<Point3<f64>>>,
+    /// The actual robot, from the first recording that has `actual.urdf`.
+    pub actual: Option<Chain>,
+    /// Actual planes, index = plate.
+    pub planes: Vec<Option<crate::scene::Plane>>,
+}
+
+/// A recording set that cannot be combined or used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum DataError {
+    #[error("{0}")]
+    Robot(#[from] RobotError),
+    #[error(
+        "{src}: recorded joints {recorded:?} do not match the URDF's {urdf:?} (a recording of another robot?)"
+    )]
+    JointMismatch {
+        src: String,
+        recorded: Vec<String>,
+        urdf: Vec<String>,
+    },
+    #[error("{src}: plate `{plate}` has another nominal plane than in the first recording")]
+    PlateMismatch { src: String, plate: String },
+    #[error("{src}: ball radius {radius} m differs from the first recording's")]
+    RadiusMismatch { src: String, radius: f64 },
+    #[error("{src}: no contacts on plate `{plate}`")]
+    EmptyPlate { src: String, plate: String },
+}
+
+/// Builds the data set of one or more recordings (paths name them in
+/// errors). `urdf` replaces the recorded nominal URDF: (text, name).
+pub fn from_recordings(
+    recs: &[(String, Recording)],
+    urdf: Option<(&str, &str)>,
+) -> Result<(Dataset, TruthSet), DataError> {
+    let (first_src, first) = &recs[0];
+    let obs0 = &first.observed;
+    let (text, src) = match urdf {
+        Some((t, s)) => (t.to_string(), s.to_string()),
+        None => (
+            obs0.nominal_urdf.clone(),
+            format!("{first_src}: nominal.urdf"),
+        ),
+    };
+    let nominal = Chain::from_urdf_str(&text, &src, &obs0.base_link, &obs0.tip_link)?;
+    let mut plates: Vec<DataPlate> = Vec::new();
+    let mut index: HashMap<String, usize> = HashMap::new();
+    let mut truth = TruthSet::default();
+    let mut touches = Vec::new();
+    for (src, rec) in recs {
+        let obs = &rec.observed;
+        if obs.joint_names != nominal.joint_names() {
+            return Err(DataError::JointMismatch {
+                src: src.clone(),
+                recorded: obs.joint_names.clone(),
+                urdf: nominal.joint_names(),
+            });
+        }
+        if (obs.ball_radius - obs0.ball_radius).abs() > 1e-12 {
+            return Err(DataError::RadiusMismatch {
+                src: src.clone(),
+                radius: obs.ball_radius,
+            });
+        }
+        // Plates by name across recordings; the same name must be the same plane.
+        let mut local = Vec::with_capacity(obs.plates.len());
+        for (k, p) in obs.plates.iter().enumerate() {
+            let g = match index.get(&p.name) {
+                Some(&g) => {
+                    let q = &plates[g].plane;
+                    if (q.normal.into_inner() - p.plane.normal.into_inner()).norm() > 1e-12
+                        || (q.offset - p.plane.offset).abs() > 1e-12
+                    {
+                        return Err(DataError::PlateMismatch {
+                            src: src.clone(),
+                            plate: p.name.clone(),
+                        });
+                    }
+                    g
+                }
+                None => {
+                    index.insert(p.name.clone(), plates.len());
+                    plates.push(DataPlate {
+                        name: p.name.clone(),
+                        role: p.role,
+                        plane: p.plane,
+                    });
+                    truth.planes.push(rec.truth.plates.get(k).map(|t| t.plane));
+                    plates.len() - 1
+                }
+            };
+            local.push(g);
+        }
+        let complete = rec.info.status.as_deref() == Some("complete");
+        for (k, p) in obs.plates.iter().enumerate() {
+            if complete && !obs.contacts.iter().any(|c| c.plate == k) {
+                return Err(DataError::EmptyPlate {
+                    src: src.clone(),
+                    plate: p.name.clone(),
+                });
+            }
+        }
+        let truth_of: HashMap<(usize, usize), Point3<f64>> = rec
+            .truth
+            .contacts
+            .iter()
+            .map(|t| ((t.plate, t.index), t.tip_center))
+            .collect();
+        for c in &obs.contacts {
+            touches.push(Touch {
+                plate: local[c.plate],
+                q: c.readings.clone(),
+            });
+            truth.tips.push(truth_of.get(&(c.plate, c.index)).copied());
+        }
+        if let (None, Some(a)) = (&truth.actual, &rec.truth.actual_urdf) {
+            let name = format!("{src}: actual.urdf");
+            truth.actual = Chain::from_urdf_str(a, &name, &obs.base_link, &obs.tip_link).ok();
+        }
+    }
+    let noise = Some(NoiseModel {
+        joint: obs0.joint_noise,
+        roughness: obs0.roughness,
+    })
+    .filter(|n| n.joint > 0.0 || n.roughness > 0.0);
+    Ok((
+        Dataset {
+            nominal,
+            nominal_urdf: text,
+            plates,
+            ball_radius: obs0.ball_radius,
+            noise,
+            touches,
+        },
+        truth,
+    ))
+}

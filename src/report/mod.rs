@@ -1,0 +1,8 @@
+//! Rendering results for people: pure functions from result structs to text.
+//! The same structs serialise to JSON.
+
+mod calibrate;
+mod sim;
+
+pub use calibrate::{CalibrationReport, ParameterValue, PlateUse, render_calibration};
+pub use sim::{SimReport, render_sim_summary};

@@ -1,0 +1,183 @@
+//! The `verify` stage: accuracy on the verification plate(s). What a user
+//! can measure (the plane residual of the predicted tip) and, when the
+//! simulator's truth is at hand, the true 3-D tip error (the paper's metric)
+//! and the parameter error in the identifiable subspace.
+
+use nalgebra::{DVector, Point3, UnitQuaternion};
+use serde::Serialize;
+
+use crate::identify::data::TruthSet;
+use crate::identify::model::Kind;
+use crate::identify::{Calibration, Dataset, Identifiability, Problem, Scaling};
+use crate::robot::Chain;
+use crate::scene::Role;
+
+/// mean / RMS / max of a set of non-negative errors, mm.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Stats {
+    pub mean_mm: f64,
+    pub rms_mm: f64,
+    pub max_mm: f64,
+}
+
+impl Stats {
+    fn of(v: &[f64]) -> Stats {
+        let n = v.len().max(1) as f64;
+        Stats {
+            mean_mm: v.iter().sum::<f64>() / n * 1e3,
+            rms_mm: (v.iter().map(|e| e * e).sum::<f64>() / n).sqrt() * 1e3,
+            max_mm: v.iter().fold(0.0f64, |a, b| a.max(*b)) * 1e3,
+        }
+    }
+}
+
+/// One model checked on the verification contacts.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModelCheck {
+    /// | distance of the predicted ball centre from the plane − radius |.
+    pub plane_mean_mm: f64,
+    pub plane_rms_mm: f64,
+    pub plane_max_mm: f64,
+    /// True 3-D error of the predicted ball centre (ground truth only).
+    #[serde(flatten)]
+    pub true_error: Option<Stats>,
+}
+
+/// Error of the parameters against the actual ones, projected on the
+/// identifiable subspace: RMS over its directions, in units of the bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ParameterError {
+    pub nominal_bounds: f64,
+    pub calibrated_bounds: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verification {
+    pub plates: Vec<String>,
+    pub points: usize,
+    pub nominal: ModelCheck,
+    /// Absent when no calibration was made (an unobservable setup).
+    pub calibrated: Option<ModelCheck>,
+    /// Nominal / calibrated mean true error (ground truth only).
+    pub improvement: Option<f64>,
+    pub parameter_error: Option<ParameterError>,
+}
+
+fn check(chain: &Chain, data: &Dataset, truth: &TruthSet, which: &[usize]) -> ModelCheck {
+    let mut plane = Vec::new();
+    let mut true_err = Vec::new();
+    for &i in which {
+        let t = &data.touches[i];
+        let c = Point3::from(chain.tip_pose(&t.q).translation.vector);
+        plane.push((data.plates[t.plate].plane.signed_distance(&c) - data.ball_radius).abs());
+        if let Some(Some(tip)) = truth.tips.get(i) {
+            true_err.push((c - tip).norm());
+        }
+    }
+    let p = Stats::of(&plane);
+    let complete = !which.is_empty() && true_err.len() == which.len();
+    ModelCheck {
+        plane_mean_mm: p.mean_mm,
+        plane_rms_mm: p.rms_mm,
+        plane_max_mm: p.max_mm,
+        true_error: complete.then(|| Stats::of(&true_err)),
+    }
+}
+
+/// The actual robot and planes expressed as parameter errors of `problem`'s model.
+pub fn true_parameters(problem: &Problem, actual: &Chain, truth: &TruthSet) -> Option<Vec<f64>> {
+    if actual.joints.len() != problem.nominal.joints.len() {
+        return None;
+    }
+    let model = &problem.model;
+    let mut x = vec![0.0; model.len()];
+    for (k, p) in model.params.iter().enumerate() {
+        x[k] = match (p.kind, p.joint, p.plate) {
+            (Kind::Translation(a), Some(j), _) => {
+                actual.joints[j].origin.translation.vector[a]
+                    - problem.nominal.joints[j].origin.translation.vector[a]
+            }
+            (Kind::Rotation(a), Some(j), _) => {
+                // The actual URDF folds zero offsets into its origins.
+                let n = &problem.nominal.joints[j];
+                let act = actual.joints[j].origin.rotation * actual.joints[j].motion(0.0).rotation;
+                let rel: UnitQuaternion<f64> = n.origin.rotation.inverse() * act;
+                rel.scaled_axis()[a]
+            }
+            (Kind::Offset, Some(j), _) => {
+                actual.joints[j].offset - problem.nominal.joints[j].offset
+            }
+            (Kind::PlaneOffset, _, Some(s)) => {
+                truth.planes.get(s).copied().flatten()?.offset - problem.planes[s].offset
+            }
+            (Kind::PlaneTilt(a), _, Some(s)) => {
+                let act = truth.planes.get(s).copied().flatten()?;
+                let (u, w) = crate::identify::model::tangents(&problem.planes[s].normal);
+                let n0 = problem.planes[s].normal;
+                let t = if a == 0 { u } else { w };
+                act.normal.dot(&t) / act.normal.dot(&n0)
+            }
+            _ => return None,
+        };
+    }
+    Some(x)
+}
+
+/// Verifies the nominal and the calibrated model on the verification plates.
+pub fn verify(
+    data: &Dataset,
+    problem: &Problem,
+    id: &Identifiability,
+    calibration: Option<&Calibration>,
+    scaling: &Scaling,
+    truth: &TruthSet,
+) -> Verification {
+    let which: Vec<usize> = (0..data.touches.len())
+        .filter(|&i| data.plates[data.touches[i].plate].role == Role::Verification)
+        .collect();
+    let mut plates: Vec<String> = which
+        .iter()
+        .map(|&i| data.plates[data.touches[i].plate].name.clone())
+        .collect();
+    plates.dedup();
+    let nominal = check(&data.nominal, data, truth, &which);
+    let calibrated = calibration.map(|c| check(&c.chain, data, truth, &which));
+    let improvement = match (
+        nominal.true_error,
+        calibrated.as_ref().and_then(|c| c.true_error),
+    ) {
+        (Some(a), Some(b)) if b.mean_mm > 0.0 => Some(a.mean_mm / b.mean_mm),
+        _ => None,
+    };
+    let parameter_error = truth.actual.as_ref().and_then(|actual| {
+        let x_true = true_parameters(problem, actual, truth)?;
+        let basis = &id.identifiable_basis;
+        let r = basis.ncols();
+        if r == 0 {
+            return None;
+        }
+        let scale: Vec<f64> = problem.model.params.iter().map(|p| scaling.of(p)).collect();
+        let project = |x: &[f64]| {
+            let d = DVector::from_iterator(
+                x.len(),
+                x.iter()
+                    .zip(&x_true)
+                    .zip(&scale)
+                    .map(|((a, t), s)| (a - t) / s),
+            );
+            (basis.transpose() * d).norm() / (r as f64).sqrt()
+        };
+        Some(ParameterError {
+            nominal_bounds: project(&vec![0.0; x_true.len()]),
+            calibrated_bounds: project(&calibration?.x),
+        })
+    });
+    Verification {
+        plates,
+        points: which.len(),
+        nominal,
+        calibrated,
+        improvement,
+        parameter_error,
+    }
+}
