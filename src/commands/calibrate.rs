@@ -56,8 +56,11 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
     let (problem, id, estimated) = model::analyse(&data, &args.model, &scaling)?;
     let unobservable = id.verdict == Verdict::Unobservable;
     let calibrate = !unobservable || args.allow_partial;
-    let calibration =
-        calibrate.then(|| identify::solve(&problem, &id, &scaling, &LmOptions::default()));
+    let solved = calibrate.then(|| identify::solve(&problem, &id, &scaling, &LmOptions::default()));
+    let (calibration, estimated_params) = match solved {
+        Some((c, sel)) => (Some(c), sel),
+        None => (None, vec![]),
+    };
     let verification = verify::verify(&data, &problem, &id, calibration.as_ref(), &scaling, &truth);
     let inputs = recs.iter().map(|(s, _)| s.clone()).collect();
     let std_of = |name: &str| {
@@ -71,10 +74,11 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
     report.verification = Some(verification);
     if let Some(c) = &calibration {
         report.solver = Some(c.solver.clone());
-        report.parameters = id
-            .selected
-            .iter()
-            .map(|&k| {
+        // Every parameter the solver moved (the last round's subset may differ
+        // from the nominal one by the columns standing for a redundancy).
+        report.parameters = (0..problem.model.len())
+            .filter(|&k| c.x[k] != 0.0 || estimated_params.contains(&k))
+            .map(|k| {
                 let p = &problem.model.params[k];
                 ParameterValue {
                     name: p.name.clone(),

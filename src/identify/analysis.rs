@@ -241,10 +241,12 @@ fn scaled(m: &DMatrix<f64>, scale: &[f64]) -> DMatrix<f64> {
     out
 }
 
-/// Analyses `problem` at its nominal parameters. `verification` are the
-/// verification contacts (readings only), for predicted effects there.
+/// Analyses `problem` at the parameter errors `at` (the nominal model when
+/// all zero). `verification` are the verification contacts (readings only),
+/// for predicted effects there.
 pub fn analyse(
     problem: &Problem,
+    at: &[f64],
     verification: &[Touch],
     scaling: &Scaling,
     th: &Thresholds,
@@ -253,7 +255,7 @@ pub fn analyse(
     let model = &problem.model;
     let n = model.len();
     let nr = model.robot_count;
-    let x0 = vec![0.0; n];
+    let x0 = at.to_vec();
     let scale: Vec<f64> = model.params.iter().map(|p| scaling.of(p)).collect();
     let (_, jac) = problem.evaluate(&x0);
     let js = scaled(&jac, &scale);

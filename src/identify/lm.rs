@@ -19,7 +19,8 @@ pub struct LmOptions {
     pub cost_tolerance: f64,
     /// Stop when the step is below this, relative to ‖x‖ + tolerance. Default 1e-10.
     pub step_tolerance: f64,
-    /// Stop when the gradient's largest entry is below this. Default 1e-10.
+    /// Stop when the largest cosine between the residuals and a Jacobian
+    /// column is below this (MINPACK gtol). Default 1e-10.
     pub gradient_tolerance: f64,
     /// Initial damping, relative to the largest diagonal of JᵀJ. Default 1e-3.
     pub initial_damping: f64,
@@ -74,6 +75,25 @@ pub struct LmResult {
     pub termination: Termination,
 }
 
+/// MINPACK's scale-free gradient test: the largest cosine between the
+/// residual vector and a Jacobian column (0 at a stationary point).
+fn cosine(j: &DMatrix<f64>, r: &DVector<f64>, g: &DVector<f64>) -> f64 {
+    let rn = r.norm();
+    if rn == 0.0 {
+        return 0.0;
+    }
+    (0..g.len())
+        .map(|k| {
+            let cn = j.column(k).norm();
+            if cn == 0.0 {
+                0.0
+            } else {
+                g[k].abs() / (cn * rn)
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
 pub fn minimize<P: LeastSquares>(problem: &P, x0: DVector<f64>, opt: &LmOptions) -> LmResult {
     let mut x = x0;
     let (mut r, mut j) = problem.evaluate(&x);
@@ -100,7 +120,7 @@ pub fn minimize<P: LeastSquares>(problem: &P, x0: DVector<f64>, opt: &LmOptions)
     let mut mu = opt.initial_damping * (0..n).map(|i| a[(i, i)]).fold(0.0, f64::max).max(1e-300);
     let mut nu = 2.0;
     for it in 1..=opt.max_iterations {
-        if g.amax() <= opt.gradient_tolerance {
+        if cosine(&j, &r, &g) <= opt.gradient_tolerance {
             return done(x, cost, it - 1, evaluations, Termination::GradientConverged);
         }
         let mut damped = a.clone();
@@ -144,6 +164,10 @@ pub fn minimize<P: LeastSquares>(problem: &P, x0: DVector<f64>, opt: &LmOptions)
             if reduction < opt.cost_tolerance && moderate {
                 return done(x, cost, it, evaluations, Termination::CostConverged);
             }
+        } else if cost2.is_finite() && moderate && predicted <= opt.cost_tolerance * cost {
+            // Even the linear model promises nothing: the cost is at its minimum
+            // to rounding, where comparisons of costs are noise.
+            return done(x, cost, it, evaluations, Termination::CostConverged);
         } else {
             mu *= nu;
             nu *= 2.0;

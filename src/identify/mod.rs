@@ -136,6 +136,7 @@ pub fn analyse(
     let notes = analysis::necessary_conditions(problem, estimated, th);
     analysis::analyse(
         problem,
+        &vec![0.0; problem.model.len()],
         &data.touches_with(Role::Verification),
         scaling,
         th,
@@ -173,13 +174,15 @@ struct Restricted<'a> {
     problem: &'a Problem,
     selected: &'a [usize],
     scale: Vec<f64>,
+    /// The full parameter vector the selected ones move from.
+    base: Vec<f64>,
 }
 
 impl Restricted<'_> {
     fn full(&self, z: &DVector<f64>) -> Vec<f64> {
-        let mut x = vec![0.0; self.problem.model.len()];
+        let mut x = self.base.clone();
         for (i, &k) in self.selected.iter().enumerate() {
-            x[k] = z[i] * self.scale[i];
+            x[k] += z[i] * self.scale[i];
         }
         x
     }
@@ -204,39 +207,80 @@ fn rms(v: &DVector<f64>) -> f64 {
     }
 }
 
-/// Levenberg-Marquardt on the identifiable parameters, from the nominal model.
+/// Re-linearisation rounds: the identifiable subset is chosen at the current
+/// estimate, since redundancies that are exact at nominal hold only to first
+/// order at millimetre errors.
+const ROUNDS: usize = 4;
+
+/// Levenberg-Marquardt on the identifiable parameters, from the nominal
+/// model; then the subset is chosen again at the estimate and the solve
+/// continues from there, until the subset or the estimate stops changing.
+/// Returns the calibration and the parameters it estimated last.
 pub fn solve(
     problem: &Problem,
     id: &Identifiability,
     scaling: &Scaling,
     opt: &LmOptions,
-) -> Calibration {
-    let scale = id
-        .selected
-        .iter()
-        .map(|&k| scaling.of(&problem.model.params[k]))
-        .collect();
-    let restricted = Restricted {
-        problem,
-        selected: &id.selected,
-        scale,
+) -> (Calibration, Vec<usize>) {
+    let n = problem.model.len();
+    let mut x = vec![0.0; n];
+    let mut at = Identifiability {
+        selected: id.selected.clone(),
+        ..id.clone()
     };
-    let res = lm::minimize(&restricted, DVector::zeros(id.selected.len()), opt);
-    let x = restricted.full(&res.x);
-    let zero = vec![0.0; problem.model.len()];
+    let (mut iterations, mut evaluations) = (0, 0);
+    let mut termination = Termination::GradientConverged;
+    for _ in 0..ROUNDS {
+        let scale: Vec<f64> = at
+            .selected
+            .iter()
+            .map(|&k| scaling.of(&problem.model.params[k]))
+            .collect();
+        let restricted = Restricted {
+            problem,
+            selected: &at.selected,
+            scale,
+            base: x.clone(),
+        };
+        let res = lm::minimize(&restricted, DVector::zeros(at.selected.len()), opt);
+        iterations += res.iterations;
+        evaluations += res.evaluations;
+        termination = res.termination;
+        let next = restricted.full(&res.x);
+        let moved = next
+            .iter()
+            .zip(&x)
+            .zip(&problem.model.params)
+            .map(|((a, b), p)| (a - b).abs() / scaling.of(p))
+            .fold(0.0, f64::max);
+        x = next;
+        if !termination.converged() {
+            break;
+        }
+        // Choose the subset again at the estimate, with the same rules: the
+        // stated noise decides whether second-order effects are resolvable.
+        let again = analysis::analyse(problem, &x, &[], scaling, &Thresholds::default(), vec![]);
+        let same = again.selected == at.selected;
+        at.selected = again.selected;
+        if same || moved < 1e-9 {
+            break;
+        }
+    }
+    let zero = vec![0.0; n];
     let solver = SolverReport {
-        termination: res.termination,
-        converged: res.termination.converged(),
-        iterations: res.iterations,
-        evaluations: res.evaluations,
-        estimated: id.selected.len(),
+        termination,
+        converged: termination.converged(),
+        iterations,
+        evaluations,
+        estimated: at.selected.len(),
         rms_before_mm: rms(&problem.raw_residuals(&zero)) * 1e3,
         rms_after_mm: rms(&problem.raw_residuals(&x)) * 1e3,
     };
-    Calibration {
+    let cal = Calibration {
         chain: problem.model.apply(&problem.nominal, &x),
         planes: problem.model.planes(&problem.planes, &x),
         x,
         solver,
-    }
+    };
+    (cal, at.selected)
 }

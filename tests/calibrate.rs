@@ -1,0 +1,220 @@
+//! `calibrate` end to end on recordings made by `sim`: verdicts, exit codes
+//! and accuracy against the paper's figures.
+
+mod common;
+
+use common::{calibrate, f, record};
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+fn assert_unobservable(scene: &str, edits: &[(&str, &str)], extra: &[&str]) -> serde_json::Value {
+    let dir = tmp();
+    let rec = record(dir.path(), scene, edits);
+    let mut args = vec![rec.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let (code, stdout, r) = calibrate(dir.path(), &args);
+    assert_eq!(code, Some(3), "{scene}: {stdout}");
+    assert_eq!(r["verdict"], "unobservable", "{scene}");
+    assert!(stdout.contains("verdict: UNOBSERVABLE"));
+    // No calibrated model is presented as valid.
+    assert!(
+        r["verification"]["calibrated"].is_null() && r["solver"].is_null(),
+        "{scene}"
+    );
+    assert!(
+        r["rank_plane"].as_u64() < r["rank_point"].as_u64(),
+        "{scene}"
+    );
+    r
+}
+
+#[test]
+fn parallel_plates_are_unobservable() {
+    let r = assert_unobservable(
+        "parallel_plates",
+        &[
+            ("points = 40", "points = 12"),
+            ("points = 20", "points = 5"),
+        ],
+        &[],
+    );
+    // Setup IV loses five directions against point measurement.
+    assert_eq!(r["lost_directions"].as_array().unwrap().len(), 5);
+}
+
+#[test]
+fn a_single_plate_is_unobservable() {
+    assert_unobservable(
+        "single_plate",
+        &[
+            ("points = 120", "points = 30"),
+            ("points = 20", "points = 5"),
+        ],
+        &[],
+    );
+}
+
+#[test]
+fn two_plates_are_unobservable() {
+    assert_unobservable(
+        "two_plates",
+        &[
+            ("points = 20", "points = 5"),
+            ("points = 40", "points = 12"),
+            ("points = 80", "points = 20"),
+        ],
+        &[],
+    );
+}
+
+#[test]
+fn the_scara_prismatic_offset_is_unidentifiable_from_a_wall() {
+    let r = assert_unobservable("scara_single_plate", &[], &["--params", "offsets"]);
+    let lost: Vec<&str> = r["unidentifiable"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(lost, ["joint3.offset"]);
+    assert_eq!(r["parameter_count"], 3);
+}
+
+#[test]
+fn four_plates_calibrate_to_the_papers_best_figure_or_better() {
+    let dir = tmp();
+    let rec = record(dir.path(), "four_plates", &[]);
+    let (code, stdout, r) = calibrate(dir.path(), &[rec.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{stdout}");
+    assert_eq!(r["verdict"], "observable", "{stdout}");
+    assert_eq!(r["rank_plane"], r["rank_point"]);
+    let nominal = f(&r, &["verification", "nominal", "mean_mm"]);
+    let calibrated = f(&r, &["verification", "calibrated", "mean_mm"]);
+    assert!(
+        calibrated <= 0.08,
+        "plate 4 mean error {calibrated} mm > 0.08 mm"
+    );
+    assert!(
+        nominal >= 20.0 * calibrated,
+        "nominal {nominal} mm vs calibrated {calibrated} mm"
+    );
+    assert_eq!(r["solver"]["converged"], true);
+}
+
+#[test]
+fn three_plates_paper_matches_the_paper() {
+    let dir = tmp();
+    let rec = record(dir.path(), "three_plates_paper", &[]);
+    let (code, stdout, r) = calibrate(dir.path(), &[rec.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{stdout}");
+    let calibrated = f(&r, &["verification", "calibrated", "mean_mm"]);
+    assert!(
+        calibrated <= 0.08,
+        "plate 4 mean error {calibrated} mm > the paper's 0.08 mm"
+    );
+}
+
+#[test]
+fn three_plates_lose_a_direction_that_explains_the_error_left() {
+    let dir = tmp();
+    let (code, stdout, r) = calibrate(dir.path(), &["recordings/three_plates.mcap"]);
+    assert_eq!(code, Some(0), "deficient still calibrates: {stdout}");
+    let lost = r["lost_directions"].as_array().unwrap();
+    let (rp, rq) = (
+        r["rank_point"].as_u64().unwrap(),
+        r["rank_plane"].as_u64().unwrap(),
+    );
+    assert_eq!(lost.len() as u64, rp - rq);
+    assert_eq!(
+        r["verdict"],
+        if lost.is_empty() {
+            "observable"
+        } else {
+            "deficient"
+        }
+    );
+    assert!(
+        !lost.is_empty(),
+        "the paper's placements should lose a direction: {stdout}"
+    );
+    // The direction is invisible on every calibration plate...
+    for d in lost {
+        for p in d["plates"].as_array().unwrap() {
+            assert!(f(p, &["residual_mm"]) < 1e-3 * f(p, &["in_plane_mm"]));
+        }
+    }
+    // ...and what is left on plate 4 beyond the noise is within what it can leave.
+    let worst: f64 = lost.iter().map(|d| f(d, &["worst_case_mm"])).sum();
+    let predicted = f(&r, &["identifiability", "predicted_verification_rms_mm"]);
+    let left = f(&r, &["verification", "calibrated", "mean_mm"]);
+    assert!(
+        left <= worst + 3.0 * predicted,
+        "left {left} mm, lost directions up to {worst} mm, noise {predicted} mm"
+    );
+    assert!(
+        left > 2.0 * predicted,
+        "left {left} mm is no more than the noise predicts ({predicted} mm)"
+    );
+}
+
+#[test]
+fn noise_free_data_recover_the_actual_parameters() {
+    let dir = tmp();
+    let rec = record(
+        dir.path(),
+        "four_plates",
+        &[
+            (
+                "type = \"I\"            # ±50 µrad joint readings",
+                "joint_urad = 0",
+            ),
+            ("roughness_um = 10", "roughness_um = 0"),
+        ],
+    );
+    let rec = rec.to_str().unwrap();
+    for extra in [
+        &[][..],
+        &["--planes", "unknown", "--known-plate", "plate1"][..],
+    ] {
+        let mut args = vec![rec];
+        args.extend_from_slice(extra);
+        let (code, stdout, r) = calibrate(dir.path(), &args);
+        assert_eq!(code, Some(0), "{extra:?}: {stdout}");
+        assert_eq!(r["weighted"], false);
+        // Parameter error in the identifiable subspace, in units of the 1 mm / 0.1° bounds:
+        // below 1e-3 is below a micrometre.
+        let e = f(
+            &r,
+            &["verification", "parameter_error", "calibrated_bounds"],
+        );
+        assert!(e < 1e-3, "{extra:?}: parameter error {e} bounds");
+        assert!(
+            f(&r, &["solver", "rms_after_mm"]) < 1e-4,
+            "{extra:?}: residuals left"
+        );
+    }
+    // With every plane known, the model predicts the true tip to a micrometre.
+    let (_, _, r) = calibrate(dir.path(), &[rec]);
+    let tip = f(&r, &["verification", "calibrated", "max_mm"]);
+    assert!(tip < 1e-3, "plate 4 max error {tip} mm");
+    // With unknown planes and one known plate, the robot's rigid motion within
+    // that plate (two shifts, one turn) is lost: the other planes move with it.
+    let (_, _, r) = calibrate(
+        dir.path(),
+        &[rec, "--planes", "unknown", "--known-plate", "plate1"],
+    );
+    assert_eq!(r["verdict"], "deficient");
+    let lost = r["lost_directions"].as_array().unwrap();
+    assert!(lost.len() >= 3, "{} lost", lost.len());
+    for d in lost {
+        let on_plate1 = d["plates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["plate"] == "plate1")
+            .unwrap();
+        assert!(f(on_plate1, &["residual_mm"]) < 1e-4 * f(on_plate1, &["in_plane_mm"]));
+    }
+}
