@@ -46,10 +46,12 @@ fn main() -> ExitCode {
         Err(e) => {
             // One line: clap's first line names the problem; the usage block follows it.
             let text = e.to_string();
-            eprintln!(
-                "{} (see --help)",
-                text.lines().next().unwrap_or("invalid arguments")
-            );
+            let head: Vec<&str> = text
+                .lines()
+                .take_while(|l| !l.trim().is_empty() && !l.starts_with("Usage:"))
+                .map(str::trim)
+                .collect();
+            eprintln!("{} (see --help)", head.join(" "));
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };

@@ -49,7 +49,8 @@ pub fn run(args: &AnalyzeArgs) -> Result<CalibrationReport, Failure> {
         touches,
     };
     let scaling = model::scaling(&args.model, Some(&scene))?;
-    let (problem, id, estimated) = model::analyse(&data, &args.model, &scaling)?;
+    let (problem, id, estimated) = model::analyse(&data, &args.model, &scaling)
+        .map_err(|f| f.context(&path.display().to_string()))?;
     let report = model::report(
         vec![format!("{} (planned, nominal poses)", path.display())],
         vec![],

@@ -27,9 +27,15 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
         let src = path.display().to_string();
         let rec = Recording::read(path).map_err(|e| Failure::Input(e.into()))?;
         if let Some(why) = &rec.info.truncated {
+            let read = rec.observed.contacts.len();
+            let planned = Scene::from_str(&rec.info.scene_text, Path::new(&rec.info.scene_path))
+                .map(|s| s.plates.iter().map(|p| p.points).sum::<usize>())
+                .ok();
+            let lost = planned.map_or(String::new(), |p| {
+                format!(" ({p} planned, {} lost)", p.saturating_sub(read))
+            });
             warnings.push(format!(
-                "{src}: truncated ({why}); using the {} contacts of its complete chunks",
-                rec.observed.contacts.len()
+                "{src}: truncated ({why}); using the {read} contacts of its complete chunks{lost}"
             ));
         }
         if rec.observed.contacts.is_empty() {
@@ -53,7 +59,8 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
     let info = &recs[0].1.info;
     let scene = Scene::from_str(&info.scene_text, Path::new(&info.scene_path)).ok();
     let scaling = model::scaling(&args.model, scene.as_ref())?;
-    let (problem, id, estimated) = model::analyse(&data, &args.model, &scaling)?;
+    let (problem, id, estimated) =
+        model::analyse(&data, &args.model, &scaling).map_err(|f| f.context(&recs[0].0))?;
     let unobservable = id.verdict == Verdict::Unobservable;
     let calibrate = !unobservable || args.allow_partial;
     let solved = calibrate.then(|| identify::solve(&problem, &id, &scaling, &LmOptions::default()));

@@ -109,6 +109,9 @@ impl Recording {
             joint_states: Vec::new(),
             truncated: None,
         };
+        if !bytes.starts_with(mcap::MAGIC) {
+            return Err(bad("not an MCAP file (no MCAP magic at its start)".into()));
+        }
         let reader = ChunkFlattener::new_with_options(bytes, Options::IgnoreEndMagic.into())
             .map_err(|e| bad(format!("not an MCAP file: {e}")))?;
         let mut saw_end = false;
