@@ -218,3 +218,63 @@ fn noise_free_data_recover_the_actual_parameters() {
         assert!(f(on_plate1, &["residual_mm"]) < 1e-4 * f(on_plate1, &["in_plane_mm"]));
     }
 }
+
+#[test]
+fn allow_partial_calibrates_the_identifiable_subspace_and_says_so() {
+    let dir = tmp();
+    let rec = record(
+        dir.path(),
+        "single_plate",
+        &[
+            ("points = 120", "points = 30"),
+            ("points = 20", "points = 5"),
+        ],
+    );
+    let (code, stdout, r) = calibrate(dir.path(), &[rec.to_str().unwrap(), "--allow-partial"]);
+    assert_eq!(code, Some(3), "still unobservable: {stdout}");
+    assert_eq!(r["partial"], true);
+    assert!(stdout.contains("--allow-partial: only the identifiable subspace was calibrated"));
+    assert!(r["solver"]["converged"].as_bool().unwrap());
+    // The plate itself fits; plate 4 cannot be trusted, but it is reported.
+    assert!(f(&r, &["solver", "rms_after_mm"]) < 0.05);
+    assert!(r["verification"]["calibrated"].is_object());
+}
+
+#[test]
+fn the_calibrated_urdf_reads_back_with_the_calibrated_fk() {
+    let dir = tmp();
+    let out = dir.path().join("calibrated.urdf");
+    let (code, _, r) = calibrate(
+        dir.path(),
+        &[
+            "recordings/three_plates.mcap",
+            "--urdf-out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code, Some(0));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let chain =
+        planecal::robot::Chain::from_urdf_str(&text, "calibrated.urdf", "base_link", "probe_tip")
+            .unwrap();
+    assert!(
+        chain.joints.iter().all(|j| j.offset == 0.0),
+        "offsets are folded into the origins"
+    );
+    // FK of the written URDF at the plate-4 readings gives the reported error.
+    let rec =
+        planecal::recording::Recording::read(std::path::Path::new("recordings/three_plates.mcap"))
+            .unwrap();
+    let (obs, truth) = (&rec.observed, &rec.truth);
+    let plate4 = obs.plates.iter().position(|p| p.name == "plate4").unwrap();
+    let errors: Vec<f64> = obs
+        .contacts
+        .iter()
+        .zip(&truth.contacts)
+        .filter(|(c, _)| c.plate == plate4)
+        .map(|(c, t)| (chain.tip_pose(&c.readings).translation.vector - t.tip_center.coords).norm())
+        .collect();
+    let mean_mm = errors.iter().sum::<f64>() / errors.len() as f64 * 1e3;
+    let reported = f(&r, &["verification", "calibrated", "mean_mm"]);
+    assert!((mean_mm - reported).abs() < 1e-9, "{mean_mm} vs {reported}");
+}

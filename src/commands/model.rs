@@ -8,7 +8,7 @@ use anyhow::anyhow;
 use super::Failure;
 use crate::cli::ModelArgs;
 use planecal::identify::{self, Dataset, Identifiability, Planes, Scaling, Selection, Thresholds};
-use planecal::report::{CalibrationReport, PlateUse};
+use planecal::report::{CalibrationReport, PlateUse, StatedNoise};
 use planecal::scene::{Role, Scene};
 
 pub fn planes(args: &ModelArgs) -> Result<Planes, Failure> {
@@ -98,6 +98,10 @@ pub fn report(
             "unknown".into()
         },
         weighted: problem.weighted,
+        noise: data.noise.map(|n| StatedNoise {
+            joint_urad: n.joint * 1e6,
+            roughness_um: n.roughness * 1e6,
+        }),
         plates,
         verdict: id.verdict.as_str().into(),
         rank_plane: id.rank_plane,

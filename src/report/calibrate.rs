@@ -16,6 +16,13 @@ pub struct PlateUse {
     pub plane: String,
 }
 
+/// Noise as stated by the recording or scene.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StatedNoise {
+    pub joint_urad: f64,
+    pub roughness_um: f64,
+}
+
 /// One estimated parameter error: mm, or mrad for angles.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ParameterValue {
@@ -33,6 +40,8 @@ pub struct CalibrationReport {
     pub warnings: Vec<String>,
     pub planes: String,
     pub weighted: bool,
+    /// The stated noise of the data, if any.
+    pub noise: Option<StatedNoise>,
     pub plates: Vec<PlateUse>,
     pub verdict: String,
     pub rank_plane: usize,
@@ -80,6 +89,12 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
             "unweighted"
         }
     );
+    if let Some(n) = &r.noise {
+        o += &format!(
+            "stated noise: joints ±{:.0} µrad, roughness ±{:.1} µm\n",
+            n.joint_urad, n.roughness_um
+        );
+    }
     for p in &r.plates {
         o += &format!(
             "  {:<12} {:<12} {:>4} contacts  plane {}\n",
@@ -159,10 +174,16 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
         let mut ps: Vec<&ParameterValue> = r.parameters.iter().collect();
         ps.sort_by(|a, b| b.value.abs().total_cmp(&a.value.abs()));
         for p in ps.iter().take(8) {
+            // Lengths in mm, angles in µrad.
+            let (k, d, unit) = if p.unit == "mrad" {
+                (1e3, 1, "µrad")
+            } else {
+                (1.0, 4, "mm")
+            };
             let se = p
                 .standard_error
-                .map_or(String::new(), |s| format!(" ± {s:.4}"));
-            o += &format!("    {:<22} {:+.4}{se} {}\n", p.name, p.value, p.unit);
+                .map_or(String::new(), |s| format!(" ± {:.d$}", s * k));
+            o += &format!("    {:<22} {:+.d$}{se} {unit}\n", p.name, p.value * k);
         }
     }
     if let Some(v) = &r.verification {

@@ -4,5 +4,5 @@
 mod calibrate;
 mod sim;
 
-pub use calibrate::{CalibrationReport, ParameterValue, PlateUse, render_calibration};
+pub use calibrate::{CalibrationReport, ParameterValue, PlateUse, StatedNoise, render_calibration};
 pub use sim::{SimReport, render_sim_summary};
