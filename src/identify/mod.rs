@@ -224,25 +224,21 @@ pub fn solve(
 ) -> (Calibration, Vec<usize>) {
     let n = problem.model.len();
     let mut x = vec![0.0; n];
-    let mut at = Identifiability {
-        selected: id.selected.clone(),
-        ..id.clone()
-    };
+    let mut selected = id.selected.clone();
     let (mut iterations, mut evaluations) = (0, 0);
     let mut termination = Termination::GradientConverged;
     for _ in 0..ROUNDS {
-        let scale: Vec<f64> = at
-            .selected
+        let scale: Vec<f64> = selected
             .iter()
             .map(|&k| scaling.of(&problem.model.params[k]))
             .collect();
         let restricted = Restricted {
             problem,
-            selected: &at.selected,
+            selected: &selected,
             scale,
             base: x.clone(),
         };
-        let res = lm::minimize(&restricted, DVector::zeros(at.selected.len()), opt);
+        let res = lm::minimize(&restricted, DVector::zeros(selected.len()), opt);
         iterations += res.iterations;
         evaluations += res.evaluations;
         termination = res.termination;
@@ -260,8 +256,8 @@ pub fn solve(
         // Choose the subset again at the estimate, with the same rules: the
         // stated noise decides whether second-order effects are resolvable.
         let again = analysis::analyse(problem, &x, &[], scaling, &Thresholds::default(), vec![]);
-        let same = again.selected == at.selected;
-        at.selected = again.selected;
+        let same = again.selected == selected;
+        selected = again.selected;
         if same || moved < 1e-9 {
             break;
         }
@@ -272,7 +268,7 @@ pub fn solve(
         converged: termination.converged(),
         iterations,
         evaluations,
-        estimated: at.selected.len(),
+        estimated: selected.len(),
         rms_before_mm: rms(&problem.raw_residuals(&zero)) * 1e3,
         rms_after_mm: rms(&problem.raw_residuals(&x)) * 1e3,
     };
@@ -282,5 +278,5 @@ pub fn solve(
         x,
         solver,
     };
-    (cal, at.selected)
+    (cal, selected)
 }
