@@ -57,6 +57,22 @@ fn main() {
         sim_time = s.sim_time;
     }
     let w = median(wall);
+    let mut kin = Vec::new();
+    for _ in 0..runs {
+        let t0 = Instant::now();
+        sim::run_mode(
+            sim::Mode::Kinematic,
+            &scene,
+            &robot,
+            &setup,
+            &mut Count(0),
+            &mut |_| {},
+            &AtomicBool::new(false),
+        )
+        .unwrap();
+        kin.push(t0.elapsed().as_secs_f64());
+    }
+    let k = median(kin);
     println!("{:<34} {:>5} {:>12}", "what", "runs", "median");
     println!(
         "{:<34} {:>5} {:>10.2} s",
@@ -75,6 +91,12 @@ fn main() {
         format!("sim {name}: real-time factor"),
         runs,
         sim_time / w
+    );
+    println!(
+        "{:<34} {:>5} {:>10.3} s",
+        format!("sim {name}: kinematic mode"),
+        runs,
+        k
     );
     println!(
         "({probes} double-touch probes, {sim_time:.1} s simulated at {} Hz)",

@@ -94,6 +94,11 @@ pub struct SimArgs {
     /// Override the joint noise with a paper Table 3 type: I (±50 µrad), II (±100), III (±150).
     #[arg(long, value_name = "I|II|III", value_parser = parse_noise_type)]
     pub noise_type: Option<planecal::scene::NoiseType>,
+    /// `physics` (the rapier world, stepped at the control rate) or
+    /// `kinematic` (the same targets and approach lines, contacts solved
+    /// exactly from the geometry: no trajectory, no collision checks).
+    #[arg(long, default_value = "physics", value_parser = ["physics", "kinematic"])]
+    pub mode: String,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,

@@ -39,12 +39,17 @@ pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> 
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("recordings").join(format!("{}.mcap", scene.name)));
+    let mode = if args.mode == "kinematic" {
+        sim::Mode::Kinematic
+    } else {
+        sim::Mode::Physics
+    };
     let header = Header {
         scene: &scene,
         robot: &robot,
         plates: &setup.plates,
         actual_urdf: &actual_urdf,
-        mode: "physics",
+        mode: mode.as_str(),
     };
     let mut writer = RecordingWriter::create(&out, &header).map_err(|e| Failure::Run(e.into()))?;
 
@@ -61,7 +66,8 @@ pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> 
         .expect("static template"),
     );
     let started = Instant::now();
-    let result = sim::run(
+    let result = sim::run_mode(
+        mode,
         &scene,
         &robot,
         &setup,
@@ -81,6 +87,7 @@ pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> 
                 .map_err(|e| Failure::Run(e.into()))?;
             Ok(SimReport {
                 scene: scene.name.clone(),
+                mode: mode.as_str(),
                 seed: scene.seed,
                 joint_noise: scene.noise.joint,
                 summary,

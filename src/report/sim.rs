@@ -8,6 +8,8 @@ use crate::sim::SimSummary;
 #[derive(Debug, Clone)]
 pub struct SimReport {
     pub scene: String,
+    /// `physics` or `kinematic`.
+    pub mode: &'static str,
     pub seed: u64,
     /// Joint noise used, ± rad.
     pub joint_noise: f64,
@@ -60,10 +62,17 @@ pub fn render_sim_summary(r: &SimReport) -> String {
     } else {
         f64::INFINITY
     };
-    out += &format!(
-        "simulated {:.1} s ({} ticks) in {:.2} s wall, real-time factor {:.1}\n",
-        s.sim_time, s.ticks, r.wall_time, rtf
-    );
+    if r.mode == "kinematic" {
+        out += &format!(
+            "kinematic mode: contacts solved from the geometry, no trajectory; {:.2} s wall\n",
+            r.wall_time
+        );
+    } else {
+        out += &format!(
+            "simulated {:.1} s ({} ticks) in {:.2} s wall, real-time factor {:.1}\n",
+            s.sim_time, s.ticks, r.wall_time, rtf
+        );
+    }
     out += &format!("wrote {}\n", r.output.display());
     out
 }

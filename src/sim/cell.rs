@@ -39,6 +39,9 @@ pub struct Cell<'a> {
     pub history: Vec<Vec<f64>>,
     pub sink: &'a mut dyn Sink,
     pub stop: &'a AtomicBool,
+    /// Plates come into the cell one at a time.
+    pub sequential: bool,
+    home: Vec<f64>,
     js_every: u64,
     js_noise: ChaCha8Rng,
     joint_noise: f64,
@@ -59,6 +62,8 @@ impl<'a> Cell<'a> {
     ) -> Cell<'a> {
         let js_every = (probing.rate / probing.joint_states_rate).round().max(1.0) as u64;
         Cell {
+            sequential: false,
+            home: home.clone(),
             nominal,
             actual,
             probing,
@@ -143,5 +148,56 @@ impl<'a> Cell<'a> {
         }
         self.history.clear();
         Ok(())
+    }
+}
+
+impl super::drive::Prober for Cell<'_> {
+    fn q(&self) -> &[f64] {
+        &self.q
+    }
+
+    fn enter(&mut self, plate: usize) -> Result<(), Abort> {
+        if self.sequential {
+            self.world.set_plate_present(plate, true);
+        }
+        let home = self.home.clone();
+        self.tick(home, None)
+    }
+
+    fn probe(
+        &mut self,
+        target: &super::probe::Target,
+        plate: usize,
+    ) -> Result<super::motion::Touch, Abort> {
+        Cell::probe(self, target, plate)
+    }
+
+    fn leave(&mut self, plate: usize) -> Result<(), Abort> {
+        let home = self.home.clone();
+        self.joint_move(&home)?;
+        if self.sequential {
+            self.world.set_plate_present(plate, false);
+        }
+        Ok(())
+    }
+
+    fn time(&self) -> f64 {
+        Cell::time(self)
+    }
+
+    fn time_ns(&self) -> u64 {
+        Cell::time_ns(self)
+    }
+
+    fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    fn ball_centre(&self, q: &[f64]) -> nalgebra::Point3<f64> {
+        Cell::ball_centre(self, q)
+    }
+
+    fn sink(&mut self) -> &mut dyn Sink {
+        &mut *self.sink
     }
 }

@@ -5,6 +5,8 @@
 
 mod cell;
 mod convert;
+mod drive;
+mod kinematic;
 mod motion;
 mod probe;
 pub mod world;
@@ -299,6 +301,25 @@ pub fn planned_contacts(scene: &Scene, robot: &LoadedRobot) -> Vec<(usize, Vec<f
     out
 }
 
+/// How contacts are made: the physics world stepped at the control rate, or
+/// the same controller's targets and approach lines with the contact solved
+/// exactly from the geometry (no world stepping, no collision checks), for
+/// large studies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    Physics,
+    Kinematic,
+}
+
+impl Mode {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Mode::Physics => "physics",
+            Mode::Kinematic => "kinematic",
+        }
+    }
+}
+
 /// Runs the scene: every plate in file order, its points one by one (call
 /// [`precheck`] first to reject an unreachable plate quickly).
 /// `stop` (Ctrl-C) ends the run early with `interrupted` set.
@@ -310,145 +331,46 @@ pub fn run(
     progress: &mut dyn FnMut(Progress),
     stop: &AtomicBool,
 ) -> Result<SimSummary, SimError> {
-    let nominal = &robot.chain;
-    let p = &scene.probing;
+    run_mode(Mode::Physics, scene, robot, setup, sink, progress, stop)
+}
+
+/// [`run`] in the given mode.
+pub fn run_mode(
+    mode: Mode,
+    scene: &Scene,
+    robot: &LoadedRobot,
+    setup: &Setup,
+    sink: &mut dyn Sink,
+    progress: &mut dyn FnMut(Progress),
+    stop: &AtomicBool,
+) -> Result<SimSummary, SimError> {
     let mut world = build_world(scene, robot, setup);
     let sequential = scene.layout == Layout::Sequential;
     for k in 0..setup.plates.len() {
         world.set_plate_present(k, !sequential);
     }
-    let mut cell = Cell::new(
-        nominal,
-        &setup.actual,
-        p,
-        world,
-        robot.home.clone(),
-        sink,
-        stop,
-        rng(scene.seed, Stream::JointStateNoise),
-        scene.noise.joint,
-    );
-    let mut targets = rng(scene.seed, Stream::Targets);
-    let mut contact_noise = rng(scene.seed, Stream::ContactNoise);
-    let total: usize = scene.plates.iter().map(|p| p.points).sum();
-    let mut stats: Vec<PlateStats> = Vec::new();
-    let mut done = 0;
-    let mut interrupted = false;
-    'plates: for (k, plate) in scene.plates.iter().enumerate() {
-        if sequential {
-            cell.world.set_plate_present(k, true);
+    match mode {
+        Mode::Physics => {
+            let mut cell = Cell::new(
+                &robot.chain,
+                &setup.actual,
+                &scene.probing,
+                world,
+                robot.home.clone(),
+                sink,
+                stop,
+                rng(scene.seed, Stream::JointStateNoise),
+                scene.noise.joint,
+            );
+            cell.sequential = sequential;
+            drive::drive(scene, robot, setup, &mut cell, progress)
         }
-        let mut st = PlateStats {
-            name: plate.name.clone(),
-            requested: plate.points,
-            ..Default::default()
-        };
-        let home = robot.home.clone();
-        match cell.tick(home, None) {
-            Ok(()) => {}
-            Err(Abort::Collision(hit)) => {
-                return Err(SimError::HomeCollides {
-                    plate: plate.name.clone(),
-                    what: describe(scene, &setup.actual, hit),
-                });
-            }
-            Err(Abort::Interrupted) => {
-                interrupted = true;
-                stats.push(st);
-                break 'plates;
-            }
-            Err(Abort::Sink(e)) => return Err(SimError::Sink(e)),
-            Err(_) => unreachable!("a tick only fails by collision, interruption or the sink"),
-        }
-        let budget = plate.points * p.max_candidates;
-        while st.probed < plate.points && st.candidates() < budget {
-            let Some(target) =
-                probe::plan(nominal, plate, &cell.q, robot.ball_radius, p, &mut targets)
-            else {
-                st.unreachable += 1;
-                continue;
-            };
-            match cell.probe(&target, k) {
-                Ok(touch) => {
-                    let time_ns = cell.time_ns();
-                    let readings =
-                        Cell::read_encoders(&mut contact_noise, &touch.q, scene.noise.joint);
-                    let contact = Contact {
-                        time_ns,
-                        plate: k,
-                        index: st.probed,
-                        readings,
-                        approach: -target.normal.into_inner(),
-                    };
-                    let truth = TruthContact {
-                        time_ns,
-                        plate: k,
-                        index: st.probed,
-                        tip_center: cell.ball_centre(&touch.q),
-                        joints: touch.q,
-                        contact_point: touch.point,
-                    };
-                    cell.sink
-                        .contact(&contact, &truth)
-                        .map_err(SimError::Sink)?;
-                    st.probed += 1;
-                    done += 1;
-                }
-                Err(Abort::Unreachable) => st.unreachable += 1,
-                Err(Abort::Collision(_)) => st.collision += 1,
-                Err(Abort::NoContact) => st.no_contact += 1,
-                Err(Abort::Interrupted) => {
-                    interrupted = true;
-                    stats.push(st);
-                    break 'plates;
-                }
-                Err(Abort::Sink(e)) => return Err(SimError::Sink(e)),
-            }
-            cell.sink.checkpoint().map_err(SimError::Sink)?;
-            progress(Progress {
-                probed: done,
-                total,
-                sim_time: cell.time(),
-            });
-        }
-        if st.probed == 0 {
-            return Err(SimError::NothingProbed {
-                plate: st.name.clone(),
-                candidates: st.candidates(),
-                unreachable: st.unreachable,
-                collision: st.collision,
-                no_contact: st.no_contact,
-            });
-        }
-        stats.push(st);
-        // Back home before the plate is moved (or the run ends).
-        match cell.joint_move(&robot.home) {
-            Ok(()) => {}
-            Err(Abort::Interrupted) => {
-                interrupted = true;
-                break 'plates;
-            }
-            Err(Abort::Sink(e)) => return Err(SimError::Sink(e)),
-            Err(Abort::Collision(hit)) => {
-                return Err(SimError::HomeCollides {
-                    plate: plate.name.clone(),
-                    what: describe(scene, &setup.actual, hit),
-                });
-            }
-            Err(_) => {
-                unreachable!("a joint move fails only by collision, interruption or the sink")
-            }
-        }
-        if sequential {
-            cell.world.set_plate_present(k, false);
+        Mode::Kinematic => {
+            let mut k =
+                kinematic::Exact::new(robot, &setup.actual, &scene.probing, world, sink, stop);
+            drive::drive(scene, robot, setup, &mut k, progress)
         }
     }
-    Ok(SimSummary {
-        plates: stats,
-        sim_time: cell.time(),
-        ticks: cell.ticks,
-        interrupted,
-    })
 }
 
 #[cfg(test)]

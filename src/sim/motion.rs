@@ -9,7 +9,7 @@ use super::cell::{Abort, Cell};
 use crate::robot::ik::{self, Goal, IkOptions};
 
 /// Per-tick inverse kinematics along a path: warm-started, so a few iterations.
-const TRACK: IkOptions = IkOptions {
+pub(super) const TRACK: IkOptions = IkOptions {
     max_iterations: 20,
     position_tolerance: 1e-10,
     axis_tolerance: 1e-10,
@@ -19,7 +19,7 @@ const TRACK: IkOptions = IkOptions {
 };
 
 /// Largest tracking error accepted before a path counts as unreachable, m / rad.
-const TRACK_ACCEPT: f64 = 1e-8;
+pub(super) const TRACK_ACCEPT: f64 = 1e-8;
 
 /// Contact found by an armed straight move.
 #[derive(Debug, Clone)]

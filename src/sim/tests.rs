@@ -214,3 +214,49 @@ fn simultaneous_plates_get_in_the_arms_way() {
         Err(e) => assert!(matches!(e, SimError::NothingProbed { .. }), "{e}"),
     }
 }
+
+#[test]
+fn kinematic_mode_finds_the_physics_contacts_within_2_um() {
+    let (scene, robot) = small();
+    let (setup, physics, a) = run_small(&scene, &robot);
+    let mut b = VecSink::default();
+    let kin = run_mode(
+        Mode::Kinematic,
+        &scene,
+        &robot,
+        &setup,
+        &mut b,
+        &mut |_| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    // No collisions in this scene, so both modes accept the same candidates.
+    assert!(physics.plates.iter().all(|p| p.collision == 0));
+    let counts = |s: &SimSummary| {
+        s.plates
+            .iter()
+            .map(|p| (p.probed, p.unreachable, p.no_contact))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(counts(&physics), counts(&kin));
+    assert_eq!(a.contacts.len(), b.contacts.len());
+    let mut worst: f64 = 0.0;
+    for ((ca, ta), (cb, tb)) in a.contacts.iter().zip(&b.contacts) {
+        assert_eq!((ca.plate, ca.index), (cb.plate, cb.index));
+        let d = (ta.tip_center - tb.tip_center).norm();
+        worst = worst.max(d);
+        assert!(
+            d < 2e-6,
+            "contact {} on plate {}: {d:e} m apart",
+            ca.index,
+            ca.plate
+        );
+        // The same encoder noise is drawn for the same contact.
+        assert_eq!(ca.readings.len(), cb.readings.len());
+    }
+    assert!(
+        b.joint_states.is_empty(),
+        "kinematic mode has no trajectory"
+    );
+    eprintln!("largest physics/kinematic difference {worst:e} m");
+}

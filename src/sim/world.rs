@@ -299,6 +299,15 @@ impl World {
         })
     }
 
+    /// The point of plate `plate`'s rough surface closest to `p`, world m.
+    pub fn surface_point(&self, plate: usize, p: &Point3<f64>) -> Point3<f64> {
+        let c = &self.pw.colliders[self.plates[plate].surface];
+        let iso = to_iso(c.position());
+        let local = iso.inverse_transform_point(p);
+        let proj = c.shape().project_local_point(to_vec(&local.coords), false);
+        iso * Point3::from(from_vec(proj.point))
+    }
+
     /// Distance (m) from `p` to plate `plate`'s rough surface, for evaluation.
     pub fn surface_distance(&self, plate: usize, p: &Point3<f64>) -> f64 {
         let c = &self.pw.colliders[self.plates[plate].surface];

@@ -1,0 +1,195 @@
+//! Kinematic mode: the controller's targets and approach lines, with the
+//! contact solved exactly from the geometry instead of stepping the world —
+//! no trajectory, no collision checks — for large studies. The contact is the
+//! first touch of the actual ball with the actual rough surface along the
+//! nominal approach line (the physics mode latches the same touch within a
+//! control tick).
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use nalgebra::{Point3, Unit, Vector3};
+
+use super::Sink;
+use super::cell::Abort;
+use super::drive::Prober;
+use super::motion::{TRACK, TRACK_ACCEPT, Touch};
+use super::probe::Target;
+use super::world::World;
+use crate::robot::Chain;
+use crate::robot::ik::{self, Goal};
+use crate::scene::{LoadedRobot, Probing};
+
+/// Step of the march along the approach line, m: well below the ball radius,
+/// so a bracketed contact is a shallow one.
+const MARCH: f64 = 0.5e-3;
+/// Contact found when the bracket is this short, m.
+const SOLVED: f64 = 1e-10;
+
+pub struct Exact<'a> {
+    nominal: &'a Chain,
+    actual: &'a Chain,
+    probing: &'a Probing,
+    world: World,
+    ball_radius: f64,
+    home: Vec<f64>,
+    q: Vec<f64>,
+    attempts: u64,
+    sink: &'a mut dyn Sink,
+    stop: &'a AtomicBool,
+}
+
+impl<'a> Exact<'a> {
+    pub fn new(
+        robot: &'a LoadedRobot,
+        actual: &'a Chain,
+        probing: &'a Probing,
+        world: World,
+        sink: &'a mut dyn Sink,
+        stop: &'a AtomicBool,
+    ) -> Exact<'a> {
+        Exact {
+            nominal: &robot.chain,
+            actual,
+            probing,
+            world,
+            ball_radius: robot.ball_radius,
+            home: robot.home.clone(),
+            q: robot.home.clone(),
+            attempts: 0,
+            sink,
+            stop,
+        }
+    }
+
+    /// Nominal IK for the point `s` m along `dir` from `from`, warm from `q`.
+    fn reach(
+        &self,
+        from: &Point3<f64>,
+        dir: &Unit<Vector3<f64>>,
+        s: f64,
+        axis: Option<Unit<Vector3<f64>>>,
+        q: &[f64],
+    ) -> Result<Vec<f64>, Abort> {
+        let goal = Goal {
+            position: from + dir.into_inner() * s,
+            tool_axis: axis,
+        };
+        let (q, pe, ae) = ik::refine(self.nominal, &goal, q, &TRACK);
+        if pe > TRACK_ACCEPT || ae > TRACK_ACCEPT || !self.nominal.within_limits(&q) {
+            return Err(Abort::Unreachable);
+        }
+        Ok(q)
+    }
+
+    /// Gap between the actual ball and plate `plate`'s rough surface at `q`, m.
+    fn gap(&self, plate: usize, q: &[f64]) -> f64 {
+        self.world.surface_distance(plate, &self.ball_centre(q)) - self.ball_radius
+    }
+}
+
+impl Prober for Exact<'_> {
+    fn q(&self) -> &[f64] {
+        &self.q
+    }
+
+    fn enter(&mut self, _plate: usize) -> Result<(), Abort> {
+        self.q = self.home.clone();
+        Ok(())
+    }
+
+    fn probe(&mut self, t: &Target, plate: usize) -> Result<Touch, Abort> {
+        if self.stop.load(Ordering::Relaxed) {
+            return Err(Abort::Interrupted);
+        }
+        self.attempts += 1;
+        let p = self.probing;
+        let down = -t.normal;
+        let transit = Point3::from(self.nominal.tip_pose(&t.q_transit).translation.vector);
+        let standoff = transit + down.into_inner() * (p.transit - p.standoff);
+        // Standoff reached along the descent, then march along the approach.
+        let mut qa = self.reach(
+            &transit,
+            &down,
+            p.transit - p.standoff,
+            t.axis,
+            &t.q_transit,
+        )?;
+        let mut sa = 0.0;
+        let mut sb = loop {
+            if sa >= p.max_travel {
+                return Err(Abort::NoContact);
+            }
+            let s = (sa + MARCH).min(p.max_travel);
+            let q = self.reach(&standoff, &down, s, t.axis, &qa)?;
+            if self
+                .world
+                .cast_ball(plate, &self.ball_centre(&qa), &self.ball_centre(&q))
+                .is_some()
+            {
+                break s;
+            }
+            (sa, qa) = (s, q);
+        };
+        // Regula falsi (Illinois) on the gap, bracketed by [sa, sb].
+        let mut ga = self.gap(plate, &qa);
+        let mut gb = {
+            let q = self.reach(&standoff, &down, sb, t.axis, &qa)?;
+            self.gap(plate, &q)
+        };
+        let mut side = 0;
+        while sb - sa > SOLVED {
+            let s = if gb < ga {
+                (sa * gb - sb * ga) / (gb - ga)
+            } else {
+                0.5 * (sa + sb)
+            };
+            let s = s.clamp(sa + 0.25 * SOLVED, sb - 0.25 * SOLVED);
+            let q = self.reach(&standoff, &down, s, t.axis, &qa)?;
+            let g = self.gap(plate, &q);
+            if g > 0.0 {
+                (sa, qa, ga) = (s, q, g);
+                if side == 1 {
+                    gb *= 0.5;
+                }
+                side = 1;
+            } else {
+                (sb, gb) = (s, g);
+                if side == -1 {
+                    ga *= 0.5;
+                }
+                side = -1;
+            }
+        }
+        let centre = self.ball_centre(&qa);
+        let point = self.world.surface_point(plate, &centre);
+        let retract = self.reach(&standoff, &down, sa - p.transit, t.axis, &qa)?;
+        self.q = retract;
+        Ok(Touch { q: qa, point })
+    }
+
+    fn leave(&mut self, _plate: usize) -> Result<(), Abort> {
+        self.q = self.home.clone();
+        Ok(())
+    }
+
+    /// One second a probing attempt: the mode has no trajectory.
+    fn time(&self) -> f64 {
+        self.attempts as f64
+    }
+
+    fn time_ns(&self) -> u64 {
+        self.attempts * 1_000_000_000
+    }
+
+    fn ticks(&self) -> u64 {
+        0
+    }
+
+    fn ball_centre(&self, q: &[f64]) -> Point3<f64> {
+        Point3::from(self.actual.tip_pose(q).translation.vector)
+    }
+
+    fn sink(&mut self) -> &mut dyn Sink {
+        &mut *self.sink
+    }
+}
