@@ -23,6 +23,43 @@ pub enum Command {
     Calibrate(CalibrateArgs),
     /// Analyse a plate setup from its scene alone (nominal poses, no physics).
     Analyze(AnalyzeArgs),
+    /// Reproduce the paper's study over many seeds (tables in <out>.md).
+    Study(StudyArgs),
+}
+
+#[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct StudyArgs {
+    #[command(subcommand)]
+    pub action: Option<StudyAction>,
+    /// Seeds per cell (1..=N).
+    #[arg(long, default_value_t = 20)]
+    pub seeds: u64,
+    /// How contacts are made: `kinematic` (fast) or `physics`.
+    #[arg(long, default_value = "kinematic", value_parser = ["kinematic", "physics"])]
+    pub mode: String,
+    /// Output folder for the run files; the tables go to <out>.md.
+    #[arg(long, default_value = "docs/study", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Run only shard K of N (0-based, e.g. 3/8) and write its runs as JSON
+    /// lines to <out>/shard-K-of-N.jsonl; combine shards with `study merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum StudyAction {
+    /// Build the tables from shard files (JSON lines of runs).
+    Merge {
+        #[arg(required = true, value_name = "SHARD.jsonl")]
+        files: Vec<PathBuf>,
+        /// Output folder; the tables go to <out>.md.
+        #[arg(long, default_value = "docs/study", value_name = "DIR")]
+        out: PathBuf,
+    },
 }
 
 /// Options shared by `calibrate` and `analyze`.

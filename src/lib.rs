@@ -13,4 +13,5 @@ pub mod report;
 pub mod robot;
 pub mod scene;
 pub mod sim;
+pub mod study;
 pub mod verify;

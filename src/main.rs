@@ -74,6 +74,17 @@ fn main() -> ExitCode {
             print!("{}", planecal::report::render_calibration(&o.report));
             report_code(&o.report)
         }),
+        Command::Study(args) => commands::study::run(args).map(|o| {
+            let wrote: Vec<String> = o.wrote.iter().map(|p| p.display().to_string()).collect();
+            eprintln!(
+                "{} runs ({} failed) in {:.1} s; wrote {}",
+                o.runs,
+                o.failed,
+                o.seconds,
+                wrote.join(", ")
+            );
+            if o.failed > 0 { 1 } else { 0 }
+        }),
         Command::Analyze(args) => commands::analyze::run(args).map(|r| {
             print!("{}", planecal::report::render_calibration(&r));
             report_code(&r)

@@ -4,6 +4,7 @@ pub mod analyze;
 pub mod calibrate;
 mod model;
 pub mod sim;
+pub mod study;
 
 /// Why a command failed, which decides the exit code (see the README).
 #[derive(Debug)]

@@ -174,6 +174,21 @@ mod tests {
         }
     }
 
+    /// serde_json parses floats exactly only with its `float_roundtrip`
+    /// feature; without it readings came back up to 1 ulp off.
+    #[test]
+    fn readings_round_trip_bit_for_bit() {
+        let mut x = 0.123_456_789_f64;
+        for _ in 0..2000 {
+            x = (x * 7.919 + 0.3).fract() * 6.0 - 3.0;
+            let back: f64 = serde_json::from_str(&serde_json::to_string(&x).unwrap()).unwrap();
+            assert_eq!(back.to_bits(), x.to_bits(), "{x}");
+        }
+        let tricky = 0.094_792_313_829_579_27_f64;
+        let back: f64 = serde_json::from_str(&serde_json::to_string(&tricky).unwrap()).unwrap();
+        assert_eq!(back.to_bits(), tricky.to_bits());
+    }
+
     #[test]
     fn time_round_trips() {
         let t = Time::from_ns(3_000_000_123);

@@ -1,0 +1,194 @@
+//! `planecal study`: many seeds of sim → calibrate → verify, tables and run files.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::anyhow;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::Failure;
+use super::model::write_atomic;
+use crate::cli::{StudyAction, StudyArgs};
+use planecal::sim::Mode;
+use planecal::study::{self, RunResult};
+
+/// What `study` did, for the summary line.
+pub struct Outcome {
+    pub runs: usize,
+    pub failed: usize,
+    pub seconds: f64,
+    pub wrote: Vec<PathBuf>,
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), Failure> {
+    let bad = || Failure::Input(anyhow!("--shard `{s}`: expected K/N with 0 <= K < N"));
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let (k, n): (usize, usize) = (
+        k.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || k >= n {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
+
+fn jsonl(runs: &[RunResult]) -> String {
+    runs.iter()
+        .map(|r| serde_json::to_string(r).expect("plain data") + "\n")
+        .collect()
+}
+
+fn csv(runs: &[RunResult]) -> String {
+    let mut o = String::from(
+        "preset,setup,noise,seed,mode,verdict,rank_plane,rank_point,condition_number,contacts,iterations,converged,nominal_mean_mm,calibrated_mean_mm,calibrated_rms_mm,predicted_rms_mm\n",
+    );
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
+    for r in runs {
+        let preset = serde_json::to_value(r.key.preset)
+            .expect("enum")
+            .as_str()
+            .unwrap_or("")
+            .to_string();
+        o += &format!(
+            "{preset},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            r.key.setup,
+            r.key.noise,
+            r.key.seed,
+            r.mode,
+            r.verdict,
+            r.rank_plane,
+            r.rank_point,
+            r.condition_number,
+            r.contacts,
+            r.iterations.map_or(String::new(), |i| i.to_string()),
+            r.converged.map_or(String::new(), |c| c.to_string()),
+            r.nominal_mean_mm,
+            opt(r.calibrated_mean_mm),
+            opt(r.calibrated_rms_mm),
+            opt(r.predicted_rms_mm),
+        );
+    }
+    o
+}
+
+/// Tables and run files from a complete set of runs.
+fn publish(runs: &mut [RunResult], out: &Path, header: &str) -> Result<Vec<PathBuf>, Failure> {
+    runs.sort_by(|a, b| a.key.cmp(&b.key));
+    std::fs::create_dir_all(out).map_err(|e| Failure::Run(anyhow!("{}: {e}", out.display())))?;
+    let md = out.with_extension("md");
+    let text = format!("{header}\n{}", study::render_markdown(&study::cells(runs)));
+    let files = [
+        (out.join("runs.jsonl"), jsonl(runs)),
+        (out.join("runs.csv"), csv(runs)),
+        (md, text),
+    ];
+    for (p, t) in &files {
+        write_atomic(p, t.as_bytes())?;
+    }
+    Ok(files.into_iter().map(|(p, _)| p).collect())
+}
+
+pub fn run(args: &StudyArgs) -> Result<Outcome, Failure> {
+    let started = Instant::now();
+    if let Some(StudyAction::Merge { files, out }) = &args.action {
+        let mut runs = Vec::new();
+        for f in files {
+            let text = std::fs::read_to_string(f)
+                .map_err(|e| Failure::Input(anyhow!("{}: cannot read: {e}", f.display())))?;
+            for (n, line) in text
+                .lines()
+                .enumerate()
+                .filter(|(_, l)| !l.trim().is_empty())
+            {
+                let r: RunResult = serde_json::from_str(line)
+                    .map_err(|e| Failure::Input(anyhow!("{}:{}: {e}", f.display(), n + 1)))?;
+                runs.push(r);
+            }
+        }
+        let header = format!(
+            "# Study\n\nMerged by `planecal study merge` from {} shard file(s), {} runs.\n",
+            files.len(),
+            runs.len()
+        );
+        let count = runs.len();
+        let wrote = publish(&mut runs, out, &header)?;
+        return Ok(Outcome {
+            runs: count,
+            failed: 0,
+            seconds: started.elapsed().as_secs_f64(),
+            wrote,
+        });
+    }
+    if args.seeds == 0 {
+        return Err(Failure::Input(anyhow!("--seeds: must be at least 1")));
+    }
+    let mode = if args.mode == "physics" {
+        Mode::Physics
+    } else {
+        Mode::Kinematic
+    };
+    let spec = study::default_spec(args.seeds, mode);
+    let keys = match &args.shard {
+        Some(s) => {
+            let (k, n) = parse_shard(s)?;
+            study::shard(&spec.runs, k, n)
+        }
+        None => spec.runs.clone(),
+    };
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(keys.len() as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} runs")
+            .expect("static template"),
+    );
+    let results = study::run_all(&keys, mode, Path::new("scenes"), &|| bar.inc(1));
+    bar.finish_and_clear();
+    let mut runs = Vec::new();
+    let mut failed = 0;
+    for r in results {
+        match r {
+            Ok(r) => runs.push(r),
+            Err(e) => {
+                failed += 1;
+                eprintln!("warning: {e}");
+            }
+        }
+    }
+    let seconds = started.elapsed().as_secs_f64();
+    let wrote = match &args.shard {
+        Some(s) => {
+            let (k, n) = parse_shard(s)?;
+            std::fs::create_dir_all(&args.out)
+                .map_err(|e| Failure::Run(anyhow!("{}: {e}", args.out.display())))?;
+            let p = args.out.join(format!("shard-{k}-of-{n}.jsonl"));
+            write_atomic(&p, jsonl(&runs).as_bytes())?;
+            vec![p]
+        }
+        None => {
+            let header = format!(
+                "# Study\n\nGenerated by `cargo run --release study --seeds {} --mode {}` (seeds 1-{} in every cell; {} runs in {:.1} s on this project's 2-core machine; contacts in {} mode).\nEvery run: scene → sim (seeded) → calibrate with known planes, weighted residuals → verification against the ground truth. Runs: `{}/runs.jsonl`, `{}/runs.csv`.\n",
+                args.seeds,
+                mode.as_str(),
+                args.seeds,
+                runs.len(),
+                seconds,
+                mode.as_str(),
+                args.out.display(),
+                args.out.display()
+            );
+            publish(&mut runs, &args.out, &header)?
+        }
+    };
+    let _ = std::io::stderr().flush();
+    Ok(Outcome {
+        runs: keys.len(),
+        failed,
+        seconds,
+        wrote,
+    })
+}
