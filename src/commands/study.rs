@@ -13,6 +13,22 @@ use crate::cli::{StudyAction, StudyArgs};
 use planecal::sim::Mode;
 use planecal::study::{self, RunResult};
 
+/// How to read the tables (part of every generated docs/study.md).
+const GUIDE: &str = "
+How to read the tables: *plate-4 mean error* is the paper's metric, the mean 3-D distance between the
+ball centre predicted by the calibrated model and the true one over the verification contacts, median
+and 90th percentile over the seeds. *Paper* is the paper's Table 4 / Figs 6-8 figure for the cell
+(paper-notes.md); *vs paper* compares our median with it. *Predicted RMS* is the Cramér-Rao
+prediction of the identifiability analysis for the same poses and noise (parameter uncertainty plus
+the verification readings' own noise); *efficiency* is predicted RMS / achieved RMS, median over seeds
+(1.0 is the limit for an unbiased estimator; above 1 means the prediction is conservative).
+Deficient cells lose a direction the plates cannot see (see the README): with the paper's tiny
+errors it costs nothing, with realistic ones it leaves about half a millimetre, which is why the
+efficiency there is far below 1; four_plates removes it. Targets: like for like, match or beat the
+paper in every cell and flag Setup IV unobservable in every seed; realistic, four_plates type I
+at most 0.05 mm; efficiency at least 0.9 in observable cells.
+";
+
 /// What `study` did, for the summary line.
 pub struct Outcome {
     pub runs: usize,
@@ -181,6 +197,7 @@ pub fn run(args: &StudyArgs) -> Result<Outcome, Failure> {
                 args.out.display(),
                 args.out.display()
             );
+            let header = header + GUIDE;
             publish(&mut runs, &args.out, &header)?
         }
     };
