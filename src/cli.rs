@@ -36,8 +36,8 @@ pub struct StudyArgs {
     #[arg(long, default_value_t = 20)]
     pub seeds: u64,
     /// How contacts are made: `kinematic` (fast) or `physics`.
-    #[arg(long, default_value = "kinematic", value_parser = ["kinematic", "physics"])]
-    pub mode: String,
+    #[arg(long, value_name = "kinematic|physics", default_value = "kinematic", value_parser = parse_mode)]
+    pub mode: planecal::sim::Mode,
     /// Output folder for the run files; the tables go to <out>.md.
     #[arg(long, default_value = "docs/study", value_name = "DIR")]
     pub out: PathBuf,
@@ -134,11 +134,15 @@ pub struct SimArgs {
     /// `physics` (the rapier world, stepped at the control rate) or
     /// `kinematic` (the same targets and approach lines, contacts solved
     /// exactly from the geometry: no trajectory, no collision checks).
-    #[arg(long, default_value = "physics", value_parser = ["physics", "kinematic"])]
-    pub mode: String,
+    #[arg(long, value_name = "physics|kinematic", default_value = "physics", value_parser = parse_mode)]
+    pub mode: planecal::sim::Mode,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+}
+
+fn parse_mode(s: &str) -> Result<planecal::sim::Mode, String> {
+    planecal::sim::Mode::from_name(s).ok_or_else(|| format!("`{s}`: expected physics or kinematic"))
 }
 
 fn parse_noise_type(s: &str) -> Result<planecal::scene::NoiseType, String> {

@@ -6,7 +6,8 @@ use anyhow::anyhow;
 use super::Failure;
 use super::model;
 use crate::cli::AnalyzeArgs;
-use planecal::identify::{DataPlate, Dataset, NoiseModel, Touch};
+use planecal::identify::Touch;
+use planecal::identify::data::from_scene;
 use planecal::report::CalibrationReport;
 use planecal::scene::{self, Scene};
 use planecal::sim;
@@ -28,26 +29,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<CalibrationReport, Failure> {
             )));
         }
     }
-    let data = Dataset {
-        nominal: robot.chain.clone(),
-        nominal_urdf: robot.urdf_text.clone(),
-        plates: scene
-            .plates
-            .iter()
-            .map(|p| DataPlate {
-                name: p.name.clone(),
-                role: p.role,
-                plane: p.plane(),
-            })
-            .collect(),
-        ball_radius: robot.ball_radius,
-        noise: Some(NoiseModel {
-            joint: scene.noise.joint,
-            roughness: scene.noise.roughness,
-        })
-        .filter(|n| n.joint > 0.0 || n.roughness > 0.0),
-        touches,
-    };
+    let data = from_scene(&scene, &robot, touches);
     let scaling = model::scaling(&args.model, Some(&scene))?;
     let (problem, id, estimated) = model::analyse(&data, &args.model, &scaling)
         .map_err(|f| f.context(&path.display().to_string()))?;

@@ -39,11 +39,7 @@ pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> 
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("recordings").join(format!("{}.mcap", scene.name)));
-    let mode = if args.mode == "kinematic" {
-        sim::Mode::Kinematic
-    } else {
-        sim::Mode::Physics
-    };
+    let mode = args.mode;
     let header = Header {
         scene: &scene,
         robot: &robot,

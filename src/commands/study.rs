@@ -10,7 +10,6 @@ use indicatif::{ProgressBar, ProgressStyle};
 use super::Failure;
 use super::model::write_atomic;
 use crate::cli::{StudyAction, StudyArgs};
-use planecal::sim::Mode;
 use planecal::study::{self, RunResult};
 
 /// How to read the tables (part of every generated docs/study.md).
@@ -140,11 +139,7 @@ pub fn run(args: &StudyArgs) -> Result<Outcome, Failure> {
     if args.seeds == 0 {
         return Err(Failure::Input(anyhow!("--seeds: must be at least 1")));
     }
-    let mode = if args.mode == "physics" {
-        Mode::Physics
-    } else {
-        Mode::Kinematic
-    };
+    let mode = args.mode;
     let spec = study::default_spec(args.seeds, mode);
     let keys = match &args.shard {
         Some(s) => {

@@ -419,7 +419,7 @@ fn lost_directions(
 ) -> Vec<LostDirection> {
     let model = &problem.model;
     let nr = model.robot_count;
-    let (tips, _) = tip_columns(problem, &problem.touches);
+    let (tips, centres) = tip_columns(problem, &problem.touches);
     let (vtips, _) = tip_columns(problem, verification);
     vis.directions
         .iter()
@@ -441,7 +441,7 @@ fn lost_directions(
                 .map(|(c, v)| (model.params[c].name.clone(), v * 1e3))
                 .collect();
             components.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
-            let plates = plate_effects(problem, &tips, &phys);
+            let plates = plate_effects(problem, &tips, &centres, &phys);
             let verification_mm = (!vtips.is_empty()).then(|| {
                 vtips
                     .iter()
@@ -490,7 +490,12 @@ fn displacement(cols: &[nalgebra::Vector3<f64>], dp: &[f64]) -> nalgebra::Vector
     cols.iter().zip(dp).map(|(c, v)| c * *v).sum()
 }
 
-fn plate_effects(problem: &Problem, tips: &TipColumns, phys: &[f64]) -> Vec<PlateEffect> {
+fn plate_effects(
+    problem: &Problem,
+    tips: &TipColumns,
+    centres: &[nalgebra::Point3<f64>],
+    phys: &[f64],
+) -> Vec<PlateEffect> {
     let nr = problem.model.robot_count;
     let x0 = vec![0.0; problem.model.len()];
     let mut plates: Vec<usize> = problem.touches.iter().map(|t| t.plate).collect();
@@ -500,16 +505,15 @@ fn plate_effects(problem: &Problem, tips: &TipColumns, phys: &[f64]) -> Vec<Plat
         .into_iter()
         .map(|s| {
             let (mut res, mut inp, mut count) = (0.0, 0.0, 0.0);
-            for (t, cols) in problem.touches.iter().zip(tips) {
+            for ((t, cols), c) in problem.touches.iter().zip(tips).zip(centres) {
                 if t.plate != s {
                     continue;
                 }
                 let d = displacement(cols, &phys[..nr]);
                 let n = problem.planes[s].normal;
-                let c = problem.model.tip_jacobian(&problem.nominal, &x0, &t.q).0;
                 let plane: f64 = problem
                     .model
-                    .plane_derivatives(&problem.planes, &x0, s, &c)
+                    .plane_derivatives(&problem.planes, &x0, s, c)
                     .iter()
                     .map(|(k, dv)| dv * phys[*k])
                     .sum();

@@ -133,11 +133,7 @@ pub fn from_recordings(
             truth.actual = Chain::from_urdf_str(a, &name, &obs.base_link, &obs.tip_link).ok();
         }
     }
-    let noise = Some(NoiseModel {
-        joint: obs0.joint_noise,
-        roughness: obs0.roughness,
-    })
-    .filter(|n| n.joint > 0.0 || n.roughness > 0.0);
+    let noise = NoiseModel::stated(obs0.joint_noise, obs0.roughness);
     Ok((
         Dataset {
             nominal,
@@ -149,4 +145,30 @@ pub fn from_recordings(
         },
         truth,
     ))
+}
+
+/// The data set of touches on a scene's nominal plates (planned poses for
+/// `analyze`, or readings made in memory by a study), with the scene's
+/// stated noise.
+pub fn from_scene(
+    scene: &crate::scene::Scene,
+    robot: &crate::scene::LoadedRobot,
+    touches: Vec<Touch>,
+) -> Dataset {
+    Dataset {
+        nominal: robot.chain.clone(),
+        nominal_urdf: robot.urdf_text.clone(),
+        plates: scene
+            .plates
+            .iter()
+            .map(|p| DataPlate {
+                name: p.name.clone(),
+                role: p.role,
+                plane: p.plane(),
+            })
+            .collect(),
+        ball_radius: robot.ball_radius,
+        noise: NoiseModel::stated(scene.noise.joint, scene.noise.roughness),
+        touches,
+    }
 }

@@ -24,6 +24,14 @@ pub struct NoiseModel {
     pub roughness: f64,
 }
 
+impl NoiseModel {
+    /// The stated noise, or None when nothing is stated (all zero): such data
+    /// are fitted unweighted.
+    pub fn stated(joint: f64, roughness: f64) -> Option<NoiseModel> {
+        (joint > 0.0 || roughness > 0.0).then_some(NoiseModel { joint, roughness })
+    }
+}
+
 /// Everything the identification sees. Built from observed data only.
 #[derive(Debug, Clone)]
 pub struct Problem {

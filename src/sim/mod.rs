@@ -312,6 +312,15 @@ pub enum Mode {
 }
 
 impl Mode {
+    /// `physics` or `kinematic`.
+    pub fn from_name(s: &str) -> Option<Mode> {
+        match s {
+            "physics" => Some(Mode::Physics),
+            "kinematic" => Some(Mode::Kinematic),
+            _ => None,
+        }
+    }
+
     pub fn as_str(self) -> &'static str {
         match self {
             Mode::Physics => "physics",

@@ -14,8 +14,7 @@ pub use table::{Cell, Tables, cells, render_markdown};
 
 use crate::identify::data::TruthSet;
 use crate::identify::{
-    self, DataPlate, Dataset, NoiseModel, Planes, Scaling, Selection, Thresholds, Touch, Verdict,
-    lm::LmOptions,
+    self, Dataset, Planes, Scaling, Selection, Thresholds, Touch, Verdict, lm::LmOptions,
 };
 use crate::robot::PerturbationBounds;
 use crate::scene::{self, NoiseType, Scene, SceneError};
@@ -160,31 +159,14 @@ fn dataset(
     setup: &Setup,
     contacts: &[(Contact, TruthContact)],
 ) -> (Dataset, TruthSet) {
-    let data = Dataset {
-        nominal: robot.chain.clone(),
-        nominal_urdf: robot.urdf_text.clone(),
-        plates: setup
-            .plates
-            .iter()
-            .map(|p| DataPlate {
-                name: p.name.clone(),
-                role: p.role,
-                plane: p.nominal_plane(),
-            })
-            .collect(),
-        ball_radius: robot.ball_radius,
-        noise: Some(NoiseModel {
-            joint: scene.noise.joint,
-            roughness: scene.noise.roughness,
-        }),
-        touches: contacts
-            .iter()
-            .map(|(c, _)| Touch {
-                plate: c.plate,
-                q: c.readings.clone(),
-            })
-            .collect(),
-    };
+    let touches = contacts
+        .iter()
+        .map(|(c, _)| Touch {
+            plate: c.plate,
+            q: c.readings.clone(),
+        })
+        .collect();
+    let data = crate::identify::data::from_scene(scene, robot, touches);
     let truth = TruthSet {
         tips: contacts.iter().map(|(_, t)| Some(t.tip_center)).collect(),
         actual: Some(setup.actual.clone()),
