@@ -25,6 +25,19 @@ pub enum Command {
     Analyze(AnalyzeArgs),
     /// Reproduce the paper's study over many seeds (tables in <out>.md).
     Study(StudyArgs),
+    /// Write a recording's observed data as contacts.csv, plates.toml and
+    /// robot.urdf, the plain files `calibrate --contacts` reads.
+    Export(ExportArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ExportArgs {
+    /// A recording made by `sim`.
+    #[arg(value_name = "RECORDING")]
+    pub recording: PathBuf,
+    /// Output folder (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
 }
 
 #[derive(Debug, clap::Args)]
@@ -38,7 +51,11 @@ pub struct StudyArgs {
     /// How contacts are made: `kinematic` (fast) or `physics`.
     #[arg(long, value_name = "kinematic|physics", default_value = "kinematic", value_parser = parse_mode)]
     pub mode: planecal::sim::Mode,
-    /// Output folder for the run files; the tables go to <out>.md.
+    /// Parts to run, comma-separated: table (Table 4, one and two plates),
+    /// methods (unknown planes, point measurement), measurements, angles.
+    #[arg(long, value_name = "PART,...", value_delimiter = ',', default_value = "table,methods,measurements,angles", value_parser = parse_part)]
+    pub parts: Vec<planecal::study::Part>,
+    /// Output folder for the run files and plots; the tables go to <out>.md.
     #[arg(long, default_value = "docs/study", value_name = "DIR")]
     pub out: PathBuf,
     /// Run only shard K of N (0-based, e.g. 3/8) and write its runs as JSON
@@ -88,13 +105,24 @@ pub struct ModelArgs {
     /// Write the report as JSON too.
     #[arg(long, value_name = "PATH")]
     pub json: Option<PathBuf>,
+    /// Write a PNG picture: calibrate, the plane residuals per plate before and
+    /// after; analyze, the singular value spectra, plates against points.
+    #[arg(long, value_name = "PATH.png")]
+    pub plot: Option<PathBuf>,
 }
 
 #[derive(Debug, clap::Args)]
 pub struct CalibrateArgs {
     /// Recordings (MCAP) made by `sim` or in the same format.
-    #[arg(required = true, value_name = "RECORDING")]
+    #[arg(required_unless_present = "contacts", value_name = "RECORDING")]
     pub recordings: Vec<PathBuf>,
+    /// A real cell's contacts as CSV (header `plate,<joint names>`, radians),
+    /// instead of recordings; needs --plates and --urdf.
+    #[arg(long, value_name = "CSV", conflicts_with = "recordings", requires_all = ["plates", "urdf"])]
+    pub contacts: Option<PathBuf>,
+    /// The cell's plates (TOML: the scene's [[plates]] keys, [noise], ball_radius_mm).
+    #[arg(long, value_name = "PLATES.toml")]
+    pub plates: Option<PathBuf>,
     #[command(flatten)]
     pub model: ModelArgs,
     /// Use this nominal URDF instead of the one attached to the recording.
@@ -147,4 +175,9 @@ fn parse_mode(s: &str) -> Result<planecal::sim::Mode, String> {
 
 fn parse_noise_type(s: &str) -> Result<planecal::scene::NoiseType, String> {
     planecal::scene::NoiseType::parse(s).ok_or_else(|| format!("`{s}`: expected I, II or III"))
+}
+
+fn parse_part(s: &str) -> Result<planecal::study::Part, String> {
+    planecal::study::Part::from_name(s)
+        .ok_or_else(|| format!("`{s}`: expected table, methods, measurements or angles"))
 }

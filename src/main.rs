@@ -89,6 +89,11 @@ fn main() -> ExitCode {
             print!("{}", planecal::report::render_calibration(&r));
             report_code(&r)
         }),
+        Command::Export(args) => commands::export::run(args).map(|wrote| {
+            let wrote: Vec<String> = wrote.iter().map(|p| p.display().to_string()).collect();
+            eprintln!("wrote {}", wrote.join(", "));
+            0
+        }),
     };
     match result {
         Ok(code) => ExitCode::from(code),

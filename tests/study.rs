@@ -5,39 +5,75 @@ mod common;
 use common::run;
 
 #[test]
-fn shards_merge_into_the_same_runs_as_one_study() {
+fn table_flags_parallel_single_and_two_plates_in_every_seed() {
     let dir = tempfile::tempdir().unwrap();
-    let whole = dir.path().join("whole");
+    let out = dir.path().join("table");
     let o = run(&[
         "study",
         "--seeds",
         "1",
+        "--parts",
+        "table",
         "--quiet",
         "--out",
-        whole.to_str().unwrap(),
+        out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let md = std::fs::read_to_string(whole.with_extension("md")).unwrap();
+    let md = std::fs::read_to_string(out.with_extension("md")).unwrap();
     assert!(
         md.contains("flagged unobservable in every seed (paper: diverged)"),
         "{md}"
     );
+    assert_eq!(
+        md.matches("flagged unobservable in every seed (paper: insufficient)")
+            .count(),
+        6,
+        "one and two plates, three noise types: {md}"
+    );
     assert!(md.contains("| I (three_plates) | I | 1 |"));
+    let runs = std::fs::read_to_string(out.join("runs.jsonl")).unwrap();
+    // 6 setups with the paper's errors, 7 with realistic ones, 3 noise types.
+    assert_eq!(runs.lines().count(), 39);
+    // The table part has no sweep, hence no figure.
+    assert!(!out.join("angles.png").exists());
+}
+
+#[test]
+fn shards_merge_into_the_same_runs_and_figures_as_one_study() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    let args = |out: &std::path::Path| {
+        vec![
+            "study".to_string(),
+            "--seeds".into(),
+            "1".into(),
+            "--parts".into(),
+            "angles".into(),
+            "--quiet".into(),
+            "--out".into(),
+            out.to_str().unwrap().into(),
+        ]
+    };
+    let a = args(&whole);
+    let o = run(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let runs = std::fs::read_to_string(whole.join("runs.jsonl")).unwrap();
-    assert_eq!(runs.lines().count(), 27);
+    assert_eq!(runs.lines().count(), 33, "11 angles × 3 noise types");
+    let md = std::fs::read_to_string(whole.with_extension("md")).unwrap();
+    // At 0° the three plates are parallel.
+    assert!(
+        md.contains("| 0 | unobservable 1/1 | unobservable 1/1 | unobservable 1/1 |"),
+        "{md}"
+    );
+    assert!(md.contains("](whole/angles.png)"), "{md}");
+    let png = std::fs::read(whole.join("angles.png")).unwrap();
+    assert_eq!(&png[..4], b"\x89PNG");
 
     let shards = dir.path().join("shards");
     for k in ["0/2", "1/2"] {
-        let o = run(&[
-            "study",
-            "--seeds",
-            "1",
-            "--quiet",
-            "--shard",
-            k,
-            "--out",
-            shards.to_str().unwrap(),
-        ]);
+        let mut a = args(&shards);
+        a.extend(["--shard".to_string(), k.to_string()]);
+        let o = run(&a.iter().map(String::as_str).collect::<Vec<_>>());
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     let merged = dir.path().join("merged");
@@ -59,6 +95,60 @@ fn shards_merge_into_the_same_runs_as_one_study() {
         runs,
         "shards differ from the whole study"
     );
+    assert_eq!(
+        std::fs::read(merged.join("angles.png")).unwrap(),
+        png,
+        "the merged figure differs"
+    );
+}
+
+#[test]
+fn point_measurement_calibrates_where_parallel_plates_cannot() {
+    use planecal::sim::Mode;
+    use planecal::study::{Method, Preset, RunKey, run_one};
+    let scenes = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let key = |method| RunKey {
+        preset: Preset::Paper,
+        setup: "parallel_plates".into(),
+        noise: 1,
+        seed: 3,
+        method,
+        measurements: None,
+        angle_deg: None,
+    };
+    let planes = run_one(&key(Method::KnownPlanes), Mode::Kinematic, &scenes).unwrap();
+    assert_eq!(planes.verdict, "unobservable");
+    assert!(planes.calibrated_mean_mm.is_none());
+    // Theorem 1 the other way round: the same poses, measured in 3-D, are enough.
+    let points = run_one(&key(Method::Points), Mode::Kinematic, &scenes).unwrap();
+    assert_eq!(points.verdict, "observable");
+    assert_eq!(points.contacts, planes.contacts);
+    let err = points.calibrated_mean_mm.unwrap();
+    assert!(
+        err < 0.05 && err < points.nominal_mean_mm,
+        "{err} mm vs {}",
+        points.nominal_mean_mm
+    );
+}
+
+#[test]
+fn unknown_planes_keep_setup_i_calibratable() {
+    use planecal::sim::Mode;
+    use planecal::study::{Method, Preset, RunKey, run_one};
+    let scenes = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let key = RunKey {
+        preset: Preset::Paper,
+        setup: "three_plates".into(),
+        noise: 1,
+        seed: 3,
+        method: Method::UnknownPlanes,
+        measurements: None,
+        angle_deg: None,
+    };
+    let r = run_one(&key, Mode::Kinematic, &scenes).unwrap();
+    assert_ne!(r.verdict, "unobservable");
+    // Paper Table 4, Setup I, noise I: 0.08 mm.
+    assert!(r.calibrated_mean_mm.unwrap() < 0.08, "{r:?}");
 }
 
 #[test]

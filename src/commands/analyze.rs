@@ -8,7 +8,7 @@ use super::model;
 use crate::cli::AnalyzeArgs;
 use planecal::identify::Touch;
 use planecal::identify::data::from_scene;
-use planecal::report::CalibrationReport;
+use planecal::report::{CalibrationReport, figures, plot};
 use planecal::scene::{self, Scene};
 use planecal::sim;
 
@@ -33,6 +33,10 @@ pub fn run(args: &AnalyzeArgs) -> Result<CalibrationReport, Failure> {
     let scaling = model::scaling(&args.model, Some(&scene))?;
     let (problem, id, estimated) = model::analyse(&data, &args.model, &scaling)
         .map_err(|f| f.context(&path.display().to_string()))?;
+    if let Some(p) = &args.model.plot {
+        plot::write_png(&figures::spectrum_chart(&scene.name, &id), p)
+            .map_err(|e| Failure::Run(e.into()))?;
+    }
     let report = model::report(
         vec![format!("{} (planned, nominal poses)", path.display())],
         vec![],

@@ -7,12 +7,12 @@ use anyhow::anyhow;
 use super::Failure;
 use super::model;
 use crate::cli::CalibrateArgs;
-use planecal::identify::data::from_recordings;
-use planecal::identify::{self, Verdict, lm::LmOptions};
-use planecal::recording::Recording;
-use planecal::report::{CalibrationReport, ParameterValue};
-use planecal::robot::write_with_origins;
-use planecal::scene::Scene;
+use planecal::identify::data::{TruthSet, from_cell, from_recordings};
+use planecal::identify::{self, Dataset, Touch, Verdict, lm::LmOptions};
+use planecal::recording::{Recording, contacts_csv};
+use planecal::report::{CalibrationReport, ParameterValue, figures, plot};
+use planecal::robot::{Chain, write_with_origins};
+use planecal::scene::{CellPlates, Scene};
 use planecal::verify;
 
 /// The outcome, for the exit code.
@@ -20,7 +20,25 @@ pub struct Outcome {
     pub report: CalibrationReport,
 }
 
-pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
+/// The inputs of a calibration, from recordings or from a real cell's files.
+struct Loaded {
+    data: Dataset,
+    truth: TruthSet,
+    /// The scene of the first recording, when it has one.
+    scene: Option<Scene>,
+    /// What the report names as its inputs.
+    inputs: Vec<String>,
+    warnings: Vec<String>,
+    /// For error context and titles.
+    name: String,
+}
+
+fn read_urdf(path: &Path) -> Result<String, Failure> {
+    std::fs::read_to_string(path)
+        .map_err(|e| Failure::Input(anyhow!("{}: cannot read: {e}", path.display())))
+}
+
+fn load_recordings(args: &CalibrateArgs) -> Result<Loaded, Failure> {
     let mut recs = Vec::new();
     let mut warnings = Vec::new();
     for path in &args.recordings {
@@ -46,11 +64,7 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
         recs.push((src, rec));
     }
     let urdf = match &args.urdf {
-        Some(p) => Some((
-            std::fs::read_to_string(p)
-                .map_err(|e| Failure::Input(anyhow!("{}: cannot read: {e}", p.display())))?,
-            p.display().to_string(),
-        )),
+        Some(p) => Some((read_urdf(p)?, p.display().to_string())),
         None => None,
     };
     let (data, truth) =
@@ -58,9 +72,71 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
             .map_err(|e| Failure::Input(e.into()))?;
     let info = &recs[0].1.info;
     let scene = Scene::from_str(&info.scene_text, Path::new(&info.scene_path)).ok();
+    Ok(Loaded {
+        data,
+        truth,
+        name: scene
+            .as_ref()
+            .map_or_else(|| recs[0].0.clone(), |s| s.name.clone()),
+        scene,
+        inputs: recs.iter().map(|(s, _)| s.clone()).collect(),
+        warnings,
+    })
+}
+
+/// `--contacts` with `--plates` and `--urdf` (clap requires them).
+fn load_cell(args: &CalibrateArgs, contacts: &Path) -> Result<Loaded, Failure> {
+    let (Some(plates), Some(urdf)) = (&args.plates, &args.urdf) else {
+        return Err(Failure::Input(anyhow!(
+            "--contacts needs --plates and --urdf"
+        )));
+    };
+    let cell = CellPlates::load(plates).map_err(|e| Failure::Input(e.into()))?;
+    let text = read_urdf(urdf)?;
+    let src = urdf.display().to_string();
+    let chain = Chain::from_urdf_str(&text, &src, &cell.base_link, &cell.tip_link)
+        .map_err(|e| Failure::Input(e.into()))?;
+    let names: Vec<String> = cell.plates.iter().map(|p| p.name.clone()).collect();
+    let rows = contacts_csv::read_contacts(contacts, &names, &chain.joint_names())
+        .map_err(|e| Failure::Input(e.into()))?;
+    let touches = rows
+        .into_iter()
+        .map(|c| Touch {
+            plate: c.plate,
+            q: c.q,
+        })
+        .collect();
+    let (data, truth) =
+        from_cell((&text, &src), &cell, touches).map_err(|e| Failure::Input(e.into()))?;
+    Ok(Loaded {
+        data,
+        truth,
+        scene: None,
+        inputs: vec![
+            contacts.display().to_string(),
+            plates.display().to_string(),
+            src,
+        ],
+        warnings: vec![],
+        name: contacts.display().to_string(),
+    })
+}
+
+pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
+    let Loaded {
+        data,
+        truth,
+        scene,
+        inputs,
+        warnings,
+        name,
+    } = match &args.contacts {
+        Some(c) => load_cell(args, c)?,
+        None => load_recordings(args)?,
+    };
     let scaling = model::scaling(&args.model, scene.as_ref())?;
     let (problem, id, estimated) =
-        model::analyse(&data, &args.model, &scaling).map_err(|f| f.context(&recs[0].0))?;
+        model::analyse(&data, &args.model, &scaling).map_err(|f| f.context(&name))?;
     let unobservable = id.verdict == Verdict::Unobservable;
     let calibrate = !unobservable || args.allow_partial;
     let solved = calibrate.then(|| identify::solve(&problem, &id, &scaling, &LmOptions::default()));
@@ -69,7 +145,6 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
         None => (None, vec![]),
     };
     let verification = verify::verify(&data, &problem, &id, calibration.as_ref(), &scaling, &truth);
-    let inputs = recs.iter().map(|(s, _)| s.clone()).collect();
     let std_of = |name: &str| {
         id.standard_errors
             .iter()
@@ -100,6 +175,10 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
                 .map_err(|e| Failure::Run(e.into()))?;
             model::write_atomic(out, text.as_bytes())?;
         }
+    }
+    if let Some(path) = &args.model.plot {
+        let page = figures::residual_page(&name, &data, &problem, &id, calibration.as_ref());
+        plot::write_page_png(&page, path).map_err(|e| Failure::Run(e.into()))?;
     }
     if let Some(path) = &args.model.json {
         model::write_json(path, &report)?;

@@ -2,6 +2,7 @@
 
 pub mod analyze;
 pub mod calibrate;
+pub mod export;
 mod model;
 pub mod sim;
 pub mod study;

@@ -10,6 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use super::Failure;
 use super::model::write_atomic;
 use crate::cli::{StudyAction, StudyArgs};
+use planecal::report::plot;
 use planecal::study::{self, RunResult};
 
 /// How to read the tables (part of every generated docs/study.md).
@@ -24,8 +25,15 @@ the verification readings' own noise); *efficiency* is predicted RMS / achieved 
 Deficient cells lose a direction the plates cannot see (see the README): with the paper's tiny
 errors it costs nothing, with realistic ones it leaves about half a millimetre, which is why the
 efficiency there is far below 1; four_plates removes it. Targets: like for like, match or beat the
-paper in every cell and flag Setup IV unobservable in every seed; realistic, four_plates type I
-at most 0.05 mm; efficiency at least 0.9 in observable cells.
+paper in every cell and flag Setup IV, one plate and two plates unobservable in every seed;
+realistic, four_plates type I at most 0.05 mm; efficiency at least 0.9 in observable cells.
+
+*Methods* calibrates the same contacts three ways: with the plates' planes known (the paper's case),
+with every plane but plate 1's estimated (3 unknowns a plate), and with the ball centre measured in
+3-D by a simulated device (± the plate roughness per axis, uniform, on top of the same joint-reading
+noise): Theorem 1's reference. The sweeps edit the scene and nothing else: *measurements* spreads N
+contacts evenly over the calibration plates (plate 4 keeps its 20), *angles* sets the Setup I
+family's tilt θ.
 ";
 
 /// What `study` did, for the summary line.
@@ -57,7 +65,7 @@ fn jsonl(runs: &[RunResult]) -> String {
 
 fn csv(runs: &[RunResult]) -> String {
     let mut o = String::from(
-        "preset,setup,noise,seed,mode,verdict,rank_plane,rank_point,condition_number,contacts,iterations,converged,nominal_mean_mm,calibrated_mean_mm,calibrated_rms_mm,predicted_rms_mm\n",
+        "preset,setup,noise,seed,method,measurements,angle_deg,mode,verdict,rank_plane,rank_point,condition_number,contacts,iterations,converged,nominal_mean_mm,calibrated_mean_mm,calibrated_rms_mm,predicted_rms_mm\n",
     );
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
     for r in runs {
@@ -67,10 +75,16 @@ fn csv(runs: &[RunResult]) -> String {
             .unwrap_or("")
             .to_string();
         o += &format!(
-            "{preset},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{preset},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.key.setup,
             r.key.noise,
             r.key.seed,
+            serde_json::to_value(r.key.method)
+                .expect("enum")
+                .as_str()
+                .unwrap_or(""),
+            r.key.measurements.map_or(String::new(), |n| n.to_string()),
+            r.key.angle_deg.map_or(String::new(), |a| a.to_string()),
             r.mode,
             r.verdict,
             r.rank_plane,
@@ -93,7 +107,24 @@ fn publish(runs: &mut [RunResult], out: &Path, header: &str) -> Result<Vec<PathB
     runs.sort_by(|a, b| a.key.cmp(&b.key));
     std::fs::create_dir_all(out).map_err(|e| Failure::Run(anyhow!("{}: {e}", out.display())))?;
     let md = out.with_extension("md");
-    let text = format!("{header}\n{}", study::render_markdown(&study::cells(runs)));
+    let cells = study::cells(runs);
+    let figures = study::figures::figures(&cells);
+    // docs/study.md links its plots as study/<file>.
+    let folder = out
+        .file_name()
+        .map_or_else(|| ".".into(), |f| f.to_string_lossy().to_string());
+    let mut links = String::from("## Figures\n\n");
+    let mut wrote = Vec::new();
+    for f in &figures {
+        let path = out.join(f.file);
+        plot::write_png(&f.chart, &path).map_err(|e| Failure::Run(e.into()))?;
+        links += &format!("![{}]({folder}/{})\n\n", f.chart.title, f.file);
+        wrote.push(path);
+    }
+    if figures.is_empty() {
+        links.clear();
+    }
+    let text = format!("{header}\n{}{links}", study::render_markdown(&cells));
     let files = [
         (out.join("runs.jsonl"), jsonl(runs)),
         (out.join("runs.csv"), csv(runs)),
@@ -102,7 +133,8 @@ fn publish(runs: &mut [RunResult], out: &Path, header: &str) -> Result<Vec<PathB
     for (p, t) in &files {
         write_atomic(p, t.as_bytes())?;
     }
-    Ok(files.into_iter().map(|(p, _)| p).collect())
+    wrote.extend(files.into_iter().map(|(p, _)| p));
+    Ok(wrote)
 }
 
 pub fn run(args: &StudyArgs) -> Result<Outcome, Failure> {
@@ -140,7 +172,7 @@ pub fn run(args: &StudyArgs) -> Result<Outcome, Failure> {
         return Err(Failure::Input(anyhow!("--seeds: must be at least 1")));
     }
     let mode = args.mode;
-    let spec = study::default_spec(args.seeds, mode);
+    let spec = study::spec(args.seeds, mode, &args.parts);
     let keys = match &args.shard {
         Some(s) => {
             let (k, n) = parse_shard(s)?;
@@ -181,14 +213,21 @@ pub fn run(args: &StudyArgs) -> Result<Outcome, Failure> {
             vec![p]
         }
         None => {
+            let parts: Vec<&str> = args.parts.iter().map(|p| p.as_str()).collect();
+            let parts_flag = if args.parts.len() == study::Part::ALL.len() {
+                String::new()
+            } else {
+                format!(" --parts {}", parts.join(","))
+            };
             let header = format!(
-                "# Study\n\nGenerated by `cargo run --release study --seeds {} --mode {}` (seeds 1-{} in every cell; {} runs in {:.1} s on this project's 2-core machine; contacts in {} mode).\nEvery run: scene → sim (seeded) → calibrate with known planes, weighted residuals → verification against the ground truth. Runs: `{}/runs.jsonl`, `{}/runs.csv`.\n",
+                "# Study\n\nGenerated by `cargo run --release study --seeds {} --mode {}{parts_flag}` (seeds 1-{} in every cell; {} runs in {:.1} s on this project's 2-core machine; contacts in {} mode; parts: {}).\nEvery run: scene (edited for the sweeps) → sim (seeded) → calibrate (weighted residuals; known planes unless the table says otherwise) → verification against the ground truth. Runs: `{}/runs.jsonl`, `{}/runs.csv`.\n",
                 args.seeds,
                 mode.as_str(),
                 args.seeds,
                 runs.len(),
                 seconds,
                 mode.as_str(),
+                parts.join(", "),
                 args.out.display(),
                 args.out.display()
             );

@@ -186,7 +186,7 @@ fn row_space(m: &DMatrix<f64>, rank: usize) -> DMatrix<f64> {
     v_t.rows(0, rank.min(v_t.nrows())).transpose()
 }
 
-fn singular_values(m: &DMatrix<f64>) -> Vec<f64> {
+pub(super) fn singular_values(m: &DMatrix<f64>) -> Vec<f64> {
     if m.ncols() == 0 || m.nrows() == 0 {
         return vec![];
     }
@@ -197,14 +197,14 @@ fn singular_values(m: &DMatrix<f64>) -> Vec<f64> {
         .collect()
 }
 
-fn rank(s: &[f64], tol_rel: f64, floor: f64) -> usize {
+pub(super) fn rank(s: &[f64], tol_rel: f64, floor: f64) -> usize {
     let tol = (s.first().copied().unwrap_or(0.0) * tol_rel).max(floor);
     s.iter().filter(|&&v| v > tol).count()
 }
 
 /// Greedy QR with column pivoting: picks `count` of `candidates`, each time
 /// the column with the largest part orthogonal to those already picked.
-fn pivot(m: &DMatrix<f64>, candidates: &[usize], count: usize) -> Vec<usize> {
+pub(super) fn pivot(m: &DMatrix<f64>, candidates: &[usize], count: usize) -> Vec<usize> {
     let mut cols: Vec<(usize, DVector<f64>)> = candidates
         .iter()
         .map(|&c| (c, m.column(c).into_owned()))
@@ -233,7 +233,7 @@ fn pivot(m: &DMatrix<f64>, candidates: &[usize], count: usize) -> Vec<usize> {
 }
 
 /// Scales the columns of `m` by `scale`.
-fn scaled(m: &DMatrix<f64>, scale: &[f64]) -> DMatrix<f64> {
+pub(super) fn scaled(m: &DMatrix<f64>, scale: &[f64]) -> DMatrix<f64> {
     let mut out = m.clone();
     for (k, s) in scale.iter().enumerate() {
         out.column_mut(k).scale_mut(*s);
@@ -563,9 +563,27 @@ fn predictions(
     let Some(noise) = problem.noise else {
         return (se, None);
     };
+    (
+        se,
+        predicted_rms_mm(problem, verification, &cov, selected, scale, noise.joint),
+    )
+}
+
+/// Predicted RMS 3-D error (mm) at `verification` of a model whose selected
+/// parameters (scaled) have covariance `cov`: their uncertainty mapped to the
+/// tip plus the readings' own noise (± `joint` rad, uniform).
+pub(super) fn predicted_rms_mm(
+    problem: &Problem,
+    verification: &[Touch],
+    cov: &DMatrix<f64>,
+    selected: &[usize],
+    scale: &[f64],
+    joint: f64,
+) -> Option<f64> {
     if verification.is_empty() {
-        return (se, None);
+        return None;
     }
+    let model = &problem.model;
     let (vtips, _) = tip_columns(problem, verification);
     let mut total = 0.0;
     for (t, cols) in verification.iter().zip(&vtips) {
@@ -576,12 +594,12 @@ fn predictions(
                 g.column_mut(i).copy_from(&(cols[k] * scale[k]));
             }
         }
-        let param = (&g * &cov * g.transpose()).trace();
+        let param = (&g * cov * g.transpose()).trace();
         let (_, jq) = problem.nominal.tip_position_jacobian(&t.q);
-        let reading = noise.joint * noise.joint / 3.0 * jq.norm_squared();
+        let reading = joint * joint / 3.0 * jq.norm_squared();
         total += param + reading;
     }
-    (se, Some((total / verification.len() as f64).sqrt() * 1e3))
+    Some((total / verification.len() as f64).sqrt() * 1e3)
 }
 
 /// The paper's necessary conditions that can be checked before any

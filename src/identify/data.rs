@@ -40,6 +40,10 @@ pub enum DataError {
     RadiusMismatch { src: String, radius: f64 },
     #[error("{src}: no contacts on plate `{plate}`")]
     EmptyPlate { src: String, plate: String },
+    #[error(
+        "{src}: no ball_radius_mm, and the tip link of {urdf} has no sphere collision to take it from"
+    )]
+    NoBallRadius { src: String, urdf: String },
 }
 
 /// Builds the data set of one or more recordings (paths name them in
@@ -147,6 +151,18 @@ pub fn from_recordings(
     ))
 }
 
+/// Plates as the identification knows them: names, roles, nominal planes.
+fn data_plates(plates: &[crate::scene::PlateSpec]) -> Vec<DataPlate> {
+    plates
+        .iter()
+        .map(|p| DataPlate {
+            name: p.name.clone(),
+            role: p.role,
+            plane: p.plane(),
+        })
+        .collect()
+}
+
 /// The data set of touches on a scene's nominal plates (planned poses for
 /// `analyze`, or readings made in memory by a study), with the scene's
 /// stated noise.
@@ -158,17 +174,49 @@ pub fn from_scene(
     Dataset {
         nominal: robot.chain.clone(),
         nominal_urdf: robot.urdf_text.clone(),
-        plates: scene
-            .plates
-            .iter()
-            .map(|p| DataPlate {
-                name: p.name.clone(),
-                role: p.role,
-                plane: p.plane(),
-            })
-            .collect(),
+        plates: data_plates(&scene.plates),
         ball_radius: robot.ball_radius,
         noise: NoiseModel::stated(scene.noise.joint, scene.noise.roughness),
         touches,
     }
+}
+
+/// The data set of a real cell: a nominal URDF (text and name), a plates
+/// file and the contacts' readings (joint order of the URDF). No truth.
+pub fn from_cell(
+    urdf: (&str, &str),
+    cell: &crate::scene::CellPlates,
+    touches: Vec<Touch>,
+) -> Result<(Dataset, TruthSet), DataError> {
+    let (text, src) = urdf;
+    let nominal = Chain::from_urdf_str(text, src, &cell.base_link, &cell.tip_link)?;
+    let ball_radius = cell
+        .ball_radius
+        .or_else(|| nominal.tip_ball_radius())
+        .ok_or_else(|| DataError::NoBallRadius {
+            src: cell.src.clone(),
+            urdf: src.to_string(),
+        })?;
+    for (k, p) in cell.plates.iter().enumerate() {
+        if !touches.iter().any(|t| t.plate == k) {
+            return Err(DataError::EmptyPlate {
+                src: cell.src.clone(),
+                plate: p.name.clone(),
+            });
+        }
+    }
+    let truth = TruthSet {
+        tips: vec![None; touches.len()],
+        actual: None,
+        planes: vec![None; cell.plates.len()],
+    };
+    let data = Dataset {
+        nominal,
+        nominal_urdf: text.to_string(),
+        plates: data_plates(&cell.plates),
+        ball_radius,
+        noise: NoiseModel::stated(cell.noise.joint, cell.noise.roughness),
+        touches,
+    };
+    Ok((data, truth))
 }

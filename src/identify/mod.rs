@@ -7,6 +7,7 @@ pub mod analysis;
 pub mod data;
 pub mod lm;
 pub mod model;
+pub mod point;
 pub mod problem;
 
 use nalgebra::DVector;
@@ -169,16 +170,28 @@ pub struct Calibration {
     pub solver: SolverReport,
 }
 
+/// Weighted residuals and their Jacobian at full parameter errors `x`: what
+/// the solver needs of a problem (plate-constrained or point measurement).
+pub(crate) trait Residuals {
+    fn residuals(&self, x: &[f64]) -> (DVector<f64>, nalgebra::DMatrix<f64>);
+}
+
+impl Residuals for Problem {
+    fn residuals(&self, x: &[f64]) -> (DVector<f64>, nalgebra::DMatrix<f64>) {
+        self.evaluate(x)
+    }
+}
+
 /// The problem restricted to the identifiable parameters, in scaled units.
-struct Restricted<'a> {
-    problem: &'a Problem,
+struct Restricted<'a, P> {
+    problem: &'a P,
     selected: &'a [usize],
     scale: Vec<f64>,
     /// The full parameter vector the selected ones move from.
     base: Vec<f64>,
 }
 
-impl Restricted<'_> {
+impl<P> Restricted<'_, P> {
     fn full(&self, z: &DVector<f64>) -> Vec<f64> {
         let mut x = self.base.clone();
         for (i, &k) in self.selected.iter().enumerate() {
@@ -188,9 +201,9 @@ impl Restricted<'_> {
     }
 }
 
-impl LeastSquares for Restricted<'_> {
+impl<P: Residuals> LeastSquares for Restricted<'_, P> {
     fn evaluate(&self, z: &DVector<f64>) -> (DVector<f64>, nalgebra::DMatrix<f64>) {
-        let (r, j) = self.problem.evaluate(&self.full(z));
+        let (r, j) = self.problem.residuals(&self.full(z));
         let mut js = j.select_columns(self.selected);
         for (i, s) in self.scale.iter().enumerate() {
             js.column_mut(i).scale_mut(*s);
@@ -199,7 +212,7 @@ impl LeastSquares for Restricted<'_> {
     }
 }
 
-fn rms(v: &DVector<f64>) -> f64 {
+pub(crate) fn rms(v: &DVector<f64>) -> f64 {
     if v.is_empty() {
         0.0
     } else {
@@ -212,26 +225,31 @@ fn rms(v: &DVector<f64>) -> f64 {
 /// order at millimetre errors.
 const ROUNDS: usize = 4;
 
-/// Levenberg-Marquardt on the identifiable parameters, from the nominal
-/// model; then the subset is chosen again at the estimate and the solve
-/// continues from there, until the subset or the estimate stops changing.
-/// Returns the calibration and the parameters it estimated last.
-pub fn solve(
-    problem: &Problem,
-    id: &Identifiability,
+/// What [`fit`] found: the full parameter errors and how the solver ran.
+pub(crate) struct Fit {
+    pub x: Vec<f64>,
+    pub selected: Vec<usize>,
+    pub iterations: usize,
+    pub evaluations: usize,
+    pub termination: Termination,
+}
+
+/// Levenberg-Marquardt on `selected` from the nominal model; then the subset
+/// is chosen again at the estimate by `reselect` and the solve continues from
+/// there, until the subset or the estimate stops changing.
+pub(crate) fn fit<P: Residuals>(
+    problem: &P,
+    params: &[model::Param],
+    mut selected: Vec<usize>,
     scaling: &Scaling,
     opt: &LmOptions,
-) -> (Calibration, Vec<usize>) {
-    let n = problem.model.len();
-    let mut x = vec![0.0; n];
-    let mut selected = id.selected.clone();
+    reselect: &dyn Fn(&[f64]) -> Vec<usize>,
+) -> Fit {
+    let mut x = vec![0.0; params.len()];
     let (mut iterations, mut evaluations) = (0, 0);
     let mut termination = Termination::GradientConverged;
     for _ in 0..ROUNDS {
-        let scale: Vec<f64> = selected
-            .iter()
-            .map(|&k| scaling.of(&problem.model.params[k]))
-            .collect();
+        let scale: Vec<f64> = selected.iter().map(|&k| scaling.of(&params[k])).collect();
         let restricted = Restricted {
             problem,
             selected: &selected,
@@ -246,22 +264,58 @@ pub fn solve(
         let moved = next
             .iter()
             .zip(&x)
-            .zip(&problem.model.params)
+            .zip(params)
             .map(|((a, b), p)| (a - b).abs() / scaling.of(p))
             .fold(0.0, f64::max);
         x = next;
         if !termination.converged() {
             break;
         }
-        // Choose the subset again at the estimate, with the same rules: the
-        // stated noise decides whether second-order effects are resolvable.
-        let again = analysis::analyse(problem, &x, &[], scaling, &Thresholds::default(), vec![]);
-        let same = again.selected == selected;
-        selected = again.selected;
+        let again = reselect(&x);
+        let same = again == selected;
+        selected = again;
         if same || moved < 1e-9 {
             break;
         }
     }
+    Fit {
+        x,
+        selected,
+        iterations,
+        evaluations,
+        termination,
+    }
+}
+
+/// Levenberg-Marquardt on the identifiable parameters, re-selected at the
+/// estimate (see [`fit`]). Returns the calibration and the parameters it
+/// estimated last.
+pub fn solve(
+    problem: &Problem,
+    id: &Identifiability,
+    scaling: &Scaling,
+    opt: &LmOptions,
+) -> (Calibration, Vec<usize>) {
+    let n = problem.model.len();
+    // Choose the subset again at the estimate, with the same rules: the
+    // stated noise decides whether second-order effects are resolvable.
+    let reselect = |x: &[f64]| {
+        analysis::analyse(problem, x, &[], scaling, &Thresholds::default(), vec![]).selected
+    };
+    let Fit {
+        x,
+        selected,
+        iterations,
+        evaluations,
+        termination,
+    } = fit(
+        problem,
+        &problem.model.params,
+        id.selected.clone(),
+        scaling,
+        opt,
+        &reselect,
+    );
     let zero = vec![0.0; n];
     let solver = SolverReport {
         termination,

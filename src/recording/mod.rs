@@ -1,6 +1,8 @@
 //! The `recording` stage: MCAP files with JSON messages and JSON Schemas,
 //! readable by the official mcap tools and Foxglove. Times are simulated time.
 
+pub mod contacts_csv;
+pub mod export;
 mod reader;
 pub mod schema;
 mod writer;

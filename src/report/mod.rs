@@ -2,6 +2,8 @@
 //! The same structs serialise to JSON.
 
 mod calibrate;
+pub mod figures;
+pub mod plot;
 mod sim;
 
 pub use calibrate::{CalibrationReport, ParameterValue, PlateUse, StatedNoise, render_calibration};

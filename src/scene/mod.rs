@@ -1,12 +1,14 @@
 //! Scene files: TOML → raw structs → a validated, typed [`Scene`] in SI units.
 //! Errors name the file and the key. The format is documented in the README.
 
+mod cell;
 mod plate;
 mod raw;
 mod validate;
 
 use std::path::{Path, PathBuf};
 
+pub use cell::CellPlates;
 pub use plate::{Plane, PlateSpec, Role, relative_pose};
 use raw::RawScene;
 use validate::{Validator, syntax_error};

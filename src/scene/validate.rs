@@ -42,7 +42,7 @@ impl Validator<'_> {
     }
 
     /// A finite number within [lo, hi] (or > lo when `open`), or its default.
-    fn num(
+    pub(super) fn num(
         &self,
         key: &str,
         v: Option<f64>,
@@ -66,6 +66,23 @@ impl Validator<'_> {
                 format!("{x} is out of range (must be finite, {range}, <= {hi})"),
             ))
         }
+    }
+
+    /// The `[noise]` table: a paper type or ± µrad, and roughness ± µm.
+    pub(super) fn noise(&self, n: &raw::RawNoise) -> Result<Noise, SceneError> {
+        let joint = match (&n.kind, n.joint_urad) {
+            (Some(_), Some(_)) => {
+                return Err(self.err("noise", "give `type` or `joint_urad`, not both"));
+            }
+            (Some(t), None) => NoiseType::parse(t)
+                .ok_or_else(|| self.err("noise.type", format!("`{t}`: expected I, II or III")))?
+                .joint_rad(),
+            (None, v) => self.num("noise.joint_urad", v, 50.0, 0.0, 1e6, false)? / 1e6,
+        };
+        Ok(Noise {
+            joint,
+            roughness: self.num("noise.roughness_um", n.roughness_um, 10.0, 0.0, 1e4, false)? / 1e6,
+        })
     }
 
     pub(super) fn scene(
@@ -101,20 +118,7 @@ impl Validator<'_> {
                 h => h,
             },
         };
-        let n = &raw.noise;
-        let joint = match (&n.kind, n.joint_urad) {
-            (Some(_), Some(_)) => {
-                return Err(self.err("noise", "give `type` or `joint_urad`, not both"));
-            }
-            (Some(t), None) => NoiseType::parse(t)
-                .ok_or_else(|| self.err("noise.type", format!("`{t}`: expected I, II or III")))?
-                .joint_rad(),
-            (None, v) => self.num("noise.joint_urad", v, 50.0, 0.0, 1e6, false)? / 1e6,
-        };
-        let noise = Noise {
-            joint,
-            roughness: self.num("noise.roughness_um", n.roughness_um, 10.0, 0.0, 1e4, false)? / 1e6,
-        };
+        let noise = self.noise(&raw.noise)?;
         let p = &raw.perturbation;
         let perturbation = Perturbation {
             robot: PerturbationBounds {
@@ -258,7 +262,7 @@ impl Validator<'_> {
         })
     }
 
-    fn plates(&self, raw: &[RawPlate]) -> Result<Vec<PlateSpec>, SceneError> {
+    pub(super) fn plates(&self, raw: &[RawPlate]) -> Result<Vec<PlateSpec>, SceneError> {
         if raw.is_empty() {
             return Err(self.err("plates", "no plates"));
         }

@@ -35,6 +35,8 @@ pub enum Stream {
     Targets = 4,
     ContactNoise = 5,
     JointStateNoise = 6,
+    /// The 3-D measuring device of the study's point-measurement reference.
+    PointDevice = 7,
 }
 
 pub fn rng(seed: u64, stream: Stream) -> ChaCha8Rng {

@@ -3,23 +3,25 @@
 //! verify, deterministic per seed; runs are independent, so they go in
 //! parallel and split into shards.
 
+pub mod figures;
+mod render;
+mod run;
 mod table;
+pub mod variant;
 
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 use serde::{Deserialize, Serialize};
 
-pub use table::{Cell, Tables, cells, render_markdown};
+pub use render::render_markdown;
+pub use run::run_one;
+pub use table::{Cell, Tables, cells};
+pub use variant::Method;
 
-use crate::identify::data::TruthSet;
-use crate::identify::{
-    self, Dataset, Planes, Scaling, Selection, Thresholds, Touch, Verdict, lm::LmOptions,
-};
+use crate::identify;
 use crate::robot::PerturbationBounds;
-use crate::scene::{self, NoiseType, Scene, SceneError};
-use crate::sim::{self, Contact, Mode, Setup, Sink, SinkError, TruthContact};
-use crate::verify;
+use crate::scene::SceneError;
+use crate::sim::{self, Mode};
 
 /// How large the actual robot's errors are.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, PartialOrd, Ord, Hash)]
@@ -52,6 +54,15 @@ pub struct RunKey {
     /// Paper Table 3 noise type: 1, 2 or 3.
     pub noise: u8,
     pub seed: u64,
+    #[serde(default)]
+    pub method: Method,
+    /// Calibration measurements in all, spread over the calibration plates
+    /// (absent: as the scene says).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub measurements: Option<u32>,
+    /// The Setup I family's plate angle, degrees (absent: as the scene says).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle_deg: Option<u32>,
 }
 
 /// What one run found (a line of the runs file).
@@ -82,40 +93,126 @@ pub struct Spec {
     pub mode: Mode,
 }
 
-/// The default study: setups I-IV × noise types I-III × `seeds` with the
-/// paper's perturbation, and the same plus four_plates with realistic errors.
-pub fn default_spec(seeds: u64, mode: Mode) -> Spec {
+/// The parts of a study.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Part {
+    /// Table 4: setups × noise types, plus one and two plates.
+    Table,
+    /// Known against unknown planes, and plates against point measurement (Theorem 1).
+    Methods,
+    /// Error against the number of measurements (Figs 6-8 and wider).
+    Measurements,
+    /// Error against the angle between the plates.
+    Angles,
+}
+
+impl Part {
+    pub const ALL: [Part; 4] = [Part::Table, Part::Methods, Part::Measurements, Part::Angles];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Part::Table => "table",
+            Part::Methods => "methods",
+            Part::Measurements => "measurements",
+            Part::Angles => "angles",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<Part> {
+        Part::ALL.into_iter().find(|p| p.as_str() == s)
+    }
+}
+
+/// Calibration measurements of the sweep: the paper's 110-120 and a wider range.
+pub const MEASUREMENTS: [u32; 19] = [
+    30, 45, 60, 90, 110, 111, 112, 113, 114, 115, 116, 117, 118, 119, 120, 150, 200, 300, 400,
+];
+
+/// Plate angles of the sweep, degrees (Setup I is 10).
+pub const ANGLES: [u32; 11] = [0, 1, 2, 3, 5, 7, 10, 15, 20, 30, 45];
+
+fn key(preset: Preset, setup: &str, noise: u8, seed: u64) -> RunKey {
+    RunKey {
+        preset,
+        setup: setup.into(),
+        noise,
+        seed,
+        method: Method::KnownPlanes,
+        measurements: None,
+        angle_deg: None,
+    }
+}
+
+/// The study's runs: for each part, its cells × noise types × seeds 1..=`seeds`.
+/// Table: setups I-IV, one and two plates with the paper's perturbation, the
+/// same plus four_plates with realistic errors. Methods: setups I-IV (paper)
+/// and I, four_plates (realistic) with unknown planes and point measurement.
+/// Measurements: Setup I (paper, noise I-III), four_plates (realistic, I).
+/// Angles: the Setup I family (paper, noise I-III).
+pub fn spec(seeds: u64, mode: Mode, parts: &[Part]) -> Spec {
     let mut runs = Vec::new();
-    for (preset, setups) in [
-        (
-            Preset::Paper,
-            &["three_plates", "setup_ii", "setup_iii", "parallel_plates"][..],
-        ),
-        (
-            Preset::Realistic,
-            &[
-                "three_plates",
-                "four_plates",
-                "setup_ii",
-                "setup_iii",
-                "parallel_plates",
-            ][..],
-        ),
-    ] {
-        for setup in setups {
-            for noise in 1..=3 {
-                for seed in 1..=seeds {
-                    runs.push(RunKey {
-                        preset,
-                        setup: setup.to_string(),
-                        noise,
-                        seed,
+    let mut cell = |preset, setup: &str, noises: &[u8], f: &dyn Fn(&mut RunKey)| {
+        for &noise in noises {
+            for seed in 1..=seeds {
+                let mut k = key(preset, setup, noise, seed);
+                f(&mut k);
+                runs.push(k);
+            }
+        }
+    };
+    let all = [1, 2, 3];
+    let paper = ["three_plates", "setup_ii", "setup_iii", "parallel_plates"];
+    for part in parts {
+        match part {
+            Part::Table => {
+                for s in paper.iter().chain(&["single_plate", "two_plates"]) {
+                    cell(Preset::Paper, s, &all, &|_| {});
+                }
+                for s in [
+                    "three_plates",
+                    "four_plates",
+                    "setup_ii",
+                    "setup_iii",
+                    "parallel_plates",
+                    "single_plate",
+                    "two_plates",
+                ] {
+                    cell(Preset::Realistic, s, &all, &|_| {});
+                }
+            }
+            Part::Methods => {
+                for method in [Method::UnknownPlanes, Method::Points] {
+                    let set = |k: &mut RunKey| k.method = method;
+                    for s in paper {
+                        cell(Preset::Paper, s, &all, &set);
+                    }
+                    for s in ["three_plates", "four_plates"] {
+                        cell(Preset::Realistic, s, &all, &set);
+                    }
+                }
+            }
+            Part::Measurements => {
+                for n in MEASUREMENTS {
+                    let set = |k: &mut RunKey| k.measurements = Some(n);
+                    cell(Preset::Paper, "three_plates", &all, &set);
+                    cell(Preset::Realistic, "four_plates", &[1], &set);
+                }
+            }
+            Part::Angles => {
+                for a in ANGLES {
+                    cell(Preset::Paper, "three_plates", &all, &|k| {
+                        k.angle_deg = Some(a)
                     });
                 }
             }
         }
     }
     Spec { runs, mode }
+}
+
+/// The default study: every part.
+pub fn default_spec(seeds: u64, mode: Mode) -> Spec {
+    spec(seeds, mode, &Part::ALL)
 }
 
 /// A run that could not be made.
@@ -136,112 +233,6 @@ pub enum StudyError {
         seed: u64,
         error: identify::IdentifyError,
     },
-}
-
-/// Collects contacts in memory.
-#[derive(Default)]
-struct Contacts(Vec<(Contact, TruthContact)>);
-
-impl Sink for Contacts {
-    fn joint_state(&mut self, _: u64, _: &[f64]) -> Result<(), SinkError> {
-        Ok(())
-    }
-    fn contact(&mut self, c: &Contact, t: &TruthContact) -> Result<(), SinkError> {
-        self.0.push((c.clone(), t.clone()));
-        Ok(())
-    }
-}
-
-/// The observed data set and, apart, the truth of a run made in memory.
-fn dataset(
-    scene: &Scene,
-    robot: &scene::LoadedRobot,
-    setup: &Setup,
-    contacts: &[(Contact, TruthContact)],
-) -> (Dataset, TruthSet) {
-    let touches = contacts
-        .iter()
-        .map(|(c, _)| Touch {
-            plate: c.plate,
-            q: c.readings.clone(),
-        })
-        .collect();
-    let data = crate::identify::data::from_scene(scene, robot, touches);
-    let truth = TruthSet {
-        tips: contacts.iter().map(|(_, t)| Some(t.tip_center)).collect(),
-        actual: Some(setup.actual.clone()),
-        planes: setup
-            .plates
-            .iter()
-            .map(|p| Some(p.actual_plane()))
-            .collect(),
-    };
-    (data, truth)
-}
-
-/// One run: sim → identify → verify.
-pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult, StudyError> {
-    let mut scene = Scene::load(&scenes_dir.join(format!("{}.toml", key.setup)))?;
-    scene.seed = key.seed;
-    scene.noise.joint =
-        NoiseType::parse(&key.noise.to_string()).map_or(scene.noise.joint, NoiseType::joint_rad);
-    scene.perturbation.robot = key.preset.bounds();
-    let robot = scene.load_robot()?;
-    let setup = Setup::new(&scene, &robot);
-    let mut sink = Contacts::default();
-    let sim_err = |error| StudyError::Sim {
-        setup: key.setup.clone(),
-        seed: key.seed,
-        error,
-    };
-    sim::precheck(&scene, &robot).map_err(sim_err)?;
-    sim::run_mode(
-        mode,
-        &scene,
-        &robot,
-        &setup,
-        &mut sink,
-        &mut |_| {},
-        &AtomicBool::new(false),
-    )
-    .map_err(sim_err)?;
-    let (data, truth) = dataset(&scene, &robot, &setup, &sink.0);
-    let scaling = Scaling {
-        length: scene.perturbation.robot.length,
-        angle: scene.perturbation.robot.angle,
-    };
-    let (problem, estimated) = identify::build(&data, &Planes::Known, &Selection::All, true)
-        .map_err(|error| StudyError::Identify {
-            setup: key.setup.clone(),
-            seed: key.seed,
-            error,
-        })?;
-    let id = identify::analyse(
-        &data,
-        &problem,
-        &estimated,
-        &scaling,
-        &Thresholds::default(),
-    );
-    let calibration = (id.verdict != Verdict::Unobservable)
-        .then(|| identify::solve(&problem, &id, &scaling, &LmOptions::default()).0);
-    let v = verify::verify(&data, &problem, &id, calibration.as_ref(), &scaling, &truth);
-    let cal = v.calibrated.as_ref().and_then(|c| c.true_error);
-    Ok(RunResult {
-        key: key.clone(),
-        mode: mode.as_str().into(),
-        verdict: id.verdict.as_str().into(),
-        rank_plane: id.rank_plane,
-        rank_point: id.rank_point,
-        condition_number: id.condition_number,
-        contacts: problem.rows(),
-        iterations: calibration.as_ref().map(|c| c.solver.iterations),
-        converged: calibration.as_ref().map(|c| c.solver.converged),
-        nominal_mean_mm: v.nominal.true_error.map_or(f64::NAN, |e| e.mean_mm),
-        calibrated_mean_mm: cal.map(|e| e.mean_mm),
-        calibrated_rms_mm: cal.map(|e| e.rms_mm),
-        predicted_rms_mm: id.predicted_verification_rms_mm,
-    })
 }
 
 /// Runs `keys` in parallel (rayon); `tick` is called after each run.

@@ -1,0 +1,170 @@
+//! Contacts as plain text (`calibrate --contacts contacts.csv`): one row a
+//! contact, the plate's name and the joint readings latched at the trigger.
+//! The header names the columns: `plate`, then every movable joint of the
+//! URDF by name (any order), in radians (revolute) or metres (prismatic).
+//! Lines starting with `#` are comments.
+
+use std::path::Path;
+
+use super::RecordingError;
+
+/// One contact read from the file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvContact {
+    /// Index into `plates` as given to [`read_contacts`].
+    pub plate: usize,
+    /// Readings in the order of `joints` as given to [`read_contacts`].
+    pub q: Vec<f64>,
+}
+
+/// Reads `path` against the plate and joint names of the cell; every problem
+/// is an error naming the file and line.
+pub fn read_contacts(
+    path: &Path,
+    plates: &[String],
+    joints: &[String],
+) -> Result<Vec<CsvContact>, RecordingError> {
+    let src = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| RecordingError::Read {
+        path: src.clone(),
+        message: e.to_string(),
+    })?;
+    parse(&text, &src, plates, joints)
+}
+
+fn parse(
+    text: &str,
+    src: &str,
+    plates: &[String],
+    joints: &[String],
+) -> Result<Vec<CsvContact>, RecordingError> {
+    let fail = |line: u64, message: String| RecordingError::Format {
+        path: if line > 0 {
+            format!("{src}:{line}")
+        } else {
+            src.to_string()
+        },
+        message,
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header = reader
+        .headers()
+        .map_err(|e| fail(0, e.to_string()))?
+        .clone();
+    let column = |name: &str| header.iter().position(|h| h == name);
+    let plate_col = column("plate").ok_or_else(|| fail(1, "no `plate` column".into()))?;
+    let joint_cols = joints
+        .iter()
+        .map(|j| {
+            column(j).ok_or_else(|| {
+                fail(
+                    1,
+                    format!("no column for joint `{j}` (the URDF's joints: {joints:?})"),
+                )
+            })
+        })
+        .collect::<Result<Vec<usize>, _>>()?;
+    if let Some(extra) = header
+        .iter()
+        .find(|h| *h != "plate" && !joints.iter().any(|j| j == h))
+    {
+        return Err(fail(1, format!("unknown column `{extra}`")));
+    }
+    let mut out = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line());
+            fail(line, e.to_string())
+        })?;
+        let line = record.position().map_or(0, |p| p.line());
+        let name = &record[plate_col];
+        let plate = plates
+            .iter()
+            .position(|p| p == name)
+            .ok_or_else(|| fail(line, format!("plate `{name}` is not in the plates file")))?;
+        let q = joint_cols
+            .iter()
+            .zip(joints)
+            .map(|(&c, j)| {
+                let v: f64 = record[c]
+                    .parse()
+                    .map_err(|_| fail(line, format!("{j}: `{}` is not a number", &record[c])))?;
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(fail(line, format!("{j}: {v} is not finite")))
+                }
+            })
+            .collect::<Result<Vec<f64>, _>>()?;
+        out.push(CsvContact { plate, q });
+    }
+    if out.is_empty() {
+        return Err(fail(0, "no contacts".into()));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn columns_follow_the_header_in_any_order() {
+        let text = "# a comment\nj2, plate, j1\n0.5, floor, -0.25\n1e-3,wall,2\n";
+        let c = parse(
+            text,
+            "c.csv",
+            &names(&["floor", "wall"]),
+            &names(&["j1", "j2"]),
+        )
+        .unwrap();
+        assert_eq!(
+            c,
+            vec![
+                CsvContact {
+                    plate: 0,
+                    q: vec![-0.25, 0.5]
+                },
+                CsvContact {
+                    plate: 1,
+                    q: vec![2.0, 1e-3]
+                },
+            ]
+        );
+    }
+
+    #[test]
+    fn bad_rows_name_the_line() {
+        let plates = names(&["floor"]);
+        let joints = names(&["j1", "j2"]);
+        let cases = [
+            ("plate,j1,j2\nfloor,1,x\n", "c.csv:2", "`x` is not a number"),
+            ("plate,j1,j2\nfloor,1,NaN\n", "c.csv:2", "not finite"),
+            (
+                "plate,j1,j2\nfloor,1,2\nceiling,1,2\n",
+                "c.csv:3",
+                "`ceiling`",
+            ),
+            ("plate,j1,j2\nfloor,1\n", "c.csv:2", "fields"),
+            ("plate,j1\nfloor,1\n", "c.csv:1", "`j2`"),
+            ("plate,j1,j2,j3\nfloor,1,2,3\n", "c.csv:1", "`j3`"),
+            ("plate,j1,j2\n", "c.csv", "no contacts"),
+        ];
+        for (text, at, what) in cases {
+            let e = parse(text, "c.csv", &plates, &joints)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with(&format!("{at}: ")) && e.contains(what),
+                "{text:?}: {e}"
+            );
+        }
+    }
+}

@@ -1,0 +1,148 @@
+//! A real cell's plates file (`calibrate --plates plates.toml`): the nominal
+//! plates in the robot base frame, the stated noise and the probe ball, for
+//! contacts that come from a real robot (CSV, ROS 2 bag) rather than `sim`.
+//! Plates use a scene's keys (`name`, `role`, `rotation_deg`,
+//! `translation_mm`, `relative_to`); `points` and `size_mm` are not needed.
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use super::raw::{RawNoise, RawPlate};
+use super::validate::{Validator, syntax_error};
+use super::{Noise, PlateSpec, SceneError};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCell {
+    base_link: Option<String>,
+    tip_link: Option<String>,
+    /// Probe ball radius, mm [default: the URDF tip link's sphere].
+    ball_radius_mm: Option<f64>,
+    #[serde(default)]
+    noise: RawNoise,
+    #[serde(default)]
+    plates: Vec<RawCellPlate>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCellPlate {
+    name: String,
+    role: String,
+    #[serde(default)]
+    rotation_deg: [f64; 2],
+    #[serde(default)]
+    translation_mm: [f64; 3],
+    relative_to: Option<String>,
+    size_mm: Option<[f64; 2]>,
+}
+
+/// The validated plates file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellPlates {
+    pub src: String,
+    pub base_link: String,
+    pub tip_link: String,
+    /// m, when the file states it.
+    pub ball_radius: Option<f64>,
+    pub noise: Noise,
+    pub plates: Vec<PlateSpec>,
+}
+
+impl CellPlates {
+    pub fn load(path: &Path) -> Result<CellPlates, SceneError> {
+        let src = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+            src: src.clone(),
+            message: e.to_string(),
+        })?;
+        CellPlates::from_str(&text, &src)
+    }
+
+    pub fn from_str(text: &str, src: &str) -> Result<CellPlates, SceneError> {
+        let raw: RawCell = toml::from_str(text).map_err(|e| syntax_error(src, text, &e))?;
+        let v = Validator { src };
+        let plates: Vec<RawPlate> = raw
+            .plates
+            .into_iter()
+            .map(|p| RawPlate {
+                name: p.name,
+                role: p.role,
+                points: 1,
+                size_mm: p.size_mm.unwrap_or([1000.0, 1000.0]),
+                rotation_deg: p.rotation_deg,
+                translation_mm: p.translation_mm,
+                relative_to: p.relative_to,
+            })
+            .collect();
+        let ball_radius = match raw.ball_radius_mm {
+            Some(r) => Some(v.num("ball_radius_mm", Some(r), 0.0, 0.0, 1e3, true)? / 1e3),
+            None => None,
+        };
+        Ok(CellPlates {
+            src: src.into(),
+            base_link: raw.base_link.unwrap_or_else(|| "base_link".into()),
+            tip_link: raw.tip_link.unwrap_or_else(|| "probe_tip".into()),
+            ball_radius,
+            noise: v.noise(&raw.noise)?,
+            plates: v.plates(&plates)?,
+        })
+    }
+
+    /// Index of the plate called `name`.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.plates.iter().position(|p| p.name == name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Role;
+
+    const TEXT: &str = r#"
+ball_radius_mm = 1.5
+[noise]
+joint_urad = 20
+roughness_um = 5
+[[plates]]
+name = "floor"
+role = "calibration"
+translation_mm = [0, 0, -740]
+[[plates]]
+name = "check"
+role = "verification"
+relative_to = "floor"
+rotation_deg = [5, 10]
+translation_mm = [0, 0, 500]
+"#;
+
+    #[test]
+    fn reads_plates_noise_and_ball() {
+        let c = CellPlates::from_str(TEXT, "plates.toml").unwrap();
+        assert_eq!(c.plates.len(), 2);
+        assert_eq!(c.plates[1].role, Role::Verification);
+        assert!((c.plates[0].plane().offset - 0.74).abs() < 1e-12);
+        assert_eq!(c.ball_radius, Some(0.0015));
+        assert!((c.noise.joint - 20e-6).abs() < 1e-15);
+        assert_eq!(c.index("check"), Some(1));
+    }
+
+    #[test]
+    fn errors_name_the_file_and_key() {
+        let e = CellPlates::from_str(
+            &TEXT.replace("\"floor\"\nrole", "\"floor\"\nrolle"),
+            "p.toml",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("p.toml:") && e.contains("rolle"), "{e}");
+        let e = CellPlates::from_str(&TEXT.replace("1.5", "-1"), "p.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("ball_radius_mm"), "{e}");
+        let e = CellPlates::from_str("", "p.toml").unwrap_err().to_string();
+        assert!(e.contains("no plates"), "{e}");
+    }
+}

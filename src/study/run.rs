@@ -1,0 +1,190 @@
+//! One study run: the scene of its key → sim in memory → identification by
+//! the key's method → verification against the simulator's truth.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use nalgebra::Vector3;
+use rand::RngExt;
+
+use super::{Method, RunKey, RunResult, StudyError, variant};
+use crate::identify::data::TruthSet;
+use crate::identify::point::PointProblem;
+use crate::identify::{
+    self, Dataset, Planes, Problem, Scaling, Selection, Thresholds, Touch, Verdict, lm::LmOptions,
+};
+use crate::scene::{self, NoiseType, Role, Scene};
+use crate::sim::{self, Contact, Mode, Setup, Sink, SinkError, TruthContact};
+use crate::verify;
+
+/// Collects contacts in memory.
+#[derive(Default)]
+struct Contacts(Vec<(Contact, TruthContact)>);
+
+impl Sink for Contacts {
+    fn joint_state(&mut self, _: u64, _: &[f64]) -> Result<(), SinkError> {
+        Ok(())
+    }
+    fn contact(&mut self, c: &Contact, t: &TruthContact) -> Result<(), SinkError> {
+        self.0.push((c.clone(), t.clone()));
+        Ok(())
+    }
+}
+
+/// The observed data set and, apart, the truth of a run made in memory.
+fn dataset(
+    scene: &Scene,
+    robot: &scene::LoadedRobot,
+    setup: &Setup,
+    contacts: &[(Contact, TruthContact)],
+) -> (Dataset, TruthSet) {
+    let touches = contacts
+        .iter()
+        .map(|(c, _)| Touch {
+            plate: c.plate,
+            q: c.readings.clone(),
+        })
+        .collect();
+    let data = crate::identify::data::from_scene(scene, robot, touches);
+    let truth = TruthSet {
+        tips: contacts.iter().map(|(_, t)| Some(t.tip_center)).collect(),
+        actual: Some(setup.actual.clone()),
+        planes: setup
+            .plates
+            .iter()
+            .map(|p| Some(p.actual_plane()))
+            .collect(),
+    };
+    (data, truth)
+}
+
+/// One run: sim → identify → verify.
+pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult, StudyError> {
+    let path = scenes_dir.join(format!("{}.toml", key.setup));
+    let mut scene = variant::scene(&path, key.measurements, key.angle_deg)?;
+    scene.seed = key.seed;
+    scene.noise.joint =
+        NoiseType::parse(&key.noise.to_string()).map_or(scene.noise.joint, NoiseType::joint_rad);
+    scene.perturbation.robot = key.preset.bounds();
+    let robot = scene.load_robot()?;
+    let setup = Setup::new(&scene, &robot);
+    let mut sink = Contacts::default();
+    let sim_err = |error| StudyError::Sim {
+        setup: key.setup.clone(),
+        seed: key.seed,
+        error,
+    };
+    sim::precheck(&scene, &robot).map_err(sim_err)?;
+    sim::run_mode(
+        mode,
+        &scene,
+        &robot,
+        &setup,
+        &mut sink,
+        &mut |_| {},
+        &AtomicBool::new(false),
+    )
+    .map_err(sim_err)?;
+    let (data, truth) = dataset(&scene, &robot, &setup, &sink.0);
+    let scaling = Scaling {
+        length: scene.perturbation.robot.length,
+        angle: scene.perturbation.robot.angle,
+    };
+    let planes = match key.method {
+        Method::UnknownPlanes => Planes::Unknown {
+            known: data
+                .plates
+                .first()
+                .map(|p| p.name.clone())
+                .into_iter()
+                .collect(),
+        },
+        _ => Planes::Known,
+    };
+    let (problem, estimated) =
+        identify::build(&data, &planes, &Selection::All, true).map_err(|error| {
+            StudyError::Identify {
+                setup: key.setup.clone(),
+                seed: key.seed,
+                error,
+            }
+        })?;
+    let id = identify::analyse(
+        &data,
+        &problem,
+        &estimated,
+        &scaling,
+        &Thresholds::default(),
+    );
+    let verification = data.touches_with(Role::Verification);
+    let mut out = RunResult {
+        key: key.clone(),
+        mode: mode.as_str().into(),
+        verdict: id.verdict.as_str().into(),
+        rank_plane: id.rank_plane,
+        rank_point: id.rank_point,
+        condition_number: id.condition_number,
+        contacts: problem.rows(),
+        iterations: None,
+        converged: None,
+        nominal_mean_mm: f64::NAN,
+        calibrated_mean_mm: None,
+        calibrated_rms_mm: None,
+        predicted_rms_mm: id.predicted_verification_rms_mm,
+    };
+    let calibration = if key.method == Method::Points {
+        let pp = point_problem(&problem, &sink.0, &data, &scene, key.seed);
+        let pa = pp.analyse(&vec![0.0; problem.model.len()], &verification, &scaling);
+        // As for plates, the verdict is about the numerical rank and the
+        // conditioning; points see every point-identifiable direction.
+        out.verdict = if pa.condition_number > Thresholds::default().max_condition {
+            Verdict::IllConditioned.as_str().into()
+        } else {
+            Verdict::Observable.as_str().into()
+        };
+        out.rank_plane = pa.rank;
+        out.condition_number = pa.condition_number;
+        out.predicted_rms_mm = pa.predicted_verification_rms_mm;
+        Some(pp.solve(&pa, &scaling, &LmOptions::default()))
+    } else {
+        (id.verdict != Verdict::Unobservable)
+            .then(|| identify::solve(&problem, &id, &scaling, &LmOptions::default()).0)
+    };
+    let v = verify::verify(&data, &problem, &id, calibration.as_ref(), &scaling, &truth);
+    let cal = v.calibrated.as_ref().and_then(|c| c.true_error);
+    out.iterations = calibration.as_ref().map(|c| c.solver.iterations);
+    out.converged = calibration.as_ref().map(|c| c.solver.converged);
+    out.nominal_mean_mm = v.nominal.true_error.map_or(f64::NAN, |e| e.mean_mm);
+    out.calibrated_mean_mm = cal.map(|e| e.mean_mm);
+    out.calibrated_rms_mm = cal.map(|e| e.rms_mm);
+    Ok(out)
+}
+
+/// Theorem 1's reference at the poses of `problem`: each calibration
+/// contact's ball centre as a 3-D device would measure it, ± the plate
+/// roughness per axis (uniform), so both methods see the same error budget.
+fn point_problem<'a>(
+    problem: &'a Problem,
+    contacts: &[(Contact, TruthContact)],
+    data: &Dataset,
+    scene: &Scene,
+    seed: u64,
+) -> PointProblem<'a> {
+    let mut rng = sim::rng(seed, sim::Stream::PointDevice);
+    let a = scene.noise.roughness;
+    let measured = contacts
+        .iter()
+        .filter(|(c, _)| data.plates[c.plate].role == Role::Calibration)
+        .map(|(_, t)| {
+            let e = Vector3::from_fn(|_, _| {
+                if a > 0.0 {
+                    rng.random_range(-a..=a)
+                } else {
+                    0.0
+                }
+            });
+            t.tip_center + e
+        })
+        .collect();
+    PointProblem::new(problem, measured, a)
+}

@@ -1,0 +1,138 @@
+//! How a study run departs from its scene file: the number of calibration
+//! measurements, the angle between the plates, and how it is calibrated.
+//! Scenes are edited as TOML and validated again, so a variant is exactly a
+//! scene someone could write by hand.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::scene::{Scene, SceneError};
+
+/// How a run is calibrated.
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// The plates' planes as designed (the paper's case).
+    #[default]
+    KnownPlanes,
+    /// Every plate's plane estimated except the first's (the scale).
+    UnknownPlanes,
+    /// Theorem 1's reference: the same contacts with their 3-D ball centres
+    /// measured by a device with ± the plate roughness per axis.
+    Points,
+}
+
+impl Method {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Method::KnownPlanes => "known planes",
+            Method::UnknownPlanes => "unknown planes",
+            Method::Points => "point measurement",
+        }
+    }
+}
+
+/// The scene of a run: `setup`'s file with the calibration measurements
+/// spread evenly over its calibration plates (`measurements` in all), and/or
+/// the Setup I family's plate angle set: plate2 rotated `angle` about x,
+/// plate3 −`angle` about x and `angle`/2 about y (Setup I is 10°).
+pub fn scene(
+    path: &Path,
+    measurements: Option<u32>,
+    angle_deg: Option<u32>,
+) -> Result<Scene, SceneError> {
+    if measurements.is_none() && angle_deg.is_none() {
+        return Scene::load(path);
+    }
+    let src = path.display().to_string();
+    let bad = |key: &str, message: String| SceneError::Invalid {
+        src: src.clone(),
+        key: key.into(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+        src: src.clone(),
+        message: e.to_string(),
+    })?;
+    let mut doc: toml::Table =
+        toml::from_str(&text).map_err(|e| bad("scene", e.message().to_string()))?;
+    let plates = doc
+        .get_mut("plates")
+        .and_then(|p| p.as_array_mut())
+        .ok_or_else(|| bad("plates", "no [[plates]]".into()))?;
+    if let Some(total) = measurements {
+        let calibration: Vec<usize> = (0..plates.len())
+            .filter(|&i| plates[i].get("role").and_then(|r| r.as_str()) == Some("calibration"))
+            .collect();
+        let k = calibration.len().max(1) as u32;
+        for (n, &i) in calibration.iter().enumerate() {
+            let points = total / k + u32::from((n as u32) < total % k);
+            plates[i]
+                .as_table_mut()
+                .ok_or_else(|| bad("plates", "an entry is not a table".into()))?
+                .insert("points".into(), i64::from(points).into());
+        }
+    }
+    if let Some(a) = angle_deg {
+        let a = f64::from(a);
+        for (name, rotation) in [("plate2", [a, 0.0]), ("plate3", [-a, a / 2.0])] {
+            let plate = plates
+                .iter_mut()
+                .find(|p| p.get("name").and_then(|n| n.as_str()) == Some(name))
+                .and_then(|p| p.as_table_mut())
+                .ok_or_else(|| bad("plates", format!("angle sweep: no plate `{name}`")))?;
+            plate.insert(
+                "rotation_deg".into(),
+                toml::Value::Array(rotation.iter().map(|&r| r.into()).collect()),
+            );
+        }
+    }
+    let edited = toml::to_string(&doc).map_err(|e| bad("scene", e.to_string()))?;
+    Scene::from_str(&edited, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Role;
+
+    fn three_plates() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/three_plates.toml")
+    }
+
+    #[test]
+    fn measurements_spread_evenly_over_the_calibration_plates() {
+        let s = scene(&three_plates(), Some(110), None).unwrap();
+        let points: Vec<usize> = s.calibration_plates().map(|p| p.points).collect();
+        assert_eq!(points, vec![37, 37, 36]);
+        let verification = s.plates.iter().find(|p| p.role == Role::Verification);
+        assert_eq!(verification.unwrap().points, 20);
+    }
+
+    #[test]
+    fn ten_degrees_is_setup_i_and_zero_makes_the_plates_parallel() {
+        let base = Scene::load(&three_plates()).unwrap();
+        let same = scene(&three_plates(), None, Some(10)).unwrap();
+        for (a, b) in base.plates.iter().zip(&same.plates) {
+            assert!((a.pose.to_homogeneous() - b.pose.to_homogeneous()).amax() < 1e-12);
+        }
+        let flat = scene(&three_plates(), None, Some(0)).unwrap();
+        let n0 = flat.plates[0].plane().normal;
+        for p in flat.calibration_plates() {
+            assert!((p.plane().normal.into_inner() - n0.into_inner()).norm() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn a_scene_without_the_named_plates_is_a_clear_error() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/single_plate.toml");
+        let e = scene(&path, None, Some(5)).unwrap_err().to_string();
+        assert!(
+            e.contains("single_plate.toml") && e.contains("plate2"),
+            "{e}"
+        );
+    }
+}
