@@ -114,12 +114,23 @@ pub struct ModelArgs {
 #[derive(Debug, clap::Args)]
 pub struct CalibrateArgs {
     /// Recordings (MCAP) made by `sim` or in the same format.
-    #[arg(required_unless_present = "contacts", value_name = "RECORDING")]
+    #[arg(required_unless_present_any = ["contacts", "bag"], value_name = "RECORDING")]
     pub recordings: Vec<PathBuf>,
     /// A real cell's contacts as CSV (header `plate,<joint names>`, radians),
     /// instead of recordings; needs --plates and --urdf.
     #[arg(long, value_name = "CSV", conflicts_with = "recordings", requires_all = ["plates", "urdf"])]
     pub contacts: Option<PathBuf>,
+    /// A ROS 2 bag (rosbag2 MCAP storage, CDR) instead of recordings: joint
+    /// states and probe triggers; needs --trigger-topic, --plates and --urdf.
+    #[arg(long, value_name = "BAG.mcap", conflicts_with_all = ["recordings", "contacts"], requires_all = ["trigger_topic", "plates", "urdf"])]
+    pub bag: Option<PathBuf>,
+    /// With --bag: the probe trigger topic (sensor_msgs/msg/JointState latched
+    /// at the contact with header.frame_id = plate, or std_msgs/msg/String = plate).
+    #[arg(long, value_name = "TOPIC", requires = "bag")]
+    pub trigger_topic: Option<String>,
+    /// With --bag: the joint states topic (sensor_msgs/msg/JointState).
+    #[arg(long, value_name = "TOPIC", default_value = "/joint_states")]
+    pub joint_states_topic: String,
     /// The cell's plates (TOML: the scene's [[plates]] keys, [noise], ball_radius_mm).
     #[arg(long, value_name = "PLATES.toml")]
     pub plates: Option<PathBuf>,

@@ -4,23 +4,10 @@
 
 mod common;
 
-use common::run;
+use common::{plane_lines, run};
 
 fn stdout(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-/// The report lines that do not depend on where the data came from.
-fn plane_lines(report: &str) -> Vec<String> {
-    report
-        .lines()
-        .filter(|l| {
-            l.contains("plane residual")
-                || l.contains("condition number")
-                || l.starts_with("verdict")
-        })
-        .map(|l| l.split("; true").next().unwrap().to_string())
-        .collect()
 }
 
 #[test]

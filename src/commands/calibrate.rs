@@ -9,7 +9,7 @@ use super::model;
 use crate::cli::CalibrateArgs;
 use planecal::identify::data::{TruthSet, from_cell, from_recordings};
 use planecal::identify::{self, Dataset, Touch, Verdict, lm::LmOptions};
-use planecal::recording::{Recording, contacts_csv};
+use planecal::recording::{Recording, contacts_csv, rosbag};
 use planecal::report::{CalibrationReport, ParameterValue, figures, plot};
 use planecal::robot::{Chain, write_with_origins};
 use planecal::scene::{CellPlates, Scene};
@@ -84,11 +84,17 @@ fn load_recordings(args: &CalibrateArgs) -> Result<Loaded, Failure> {
     })
 }
 
-/// `--contacts` with `--plates` and `--urdf` (clap requires them).
-fn load_cell(args: &CalibrateArgs, contacts: &Path) -> Result<Loaded, Failure> {
+/// Where a real cell's contacts come from.
+enum Source<'a> {
+    Csv(&'a Path),
+    Bag(&'a Path, &'a str),
+}
+
+/// `--contacts` or `--bag`, with `--plates` and `--urdf` (clap requires them).
+fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
     let (Some(plates), Some(urdf)) = (&args.plates, &args.urdf) else {
         return Err(Failure::Input(anyhow!(
-            "--contacts needs --plates and --urdf"
+            "--contacts and --bag need --plates and --urdf"
         )));
     };
     let cell = CellPlates::load(plates).map_err(|e| Failure::Input(e.into()))?;
@@ -97,15 +103,43 @@ fn load_cell(args: &CalibrateArgs, contacts: &Path) -> Result<Loaded, Failure> {
     let chain = Chain::from_urdf_str(&text, &src, &cell.base_link, &cell.tip_link)
         .map_err(|e| Failure::Input(e.into()))?;
     let names: Vec<String> = cell.plates.iter().map(|p| p.name.clone()).collect();
-    let rows = contacts_csv::read_contacts(contacts, &names, &chain.joint_names())
-        .map_err(|e| Failure::Input(e.into()))?;
-    let touches = rows
-        .into_iter()
-        .map(|c| Touch {
-            plate: c.plate,
-            q: c.q,
-        })
-        .collect();
+    let joints = chain.joint_names();
+    let (input, touches) = match source {
+        Source::Csv(path) => {
+            let rows = contacts_csv::read_contacts(path, &names, &joints)
+                .map_err(|e| Failure::Input(e.into()))?;
+            let touches: Vec<Touch> = rows
+                .into_iter()
+                .map(|c| Touch {
+                    plate: c.plate,
+                    q: c.q,
+                })
+                .collect();
+            (path, touches)
+        }
+        Source::Bag(path, topic) => {
+            let bag_src = path.display().to_string();
+            let bytes = std::fs::read(path)
+                .map_err(|e| Failure::Input(anyhow!("{bag_src}: cannot read: {e}")))?;
+            let found =
+                rosbag::read_contacts(&bytes, &bag_src, topic, &args.joint_states_topic, &joints)
+                    .map_err(|e| Failure::Input(e.into()))?;
+            let mut touches = Vec::with_capacity(found.len());
+            for c in found {
+                let plate = cell.index(&c.plate).ok_or_else(|| {
+                    Failure::Input(anyhow!(
+                        "{bag_src}: trigger at {} ns names plate `{}`, which is not in {}",
+                        c.time_ns,
+                        c.plate,
+                        plates.display()
+                    ))
+                })?;
+                touches.push(Touch { plate, q: c.q });
+            }
+            (path, touches)
+        }
+    };
+    let contacts = input;
     let (data, truth) =
         from_cell((&text, &src), &cell, touches).map_err(|e| Failure::Input(e.into()))?;
     Ok(Loaded {
@@ -130,9 +164,10 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
         inputs,
         warnings,
         name,
-    } = match &args.contacts {
-        Some(c) => load_cell(args, c)?,
-        None => load_recordings(args)?,
+    } = match (&args.contacts, &args.bag, &args.trigger_topic) {
+        (Some(c), _, _) => load_cell(args, Source::Csv(c))?,
+        (None, Some(b), Some(t)) => load_cell(args, Source::Bag(b, t))?,
+        _ => load_recordings(args)?,
     };
     let scaling = model::scaling(&args.model, scene.as_ref())?;
     let (problem, id, estimated) =

@@ -29,10 +29,11 @@ pub fn read_contacts(
         path: src.clone(),
         message: e.to_string(),
     })?;
-    parse(&text, &src, plates, joints)
+    parse_contacts(&text, &src, plates, joints)
 }
 
-fn parse(
+/// [`read_contacts`] on text already read; `src` names it in errors.
+pub fn parse_contacts(
     text: &str,
     src: &str,
     plates: &[String],
@@ -118,7 +119,7 @@ mod tests {
     #[test]
     fn columns_follow_the_header_in_any_order() {
         let text = "# a comment\nj2, plate, j1\n0.5, floor, -0.25\n1e-3,wall,2\n";
-        let c = parse(
+        let c = parse_contacts(
             text,
             "c.csv",
             &names(&["floor", "wall"]),
@@ -158,7 +159,7 @@ mod tests {
             ("plate,j1,j2\n", "c.csv", "no contacts"),
         ];
         for (text, at, what) in cases {
-            let e = parse(text, "c.csv", &plates, &joints)
+            let e = parse_contacts(text, "c.csv", &plates, &joints)
                 .unwrap_err()
                 .to_string();
             assert!(

@@ -4,6 +4,7 @@
 pub mod contacts_csv;
 pub mod export;
 mod reader;
+pub mod rosbag;
 pub mod schema;
 mod writer;
 

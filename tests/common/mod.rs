@@ -84,3 +84,16 @@ pub fn f(v: &serde_json::Value, path: &[&str]) -> f64 {
     x.as_f64()
         .unwrap_or_else(|| panic!("{path:?} is not a number: {x}"))
 }
+
+/// The report lines that do not depend on where the data came from.
+pub fn plane_lines(report: &str) -> Vec<String> {
+    report
+        .lines()
+        .filter(|l| {
+            l.contains("plane residual")
+                || l.contains("condition number")
+                || l.starts_with("verdict")
+        })
+        .map(|l| l.split("; true").next().unwrap().to_string())
+        .collect()
+}
