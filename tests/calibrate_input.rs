@@ -72,7 +72,7 @@ fn too_few_contacts() {
 #[test]
 fn cut_before_any_contact() {
     let dir = tempfile::tempdir().unwrap();
-    let p = cut(dir.path(), 0.02);
+    let p = cut(dir.path(), 0.006);
     one_line_error(&["calibrate", &p], 2, "no probe contacts");
 }
 
@@ -151,6 +151,7 @@ fn handmade(dir: &Path, contacts: &[(usize, Vec<f64>)]) -> String {
         plates: &setup.plates,
         actual_urdf: &actual,
         mode: "test",
+        actual: &setup.actual,
     };
     let mut w = RecordingWriter::create(&out, &header).unwrap();
     for (i, (plate, q)) in contacts.iter().enumerate() {

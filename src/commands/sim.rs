@@ -46,6 +46,7 @@ pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> 
         plates: &setup.plates,
         actual_urdf: &actual_urdf,
         mode: mode.as_str(),
+        actual: &setup.actual,
     };
     let mut writer = RecordingWriter::create(&out, &header).map_err(|e| Failure::Run(e.into()))?;
 

@@ -3,9 +3,11 @@
 
 pub mod contacts_csv;
 pub mod export;
+pub mod foxglove;
 mod reader;
 pub mod rosbag;
 pub mod schema;
+mod view;
 mod writer;
 
 pub use reader::{Observed, RecordedPlate, Recording, RecordingInfo, Truth};

@@ -6,6 +6,25 @@ use serde::{Deserialize, Serialize};
 pub const JOINT_STATES: &str = "/joint_states";
 pub const PROBE_CONTACT: &str = "/probe/contact";
 pub const GROUND_TRUTH_CONTACT: &str = "/ground_truth/contact";
+/// Link frames of the actual arm (foxglove.FrameTransforms).
+pub const TF: &str = "/tf";
+/// Plates, links, contacts and the current target (foxglove.SceneUpdate).
+pub const SCENE: &str = "/scene";
+/// The nominal URDF, once at time 0 (as ROS's std_msgs/msg/String).
+pub const ROBOT_DESCRIPTION: &str = "/robot_description";
+
+/// The robot description message: the URDF text.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobotDescription {
+    pub data: String,
+}
+
+pub fn robot_description_schema() -> (&'static str, String) {
+    (
+        "std_msgs/msg/String",
+        r#"{"title":"std_msgs/msg/String","description":"The robot's nominal URDF","type":"object","properties":{"data":{"type":"string"}},"required":["data"]}"#.into(),
+    )
+}
 
 /// Time as Foxglove's `time` (s + ns since the start of the run).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

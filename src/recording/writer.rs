@@ -12,7 +12,9 @@ use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, WriteOptions, Writer};
 
 use super::RecordingError;
+use super::foxglove;
 use super::schema::*;
+use super::view::View;
 use crate::scene::{LoadedRobot, Scene};
 use crate::sim::{Contact, PlateTruth, SimSummary, Sink, SinkError, TruthContact};
 
@@ -27,6 +29,8 @@ pub struct Header<'a> {
     pub actual_urdf: &'a str,
     /// Simulation mode, e.g. "physics".
     pub mode: &'a str,
+    /// The actual robot, for the /tf and /scene views.
+    pub actual: &'a crate::robot::Chain,
 }
 
 pub struct RecordingWriter {
@@ -35,9 +39,18 @@ pub struct RecordingWriter {
     path: PathBuf,
     joint_names: Vec<String>,
     plates: Vec<(String, String)>,
-    channels: [u16; 3],
-    sequence: [u32; 3],
+    channels: [u16; 6],
+    sequence: [u32; 6],
+    view: View,
 }
+
+/// Channel indices.
+const JS: usize = 0;
+const CONTACT: usize = 1;
+const TRUTH: usize = 2;
+const TF_CH: usize = 3;
+const SCENE_CH: usize = 4;
+const DESCRIPTION: usize = 5;
 
 /// `<out>.partial`, the name a recording has until it is complete.
 pub fn partial_path(path: &Path) -> PathBuf {
@@ -88,6 +101,9 @@ impl RecordingWriter {
             add(joint_state_schema(), JOINT_STATES)?,
             add(probe_contact_schema(), PROBE_CONTACT)?,
             add(ground_truth_schema(), GROUND_TRUTH_CONTACT)?,
+            add(foxglove::frame_transforms_schema(), TF)?,
+            add(foxglove::scene_update_schema(), SCENE)?,
+            add(robot_description_schema(), ROBOT_DESCRIPTION)?,
         ];
         let scene = h.scene;
         let meta = |name: &str, pairs: Vec<(&str, String)>| Metadata {
@@ -168,15 +184,30 @@ impl RecordingWriter {
             .iter()
             .map(|p| (p.name.clone(), p.role.as_str().to_string()))
             .collect();
-        Ok(RecordingWriter {
+        let mut w = RecordingWriter {
             mcap,
             partial,
             path: path.to_path_buf(),
             joint_names,
             plates,
             channels,
-            sequence: [0; 3],
-        })
+            sequence: [0; 6],
+            view: View::new(h.actual, h.robot.ball_radius),
+        };
+        let shown = w.partial.display().to_string();
+        let fail = |e: SinkError| RecordingError::Write {
+            path: shown.clone(),
+            message: e.to_string(),
+        };
+        let description = RobotDescription {
+            data: h.robot.urdf_text.clone(),
+        };
+        w.write(DESCRIPTION, 0, &description).map_err(fail)?;
+        let scene = w.view.initial_scene(h.plates, h.scene.surface.thickness);
+        w.write(SCENE_CH, 0, &scene).map_err(fail)?;
+        let home = w.view.transforms(0, &h.robot.home);
+        w.write(TF_CH, 0, &home).map_err(fail)?;
+        Ok(w)
     }
 
     fn write<T: serde::Serialize>(
@@ -265,7 +296,23 @@ impl Sink for RecordingWriter {
             name: self.joint_names.clone(),
             position: readings.to_vec(),
         };
-        self.write(0, time_ns, &msg)
+        self.write(JS, time_ns, &msg)
+    }
+
+    fn pose(&mut self, time_ns: u64, q: &[f64]) -> Result<(), SinkError> {
+        let msg = self.view.transforms(time_ns, q);
+        self.write(TF_CH, time_ns, &msg)
+    }
+
+    fn target(
+        &mut self,
+        time_ns: u64,
+        plate: usize,
+        contact: &nalgebra::Point3<f64>,
+        approach: &nalgebra::Vector3<f64>,
+    ) -> Result<(), SinkError> {
+        let msg = self.view.target(time_ns, plate, contact, approach);
+        self.write(SCENE_CH, time_ns, &msg)
     }
 
     fn contact(&mut self, c: &Contact, t: &TruthContact) -> Result<(), SinkError> {
@@ -279,7 +326,7 @@ impl Sink for RecordingWriter {
             joint_positions: c.readings.clone(),
             approach_direction: c.approach.into(),
         };
-        self.write(1, c.time_ns, &msg)?;
+        self.write(CONTACT, c.time_ns, &msg)?;
         let truth = GroundTruthContact {
             timestamp: Time::from_ns(t.time_ns),
             plate,
@@ -288,7 +335,12 @@ impl Sink for RecordingWriter {
             tip_center: t.tip_center.coords.into(),
             contact_point: t.contact_point.coords.into(),
         };
-        self.write(2, t.time_ns, &truth)
+        self.write(TRUTH, t.time_ns, &truth)?;
+        let name = self.plates[c.plate].0.clone();
+        let msg = self
+            .view
+            .contact(t.time_ns, c.plate, &name, c.index, &t.tip_center);
+        self.write(SCENE_CH, t.time_ns, &msg)
     }
 
     fn checkpoint(&mut self) -> Result<(), SinkError> {

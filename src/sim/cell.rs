@@ -132,6 +132,9 @@ impl<'a> Cell<'a> {
             self.sink
                 .joint_state(self.time_ns(), &readings)
                 .map_err(Abort::Sink)?;
+            self.sink
+                .pose(self.time_ns(), &self.q)
+                .map_err(Abort::Sink)?;
         }
         Ok(())
     }

@@ -83,6 +83,12 @@ pub fn drive(
                 st.unreachable += 1;
                 continue;
             };
+            let planned = robot.chain.tip_pose(&target.q_contact).translation.vector;
+            let time_ns = prober.time_ns();
+            prober
+                .sink()
+                .target(time_ns, k, &planned.into(), &-target.normal.into_inner())
+                .map_err(SimError::Sink)?;
             match prober.probe(&target, k) {
                 Ok(touch) => {
                     let time_ns = prober.time_ns();

@@ -105,6 +105,21 @@ pub trait Sink {
     fn checkpoint(&mut self) -> Result<(), SinkError> {
         Ok(())
     }
+    /// The true joint angles on the joint-state clock (ground truth, for views).
+    fn pose(&mut self, _time_ns: u64, _q: &[f64]) -> Result<(), SinkError> {
+        Ok(())
+    }
+    /// A new target: the planned contact (nominal model, world m) and the
+    /// approach direction.
+    fn target(
+        &mut self,
+        _time_ns: u64,
+        _plate: usize,
+        _contact: &Point3<f64>,
+        _approach: &Vector3<f64>,
+    ) -> Result<(), SinkError> {
+        Ok(())
+    }
 }
 
 /// Per-plate outcome counts.

@@ -1,0 +1,191 @@
+//! What a recording shows in Foxglove's 3D panel: the actual arm's link
+//! frames on /tf (at the /joint_states rate), and on /scene the plates as
+//! boxes, the links' collision shapes locked to their frames, every contact
+//! as a sphere coloured by plate and the current target as an arrow. This is
+//! the simulator's truth, for people to look at; the reader ignores it.
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+
+use super::foxglove::*;
+use crate::robot::{Chain, Shape};
+use crate::sim::PlateTruth;
+
+/// Plate colours (contacts share their plate's).
+const PALETTE: [(f64, f64, f64); 6] = [
+    (0.12, 0.47, 0.71),
+    (1.0, 0.5, 0.05),
+    (0.17, 0.63, 0.17),
+    (0.84, 0.15, 0.16),
+    (0.58, 0.4, 0.74),
+    (0.55, 0.34, 0.29),
+];
+
+fn colour(k: usize, a: f64) -> Color {
+    let (r, g, b) = PALETTE[k % PALETTE.len()];
+    Color { r, g, b, a }
+}
+
+/// Contact spheres are drawn at 3× the ball so they show at arm scale.
+const CONTACT_SCALE: f64 = 3.0;
+
+pub struct View {
+    actual: Chain,
+    ball_radius: f64,
+}
+
+impl View {
+    pub fn new(actual: &Chain, ball_radius: f64) -> View {
+        View {
+            actual: actual.clone(),
+            ball_radius,
+        }
+    }
+
+    /// Every joint's transform, parent link → child link, at true angles `q`.
+    pub fn transforms(&self, time_ns: u64, q: &[f64]) -> FrameTransforms {
+        let mut qi = q.iter();
+        let transforms = self
+            .actual
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(i, j)| {
+                let v = if j.is_movable() {
+                    qi.next().copied().unwrap_or(0.0)
+                } else {
+                    0.0
+                };
+                let t = j.origin * j.motion(v);
+                FrameTransform {
+                    timestamp: Time::from_ns(time_ns),
+                    parent_frame_id: self.actual.links[i].name.clone(),
+                    child_frame_id: j.child.clone(),
+                    translation: vector(&t.translation.vector),
+                    rotation: quaternion(&t.rotation),
+                }
+            })
+            .collect();
+        FrameTransforms { transforms }
+    }
+
+    /// The plates (actual poses, the body below the surface) and the links.
+    pub fn initial_scene(&self, plates: &[PlateTruth], thickness: f64) -> SceneUpdate {
+        let base = self.actual.base_link().to_string();
+        let mut entities: Vec<SceneEntity> = plates
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let mut e = SceneEntity::new(0, &base, format!("plate/{}", p.name));
+                let centre = p.actual_pose * Translation3::new(0.0, 0.0, -thickness / 2.0);
+                e.cubes.push(SizedPrimitive {
+                    pose: pose(&centre),
+                    size: vector(&Vector3::new(p.size[0], p.size[1], thickness)),
+                    color: colour(k, 0.5),
+                });
+                e.metadata.push(KeyValuePair {
+                    key: "role".into(),
+                    value: p.role.as_str().into(),
+                });
+                e
+            })
+            .collect();
+        let grey = Color {
+            r: 0.6,
+            g: 0.6,
+            b: 0.62,
+            a: 0.9,
+        };
+        for link in &self.actual.links {
+            if link.collisions.is_empty() {
+                continue;
+            }
+            let mut e = SceneEntity::new(0, &link.name, format!("link/{}", link.name));
+            e.frame_locked = true;
+            for c in &link.collisions {
+                let p = pose(&c.origin);
+                match c.shape {
+                    Shape::Box { size } => e.cubes.push(SizedPrimitive {
+                        pose: p,
+                        size: vector(&size),
+                        color: grey,
+                    }),
+                    Shape::Sphere { radius } => e.spheres.push(SizedPrimitive {
+                        pose: p,
+                        size: vector(&Vector3::repeat(2.0 * radius)),
+                        color: grey,
+                    }),
+                    Shape::Cylinder { radius, length } | Shape::Capsule { radius, length } => {
+                        e.cylinders.push(CylinderPrimitive {
+                            pose: p,
+                            size: vector(&Vector3::new(2.0 * radius, 2.0 * radius, length)),
+                            bottom_scale: 1.0,
+                            top_scale: 1.0,
+                            color: grey,
+                        })
+                    }
+                }
+            }
+            entities.push(e);
+        }
+        SceneUpdate {
+            deletions: vec![],
+            entities,
+        }
+    }
+
+    /// A contact: a sphere at the true ball centre, coloured by plate.
+    pub fn contact(
+        &self,
+        time_ns: u64,
+        plate: usize,
+        name: &str,
+        index: usize,
+        centre: &Point3<f64>,
+    ) -> SceneUpdate {
+        let mut e = SceneEntity::new(
+            time_ns,
+            self.actual.base_link(),
+            format!("contact/{name}/{index}"),
+        );
+        e.spheres.push(SizedPrimitive {
+            pose: pose(&Isometry3::translation(centre.x, centre.y, centre.z)),
+            size: vector(&Vector3::repeat(2.0 * CONTACT_SCALE * self.ball_radius)),
+            color: colour(plate, 1.0),
+        });
+        SceneUpdate {
+            deletions: vec![],
+            entities: vec![e],
+        }
+    }
+
+    /// The current target: an arrow `length` long ending at the planned
+    /// contact, along the approach direction (replaces the previous one).
+    pub fn target(
+        &self,
+        time_ns: u64,
+        plate: usize,
+        contact: &Point3<f64>,
+        approach: &Vector3<f64>,
+    ) -> SceneUpdate {
+        let length = 0.08;
+        let dir = approach.normalize();
+        let tail = contact - dir * length;
+        // The arrow points along +x of its pose.
+        let rot = UnitQuaternion::rotation_between(&Vector3::x(), &dir).unwrap_or_else(|| {
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+        });
+        let mut e = SceneEntity::new(time_ns, self.actual.base_link(), "target".into());
+        e.arrows.push(ArrowPrimitive {
+            pose: pose(&Isometry3::from_parts(Translation3::from(tail.coords), rot)),
+            shaft_length: length * 0.75,
+            shaft_diameter: 0.004,
+            head_length: length * 0.25,
+            head_diameter: 0.012,
+            color: colour(plate, 1.0),
+        });
+        SceneUpdate {
+            deletions: vec![],
+            entities: vec![e],
+        }
+    }
+}
