@@ -1,0 +1,1 @@
+<robot name="x"><link name="base_link"/><link name="probe_tip"/><joint name="j" type="revolute"><parent link="base_link"/><child link="probe_tip"/><axis xyz="0 0 0"/><limit lower="1" upper="-1" effort="0" velocity="0"/></joint></robot>
