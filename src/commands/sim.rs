@@ -99,10 +99,14 @@ pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> 
                 ticks: 0,
                 interrupted: stop.load(Ordering::Relaxed),
             };
-            let kept = writer
-                .abandon(&empty)
-                .map(|p| format!("; incomplete recording kept at {}", p.display()))
-                .unwrap_or_default();
+            let kept = match writer.abandon(&empty) {
+                Ok(p) => format!("; incomplete recording kept at {}", p.display()),
+                // E.g. a full disk: the `.partial` name still marks it unfinished.
+                Err(_) => format!(
+                    "; incomplete recording left at {} (could not be closed)",
+                    planecal::recording::partial_path(&out).display()
+                ),
+            };
             Err(Failure::Run(anyhow!("{}: {e}{kept}", path.display())))
         }
     }

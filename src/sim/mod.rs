@@ -95,6 +95,20 @@ impl PlateTruth {
 /// Failure of a sink to write.
 pub type SinkError = Box<dyn std::error::Error + Send + Sync>;
 
+/// An error and its sources on one line ("I/O error: No space left on device").
+fn chain(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut s = e.to_string();
+    let mut source = e.source();
+    while let Some(c) = source {
+        let t = c.to_string();
+        if !s.contains(&t) {
+            s += &format!(": {t}");
+        }
+        source = c.source();
+    }
+    s
+}
+
 /// Where the run's log goes (the recording writer, or a test's vector).
 pub trait Sink {
     /// Encoder readings on the joint-state clock.
@@ -172,7 +186,7 @@ pub enum SimError {
         collision: usize,
         no_contact: usize,
     },
-    #[error("writing the recording: {0}")]
+    #[error("writing the recording: {}", chain(.0.as_ref()))]
     Sink(SinkError),
 }
 
