@@ -5,6 +5,7 @@ pub mod contacts_csv;
 pub mod export;
 pub mod foxglove;
 mod reader;
+mod records;
 pub mod rosbag;
 pub mod schema;
 mod view;

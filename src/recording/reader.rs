@@ -6,8 +6,9 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use mcap::read::{ChunkFlattener, Options};
 use mcap::records::Record;
+
+use super::records::Records;
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 use super::RecordingError;
@@ -112,8 +113,7 @@ impl Recording {
         if !bytes.starts_with(mcap::MAGIC) {
             return Err(bad("not an MCAP file (no MCAP magic at its start)".into()));
         }
-        let reader = ChunkFlattener::new_with_options(bytes, Options::IgnoreEndMagic.into())
-            .map_err(|e| bad(format!("not an MCAP file: {e}")))?;
+        let reader = Records::new(bytes);
         let mut saw_end = false;
         for rec in reader {
             let rec = match rec {

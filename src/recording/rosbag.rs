@@ -10,8 +10,9 @@
 
 use std::collections::HashMap;
 
-use mcap::read::{ChunkFlattener, Options};
 use mcap::records::Record;
+
+use super::records::Records;
 use serde::{Deserialize, Serialize};
 
 use super::RecordingError;
@@ -74,8 +75,7 @@ pub fn read_contacts(
     if !bytes.starts_with(mcap::MAGIC) {
         return Err(bad("not an MCAP file (no MCAP magic at its start)".into()));
     }
-    let reader = ChunkFlattener::new_with_options(bytes, Options::IgnoreEndMagic.into())
-        .map_err(|e| bad(format!("not an MCAP file: {e}")))?;
+    let reader = Records::new(bytes);
     let mut schemas: HashMap<u16, String> = HashMap::new();
     // channel id → (topic, schema name, message encoding)
     let mut channels: HashMap<u16, (String, String, String)> = HashMap::new();
