@@ -6,6 +6,7 @@
 pub mod analysis;
 pub mod data;
 pub mod lm;
+mod lost;
 pub mod model;
 pub mod point;
 pub mod problem;

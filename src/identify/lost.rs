@@ -1,0 +1,186 @@
+//! The directions the plates lose against point measurement: generalised
+//! singular values of the two Jacobians, and what each lost direction does
+//! on every plate and on the verification contacts.
+
+use nalgebra::{DMatrix, DVector, SVD};
+
+use super::analysis::{LostDirection, PlateEffect};
+use super::problem::{Problem, Touch};
+
+/// Generalised singular values of (plane Jacobian, reference) over the
+/// point-identifiable robot parameters and the plane parameters, where the
+/// reference is point measurement plus direct knowledge of the plane
+/// parameters: γ = ‖J_plane v‖ / ‖B v‖, ascending, with their directions.
+pub(super) struct Visibility {
+    pub(super) gamma: Vec<f64>,
+    /// Directions (columns, scaled parameters over the candidates), same order.
+    directions: Vec<DVector<f64>>,
+}
+
+impl Visibility {
+    pub(super) fn new(
+        js: &DMatrix<f64>,
+        jps: &DMatrix<f64>,
+        point_set: &[usize],
+        cols: &[usize],
+    ) -> Option<Visibility> {
+        let k = cols.len();
+        if k == 0 {
+            return None;
+        }
+        let np = point_set.len();
+        let mut reference = DMatrix::zeros(jps.nrows() + (k - np), k);
+        reference
+            .view_mut((0, 0), (jps.nrows(), np))
+            .copy_from(&jps.select_columns(point_set));
+        for i in np..k {
+            reference[(jps.nrows() + i - np, i)] = 1.0;
+        }
+        let r_inv = reference.qr().r().try_inverse()?;
+        let svd = SVD::new(js.select_columns(cols) * &r_inv, false, true);
+        let v_t = svd.v_t?;
+        let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
+        order.sort_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]));
+        Some(Visibility {
+            gamma: order.iter().map(|&i| svd.singular_values[i]).collect(),
+            directions: order
+                .iter()
+                .map(|&i| &r_inv * v_t.row(i).transpose())
+                .collect(),
+        })
+    }
+}
+
+/// The `count` least visible directions, in physical units scaled so the
+/// largest component is 1 mm or 1 mrad, with their effect on each plate.
+pub(super) fn lost_directions(
+    problem: &Problem,
+    verification: &[Touch],
+    vis: &Visibility,
+    cols: &[usize],
+    scale: &[f64],
+    count: usize,
+) -> Vec<LostDirection> {
+    let model = &problem.model;
+    let nr = model.robot_count;
+    let (tips, centres) = tip_columns(problem, &problem.touches);
+    let (vtips, _) = tip_columns(problem, verification);
+    vis.directions
+        .iter()
+        .zip(&vis.gamma)
+        .take(count)
+        .map(|(v, &gamma)| {
+            // Physical units, then mm / mrad with the largest component = 1.
+            let mut phys = vec![0.0; model.len()];
+            for (j, &c) in cols.iter().enumerate() {
+                phys[c] = v[j] * scale[c];
+            }
+            let big = phys.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            let unit = if big > 0.0 { 1e-3 / big } else { 0.0 };
+            phys.iter_mut().for_each(|p| *p *= unit);
+            let mut components: Vec<(String, f64)> = phys
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| v.abs() >= 0.01e-3)
+                .map(|(c, v)| (model.params[c].name.clone(), v * 1e3))
+                .collect();
+            components.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+            let plates = plate_effects(problem, &tips, &centres, &phys);
+            let verification_mm = (!vtips.is_empty()).then(|| {
+                vtips
+                    .iter()
+                    .map(|cols| displacement(cols, &phys[..nr]).norm())
+                    .sum::<f64>()
+                    / vtips.len() as f64
+                    * 1e3
+            });
+            let worst_case_mm = verification_mm.map(|v| {
+                let lead = phys
+                    .iter()
+                    .enumerate()
+                    .fold(
+                        (0, 0.0f64),
+                        |a, (k, x)| if x.abs() > a.1 { (k, x.abs()) } else { a },
+                    )
+                    .0;
+                v * scale[lead] * 1e3
+            });
+            LostDirection {
+                components,
+                relative_visibility: gamma,
+                plates,
+                verification_mm,
+                worst_case_mm,
+            }
+        })
+        .collect()
+}
+
+pub(super) type TipColumns = Vec<Vec<nalgebra::Vector3<f64>>>;
+
+/// d(tip)/d(robot parameters) at each touch, at the nominal parameters.
+pub(super) fn tip_columns(
+    problem: &Problem,
+    touches: &[Touch],
+) -> (TipColumns, Vec<nalgebra::Point3<f64>>) {
+    let x0 = vec![0.0; problem.model.len()];
+    touches
+        .iter()
+        .map(|t| {
+            let (c, cols) = problem.model.tip_jacobian(&problem.nominal, &x0, &t.q);
+            (cols, c)
+        })
+        .unzip()
+}
+
+fn displacement(cols: &[nalgebra::Vector3<f64>], dp: &[f64]) -> nalgebra::Vector3<f64> {
+    cols.iter().zip(dp).map(|(c, v)| c * *v).sum()
+}
+
+fn plate_effects(
+    problem: &Problem,
+    tips: &TipColumns,
+    centres: &[nalgebra::Point3<f64>],
+    phys: &[f64],
+) -> Vec<PlateEffect> {
+    let nr = problem.model.robot_count;
+    let x0 = vec![0.0; problem.model.len()];
+    let mut plates: Vec<usize> = problem.touches.iter().map(|t| t.plate).collect();
+    plates.sort_unstable();
+    plates.dedup();
+    plates
+        .into_iter()
+        .map(|s| {
+            let (mut res, mut inp, mut count) = (0.0, 0.0, 0.0);
+            for ((t, cols), c) in problem.touches.iter().zip(tips).zip(centres) {
+                if t.plate != s {
+                    continue;
+                }
+                let d = displacement(cols, &phys[..nr]);
+                let n = problem.planes[s].normal;
+                let plane: f64 = problem
+                    .model
+                    .plane_derivatives(&problem.planes, &x0, s, c)
+                    .iter()
+                    .map(|(k, dv)| dv * phys[*k])
+                    .sum();
+                res += (n.dot(&d) + plane).abs();
+                inp += (d - n.into_inner() * n.dot(&d)).norm();
+                count += 1.0;
+            }
+            PlateEffect {
+                plate: plate_name(problem, s),
+                residual_mm: res / count * 1e3,
+                in_plane_mm: inp / count * 1e3,
+            }
+        })
+        .collect()
+}
+
+pub(super) fn plate_name(problem: &Problem, s: usize) -> String {
+    problem
+        .plate_names
+        .get(s)
+        .cloned()
+        .unwrap_or_else(|| format!("plate{s}"))
+}
