@@ -6,7 +6,7 @@ mod common;
 use std::collections::BTreeMap;
 use std::io::Cursor;
 
-use common::{plane_lines, run};
+use common::{export_cell, plane_lines, run};
 use mcap::records::MessageHeader;
 use planecal::recording::Recording;
 use planecal::recording::rosbag::{JointState, MsgHeader, StringMsg, Time};
@@ -117,13 +117,7 @@ fn bag(latched: bool, rename: Option<(&str, &str)>) -> Vec<u8> {
 
 fn calibrate_bag(dir: &std::path::Path, bytes: &[u8]) -> std::process::Output {
     let cell = dir.join("cell");
-    let o = run(&[
-        "export",
-        "recordings/three_plates.mcap",
-        "--out",
-        cell.to_str().unwrap(),
-    ]);
-    assert!(o.status.success());
+    export_cell(&cell);
     let path = dir.join("run.mcap");
     std::fs::write(&path, bytes).unwrap();
     run(&[

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{plane_lines, run};
+use common::{export_cell, plane_lines, run};
 
 fn stdout(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
@@ -14,13 +14,7 @@ fn stdout(o: &std::process::Output) -> String {
 fn csv_contacts_calibrate_like_the_recording() {
     let dir = tempfile::tempdir().unwrap();
     let cell = dir.path();
-    let o = run(&[
-        "export",
-        "recordings/three_plates.mcap",
-        "--out",
-        cell.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    export_cell(cell);
     let f = |n: &str| cell.join(n).to_str().unwrap().to_string();
     let csv = run(&[
         "calibrate",
@@ -52,13 +46,7 @@ fn csv_contacts_calibrate_like_the_recording() {
 fn bad_cell_inputs_are_one_line_errors_with_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let cell = dir.path();
-    let o = run(&[
-        "export",
-        "recordings/three_plates.mcap",
-        "--out",
-        cell.to_str().unwrap(),
-    ]);
-    assert!(o.status.success());
+    export_cell(cell);
     let f = |n: &str| cell.join(n).to_str().unwrap().to_string();
     let csv = std::fs::read_to_string(cell.join("contacts.csv")).unwrap();
     let plates = std::fs::read_to_string(cell.join("plates.toml")).unwrap();

@@ -104,18 +104,19 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
         .map_err(|e| Failure::Input(e.into()))?;
     let names: Vec<String> = cell.plates.iter().map(|p| p.name.clone()).collect();
     let joints = chain.joint_names();
-    let (input, touches) = match source {
+    let input = match source {
+        Source::Csv(p) | Source::Bag(p, _) => p,
+    };
+    let touches: Vec<Touch> = match source {
         Source::Csv(path) => {
             let rows = contacts_csv::read_contacts(path, &names, &joints)
                 .map_err(|e| Failure::Input(e.into()))?;
-            let touches: Vec<Touch> = rows
-                .into_iter()
+            rows.into_iter()
                 .map(|c| Touch {
                     plate: c.plate,
                     q: c.q,
                 })
-                .collect();
-            (path, touches)
+                .collect()
         }
         Source::Bag(path, topic) => {
             let bag_src = path.display().to_string();
@@ -136,10 +137,9 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
                 })?;
                 touches.push(Touch { plate, q: c.q });
             }
-            (path, touches)
+            touches
         }
     };
-    let contacts = input;
     let (data, truth) =
         from_cell((&text, &src), &cell, touches).map_err(|e| Failure::Input(e.into()))?;
     Ok(Loaded {
@@ -147,12 +147,12 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
         truth,
         scene: None,
         inputs: vec![
-            contacts.display().to_string(),
+            input.display().to_string(),
             plates.display().to_string(),
             src,
         ],
         warnings: vec![],
-        name: contacts.display().to_string(),
+        name: input.display().to_string(),
     })
 }
 

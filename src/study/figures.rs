@@ -50,29 +50,40 @@ fn series_label(preset: Preset, setup: &str, noise: u8) -> String {
     )
 }
 
-const NOTE: &str = "median over seeds, bars from the 10th to the 90th percentile";
-
-fn measurements(cells: &[Cell], range: (u32, u32), file: &'static str) -> Option<Figure> {
-    let narrow = range.1 - range.0 <= 20;
-    let mut series = Vec::new();
-    for (colour, s) in MEASUREMENT_SERIES.into_iter().enumerate() {
-        // The wide figure shows the paper's range by its ends only.
-        let points: Vec<Point> = sweep_series(cells, s, |c| c.measurements)
-            .into_iter()
-            .filter(|(x, _)| (range.0..=range.1).contains(x))
-            .filter(|(x, _)| narrow || !(111..=119).contains(x))
-            .filter_map(|(x, c)| point(f64::from(x), c))
-            .collect();
-        if !points.is_empty() {
-            series.push(Series {
+/// One line a series of a sweep, the x values `keep` accepts; series with
+/// no calibrated point are left out.
+fn sweep_lines(
+    cells: &[Cell],
+    list: &[(Preset, &str, u8)],
+    value: fn(&Cell) -> Option<u32>,
+    keep: &dyn Fn(u32) -> bool,
+) -> Vec<Series> {
+    list.iter()
+        .enumerate()
+        .filter_map(|(colour, &s)| {
+            let points: Vec<Point> = sweep_series(cells, s, value)
+                .into_iter()
+                .filter(|(x, _)| keep(*x))
+                .filter_map(|(x, c)| point(f64::from(x), c))
+                .collect();
+            (!points.is_empty()).then(|| Series {
                 label: series_label(s.0, s.1, s.2),
                 points,
                 reference: false,
                 colour,
                 line: true,
-            });
-        }
-    }
+            })
+        })
+        .collect()
+}
+
+const NOTE: &str = "median over seeds, bars from the 10th to the 90th percentile";
+
+fn measurements(cells: &[Cell], range: (u32, u32), file: &'static str) -> Option<Figure> {
+    let narrow = range.1 - range.0 <= 20;
+    // The wide figure shows the paper's range by its ends only.
+    let keep = |x: u32| (range.0..=range.1).contains(&x) && (narrow || !(111..=119).contains(&x));
+    let mut series = sweep_lines(cells, &MEASUREMENT_SERIES, |c| c.measurements, &keep);
     if series.is_empty() {
         return None;
     }
@@ -119,29 +130,14 @@ fn measurements(cells: &[Cell], range: (u32, u32), file: &'static str) -> Option
 }
 
 fn angles(cells: &[Cell]) -> Option<Figure> {
-    let mut series = Vec::new();
-    let mut flat = Vec::new();
-    for (colour, s) in ANGLE_SERIES.into_iter().enumerate() {
-        let cs = sweep_series(cells, s, |c| c.angle_deg);
-        for (x, c) in &cs {
-            if c.median_mm.is_none() {
-                flat.push(format!("{x}°"));
-            }
-        }
-        let points: Vec<Point> = cs
-            .into_iter()
-            .filter_map(|(x, c)| point(f64::from(x), c))
-            .collect();
-        if !points.is_empty() {
-            series.push(Series {
-                label: series_label(s.0, s.1, s.2),
-                points,
-                reference: false,
-                colour,
-                line: true,
-            });
-        }
-    }
+    let series = sweep_lines(cells, &ANGLE_SERIES, |c| c.angle_deg, &|_| true);
+    // Angles where nothing was calibrated (flagged unobservable).
+    let mut flat: Vec<String> = ANGLE_SERIES
+        .iter()
+        .flat_map(|s| sweep_series(cells, *s, |c| c.angle_deg))
+        .filter(|(_, c)| c.median_mm.is_none())
+        .map(|(x, _)| format!("{x}°"))
+        .collect();
     if series.is_empty() {
         return None;
     }

@@ -212,8 +212,8 @@ fn methods(cells: &[Cell]) -> String {
                 unknown.map_or("–".into(), error_cell),
                 error_cell(p),
                 ratio,
-                known.map_or("–".into(), |k| k.rank_plane.to_string()),
                 p.rank_plane,
+                p.rank_point,
             );
         }
         o += "\n";

@@ -142,7 +142,6 @@ pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult,
         } else {
             Verdict::Observable.as_str().into()
         };
-        out.rank_plane = pa.rank;
         out.condition_number = pa.condition_number;
         out.predicted_rms_mm = pa.predicted_verification_rms_mm;
         Some(pp.solve(&pa, &scaling, &LmOptions::default()))

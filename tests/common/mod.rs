@@ -97,3 +97,15 @@ pub fn plane_lines(report: &str) -> Vec<String> {
         .map(|l| l.split("; true").next().unwrap().to_string())
         .collect()
 }
+
+/// `planecal export` of the committed recording into `dir` (contacts.csv,
+/// plates.toml, robot.urdf).
+pub fn export_cell(dir: &Path) {
+    let o = run(&[
+        "export",
+        "recordings/three_plates.mcap",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
