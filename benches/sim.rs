@@ -6,8 +6,9 @@
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+use planecal::contact::{Contact, TruthContact};
 use planecal::scene::{self, Scene};
-use planecal::sim::{self, Contact, Setup, Sink, SinkError, TruthContact};
+use planecal::sim::{self, Setup, Sink, SinkError};
 
 /// Counts what a recording would get, without writing it.
 struct Count(usize);

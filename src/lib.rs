@@ -7,6 +7,7 @@
 //!
 //! Units: metres, radians and seconds in code; files state theirs in key names.
 
+pub mod contact;
 mod fixed;
 pub mod identify;
 pub mod pipeline;

@@ -1,6 +1,6 @@
 //! The module structure (issue 11): read the `crate::`/`super::` paths of
 //! every file under src/ (tests left out), and check that no stage imports a
-//! later one (robot, scene → sim → recording → identify → verify → pipeline
+//! later one (robot, scene and its contact records → sim → recording → identify → verify → pipeline
 //! → report → study) and that no new import circle appears inside a module.
 //! The circles still to be taken apart are listed; issue 11 empties the list.
 
@@ -8,15 +8,13 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// Circles among sibling files that exist today (each sorted).
-const KNOWN_CIRCLES: &[&[&str]] = &[
-    &["identify/form", "identify/problem"],
-    &["sim/cell", "sim/drive", "sim/motion", "sim/probe"],
-];
+const KNOWN_CIRCLES: &[&[&str]] = &[];
 
 const STAGES: &[(&str, usize)] = &[
     ("fixed", 0),
     ("robot", 0),
     ("scene", 1),
+    ("contact", 1),
     ("sim", 2),
     ("recording", 3),
     ("identify", 4),
@@ -193,4 +191,16 @@ fn no_new_import_circle_inside_a_module() {
             "{k:?} is gone: take it off KNOWN_CIRCLES"
         );
     }
+}
+
+#[test]
+fn the_circle_finder_finds_a_circle() {
+    // a → b → c → a is one circle; d → a is not in it.
+    let m = |s: &str| vec!["x".to_string(), s.to_string()];
+    let nodes: BTreeSet<Module> = ["a", "b", "c", "d"].iter().map(|s| m(s)).collect();
+    let mut edges: BTreeMap<Module, BTreeSet<Module>> = BTreeMap::new();
+    for (f, t) in [("a", "b"), ("b", "c"), ("c", "a"), ("d", "a")] {
+        edges.entry(m(f)).or_default().insert(m(t));
+    }
+    assert_eq!(circles(&nodes, &edges), vec![vec!["x/a", "x/b", "x/c"]]);
 }

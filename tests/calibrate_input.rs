@@ -6,10 +6,11 @@ mod common;
 use std::path::Path;
 
 use common::run;
+use planecal::contact::{Contact, TruthContact};
 use planecal::recording::{Header, RecordingWriter};
 use planecal::robot::write_with_origins;
 use planecal::scene::Scene;
-use planecal::sim::{self, Contact, SimSummary, Sink, TruthContact};
+use planecal::sim::{self, SimSummary, Sink};
 
 fn one_line_error(args: &[&str], code: i32, needle: &str) {
     let o = run(args);

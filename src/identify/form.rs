@@ -11,9 +11,6 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::model::tangents;
-use super::problem::Problem;
-
 /// Basis functions a plate.
 const TERMS: usize = 3;
 
@@ -35,23 +32,25 @@ struct Block {
     c: Vec<f64>,
 }
 
+/// The rows of each plate among `plate` (row → plate), plates in order.
+fn plate_rows(plate: &[usize]) -> Vec<(usize, Vec<usize>)> {
+    let mut plates = plate.to_vec();
+    plates.sort_unstable();
+    plates.dedup();
+    plates
+        .into_iter()
+        .map(|s| (s, (0..plate.len()).filter(|&i| plate[i] == s).collect()))
+        .collect()
+}
+
 impl FormEffect {
-    /// The basis at every touch of `problem`, from its nominal ball centres.
-    pub fn new(problem: &Problem, sigma: f64) -> FormEffect {
-        let mut basis = vec![[0.0; TERMS]; problem.rows()];
-        let plates = problem.plates();
-        for s in plates {
-            let (u, w) = tangents(&problem.planes[s].normal);
-            let rows: Vec<usize> = (0..problem.rows())
-                .filter(|&i| problem.touches[i].plate == s)
-                .collect();
-            let ab: Vec<(f64, f64)> = rows
-                .iter()
-                .map(|&i| {
-                    let (a, b) = problem.in_plane(i, (&u, &w));
-                    (a, b)
-                })
-                .collect();
+    /// The basis at every touch: `plate[i]` is touch i's plate, `at[i]` its
+    /// nominal tip in that plate's in-plane coordinates (m), `sd[i]` its
+    /// residual's standard deviation (m).
+    pub fn new(plate: &[usize], at: &[(f64, f64)], sd: &[f64], sigma: f64) -> FormEffect {
+        let mut basis = vec![[0.0; TERMS]; plate.len()];
+        for (_, rows) in plate_rows(plate) {
+            let ab: Vec<(f64, f64)> = rows.iter().map(|&i| at[i]).collect();
             let n = ab.len().max(1) as f64;
             let (ma, mb) = (
                 ab.iter().map(|p| p.0).sum::<f64>() / n,
@@ -81,42 +80,41 @@ impl FormEffect {
             basis,
             blocks: vec![],
         };
-        f.blocks = f.whitening(problem);
+        f.blocks = f.whitening(plate, sd);
         f
     }
 
-    /// The same effect on the touches `keep` of a problem (a subset).
-    pub fn subset(&self, problem: &Problem, keep: &[usize]) -> FormEffect {
+    /// The same effect on the touches `keep` (a subset, whose rows have
+    /// plates `plate` and standard deviations `sd`).
+    pub fn subset(&self, plate: &[usize], sd: &[f64], keep: &[usize]) -> FormEffect {
+        self.with_basis(keep.iter().map(|&i| self.basis[i]).collect(), plate, sd)
+    }
+
+    /// Recomputed for (re-weighted) residual standard deviations `sd`.
+    pub fn reweighted(&self, plate: &[usize], sd: &[f64]) -> FormEffect {
+        self.with_basis(self.basis.clone(), plate, sd)
+    }
+
+    fn with_basis(&self, basis: Vec<[f64; TERMS]>, plate: &[usize], sd: &[f64]) -> FormEffect {
         let mut f = FormEffect {
             sigma: self.sigma,
-            basis: keep.iter().map(|&i| self.basis[i]).collect(),
+            basis,
             blocks: vec![],
         };
-        f.blocks = f.whitening(problem);
+        f.blocks = f.whitening(plate, sd);
         f
     }
 
-    /// Recomputed for the (re-weighted) residual standard deviations of `problem`.
-    pub fn reweighted(&self, problem: &Problem) -> FormEffect {
-        let mut f = self.clone();
-        f.blocks = f.whitening(problem);
-        f
-    }
-
-    fn whitening(&self, problem: &Problem) -> Vec<Block> {
-        let plates = problem.plates();
-        plates
+    fn whitening(&self, plate: &[usize], sd: &[f64]) -> Vec<Block> {
+        plate_rows(plate)
             .into_iter()
-            .filter_map(|s| {
-                let rows: Vec<usize> = (0..problem.rows())
-                    .filter(|&i| problem.touches[i].plate == s)
-                    .collect();
+            .filter_map(|(_, rows)| {
                 if rows.len() <= TERMS {
                     return None;
                 }
                 // Φ in noise units: basis × σ_form / σ_i.
                 let phi = DMatrix::from_fn(rows.len(), TERMS, |r, k| {
-                    self.basis[rows[r]][k] * self.sigma / problem.sigma[rows[r]]
+                    self.basis[rows[r]][k] * self.sigma / sd[rows[r]]
                 });
                 let svd = phi.svd(true, false);
                 let u = svd.u?;

@@ -4,7 +4,8 @@
 
 use nalgebra::{DMatrix, DVector, Point3, Vector3};
 
-use super::model::ErrorModel;
+use super::form::FormEffect;
+use super::model::{ErrorModel, tangents};
 use crate::robot::Chain;
 use crate::scene::Plane;
 
@@ -52,7 +53,7 @@ pub struct Problem {
     /// [`Problem::with_noise_scale`]). Default 1.
     pub noise_scale: f64,
     /// Plate form errors as a random effect (see [`super::form`]); None: flat plates.
-    pub form: Option<super::form::FormEffect>,
+    pub form: Option<FormEffect>,
 }
 
 /// Standard deviation (m) of a plane residual: joint noise through the plane
@@ -125,15 +126,29 @@ impl Problem {
             form: None,
             ..self.clone()
         };
-        p.form = self.form.as_ref().map(|f| f.subset(&p, keep));
+        p.form = self
+            .form
+            .as_ref()
+            .map(|f| f.subset(&p.touch_plates(), &p.sigma, keep));
         p
+    }
+
+    /// The plate of each touch.
+    fn touch_plates(&self) -> Vec<usize> {
+        self.touches.iter().map(|t| t.plate).collect()
     }
 
     /// The same problem with every calibration plate's form error a random
     /// effect of `sigma` m a shape coefficient.
     pub fn with_form(&self, sigma: f64) -> Problem {
         let mut p = self.clone();
-        p.form = Some(super::form::FormEffect::new(&p, sigma));
+        let at: Vec<(f64, f64)> = (0..p.rows())
+            .map(|i| {
+                let (u, w) = tangents(&p.planes[p.touches[i].plate].normal);
+                p.in_plane(i, (&u, &w))
+            })
+            .collect();
+        p.form = Some(FormEffect::new(&p.touch_plates(), &at, &p.sigma, sigma));
         p
     }
 
@@ -144,7 +159,10 @@ impl Problem {
         if p.weighted {
             p.sigma.iter_mut().for_each(|s| *s *= k);
             p.noise_scale *= k;
-            p.form = p.form.as_ref().map(|f| f.reweighted(&p));
+            p.form = p
+                .form
+                .as_ref()
+                .map(|f| f.reweighted(&p.touch_plates(), &p.sigma));
         }
         p
     }

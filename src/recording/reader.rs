@@ -13,8 +13,8 @@ use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vect
 
 use super::RecordingError;
 use super::schema::*;
+use crate::contact::{Contact, TruthContact};
 use crate::scene::{Plane, Role};
-use crate::sim::{Contact, TruthContact};
 
 /// A plate as recorded: nominal pose in [`Observed`], actual in [`Truth`].
 #[derive(Debug, Clone, PartialEq)]

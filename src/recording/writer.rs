@@ -15,8 +15,9 @@ use super::RecordingError;
 use super::foxglove;
 use super::schema::*;
 use super::view::View;
+use crate::contact::{Contact, PlateTruth, TruthContact};
 use crate::scene::{LoadedRobot, Scene};
-use crate::sim::{Contact, PlateTruth, SimSummary, Sink, SinkError, TruthContact};
+use crate::sim::{SimSummary, Sink, SinkError};
 
 /// Uncompressed bytes after which a chunk is closed early.
 const CHUNK_SIZE: u64 = 64 * 1024;

@@ -1,31 +1,22 @@
 //! The simulated cell at run time: the world, the arm's true joint angles,
-//! the clock and the joint-state log. One [`Cell::tick`] = one control period.
+//! the clock and the joint-state log, and the controller's moves in it.
+//! One [`Cell::tick`] = one control period: it poses the actual arm in the
+//! world, steps it, logs the joint state and checks for collisions. Paths
+//! are planned with the NOMINAL model.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use nalgebra::Point3;
-use rand::RngExt;
+use nalgebra::{Point3, Unit, Vector3};
 use rand_chacha::ChaCha8Rng;
 
-use super::world::{Hit, World};
-use super::{Sink, SinkError};
+use super::Sink;
+use super::motion::JointMove;
+use super::plan::Target;
+use super::prober::{Abort, Prober, Touch, read_encoders, track};
+use super::world::World;
 use crate::robot::Chain;
+use crate::robot::ik::Goal;
 use crate::scene::Probing;
-
-/// Why a probing attempt stopped early.
-#[derive(Debug)]
-pub enum Abort {
-    /// Inverse kinematics found no pose (or lost the path).
-    Unreachable,
-    /// A link other than the probe touched a plate or the pedestal.
-    Collision(Hit),
-    /// No contact within the maximum travel.
-    NoContact,
-    /// Ctrl-C.
-    Interrupted,
-    /// The recording could not be written.
-    Sink(SinkError),
-}
 
 pub struct Cell<'a> {
     pub nominal: &'a Chain,
@@ -94,19 +85,6 @@ impl<'a> Cell<'a> {
         Point3::from(self.actual.tip_pose(q).translation.vector)
     }
 
-    /// Encoder readings for true angles `q`: uniform noise of ± the scene's bound.
-    pub fn read_encoders(rng: &mut ChaCha8Rng, q: &[f64], bound: f64) -> Vec<f64> {
-        q.iter()
-            .map(|v| {
-                if bound > 0.0 {
-                    v + rng.random_range(-bound..=bound)
-                } else {
-                    *v
-                }
-            })
-            .collect()
-    }
-
     /// One control period: pose the actual arm at `q`, step the world, log,
     /// and report a collision (contacts of the probe with plate `probing` are
     /// expected and skipped).
@@ -128,7 +106,7 @@ impl<'a> Cell<'a> {
         self.ticks += 1;
         self.q = q;
         if self.ticks.is_multiple_of(self.js_every) {
-            let readings = Self::read_encoders(&mut self.js_noise, &self.q, self.joint_noise);
+            let readings = read_encoders(&mut self.js_noise, &self.q, self.joint_noise);
             self.sink
                 .joint_state(self.time_ns(), &readings)
                 .map_err(Abort::Sink)?;
@@ -153,6 +131,66 @@ impl<'a> Cell<'a> {
         Ok(())
     }
 
+    /// Joint-space move to `target` (see [`JointMove`]).
+    pub fn joint_move(&mut self, target: &[f64]) -> Result<(), Abort> {
+        let Some(m) = JointMove::new(self.nominal, self.probing, &self.q, target) else {
+            return Ok(());
+        };
+        for k in 1..=m.ticks {
+            self.tick(m.at(k), None)?;
+        }
+        Ok(())
+    }
+
+    /// Straight move of the nominal tip from where the nominal model puts it
+    /// now, along `dir` for `distance` m at `speed` m/s, keeping `axis`.
+    /// `armed` = Some(plate): the probe is live, and the move ends at the
+    /// first contact of the ball with that plate (None if none within
+    /// `distance`). `touching` = Some(plate): contacts with that plate are
+    /// expected (leaving a surface) and not collisions.
+    pub fn linear_move(
+        &mut self,
+        dir: &Unit<Vector3<f64>>,
+        distance: f64,
+        speed: f64,
+        axis: Option<Unit<Vector3<f64>>>,
+        armed: Option<usize>,
+        touching: Option<usize>,
+    ) -> Result<Option<Touch>, Abort> {
+        let from = Point3::from(self.nominal.tip_pose(&self.q).translation.vector);
+        let step = speed / self.probing.rate;
+        let ticks = (distance / step).ceil().max(1.0) as usize;
+        for k in 1..=ticks {
+            let travelled = (k as f64 * step).min(distance);
+            let goal = Goal {
+                position: from + dir.into_inner() * travelled,
+                tool_axis: axis,
+            };
+            let q = track(self.nominal, &goal, &self.q)?;
+            if let Some(plate) = armed {
+                let c0 = self.ball_centre(&self.q.clone());
+                let c1 = self.ball_centre(&q);
+                if let Some(hit) = self.world.cast_ball(plate, &c0, &c1) {
+                    // The trigger latches mid-tick: interpolate the joints to it.
+                    let f = hit.fraction;
+                    let qt: Vec<f64> = self
+                        .q
+                        .iter()
+                        .zip(&q)
+                        .map(|(a, b)| a + f * (b - a))
+                        .collect();
+                    self.tick(qt.clone(), Some(plate))?;
+                    return Ok(Some(Touch {
+                        q: qt,
+                        point: hit.point,
+                    }));
+                }
+            }
+            self.tick(q, armed.or(touching))?;
+        }
+        Ok(None)
+    }
+
     /// A joint move that is routed instead of failing: when the straight
     /// joint path hits something, the arm comes back along it, rises
     /// `transit` straight up (world +z, holding the tool axis), and tries
@@ -165,10 +203,10 @@ impl<'a> Cell<'a> {
         match self.joint_move(target) {
             Err(Abort::Collision(_)) => {
                 self.back_to(start)?;
-                let axis = Some(nalgebra::Unit::new_normalize(
-                    self.nominal.tip_pose(&self.q).rotation * nalgebra::Vector3::z(),
+                let axis = Some(Unit::new_normalize(
+                    self.nominal.tip_pose(&self.q).rotation * Vector3::z(),
                 ));
-                let up = nalgebra::Vector3::z_axis();
+                let up = Vector3::z_axis();
                 let p = self.probing;
                 self.linear_move(&up, p.transit, p.rapid, axis, None, None)?;
                 self.joint_move(target)
@@ -189,9 +227,44 @@ impl<'a> Cell<'a> {
         self.history.clear();
         Ok(())
     }
+
+    /// Runs one target from the current (safe) pose: reach above it, touch
+    /// twice (fast, back off, slow) and latch the joints at the trigger. On
+    /// any abort the arm retreats along its own path to where it started.
+    fn probe_target(&mut self, target: &Target, plate: usize) -> Result<Touch, Abort> {
+        self.history.clear();
+        self.history.push(self.q.clone());
+        match self.probe_inner(target, plate) {
+            Ok(t) => Ok(t),
+            Err(Abort::Interrupted) => Err(Abort::Interrupted),
+            Err(Abort::Sink(e)) => Err(Abort::Sink(e)),
+            Err(why) => {
+                self.retreat()?;
+                Err(why)
+            }
+        }
+    }
+
+    fn probe_inner(&mut self, t: &Target, plate: usize) -> Result<Touch, Abort> {
+        let p = self.probing;
+        let down = -t.normal;
+        self.routed_joint_move(&t.q_transit.clone())?;
+        // Rapid descent to the standoff, then a fast approach until the first touch.
+        self.linear_move(&down, p.transit - p.standoff, p.rapid, t.axis, None, None)?;
+        let _first = self
+            .linear_move(&down, p.max_travel, p.fast, t.axis, Some(plate), None)?
+            .ok_or(Abort::NoContact)?;
+        // Back off and come in slowly: the second touch is the measurement.
+        self.linear_move(&t.normal, p.back_off, p.fast, t.axis, None, Some(plate))?;
+        let touch = self
+            .linear_move(&down, 2.0 * p.back_off, p.slow, t.axis, Some(plate), None)?
+            .ok_or(Abort::NoContact)?;
+        self.linear_move(&t.normal, p.transit, p.rapid, t.axis, None, Some(plate))?;
+        Ok(touch)
+    }
 }
 
-impl super::drive::Prober for Cell<'_> {
+impl Prober for Cell<'_> {
     fn q(&self) -> &[f64] {
         &self.q
     }
@@ -204,12 +277,8 @@ impl super::drive::Prober for Cell<'_> {
         self.tick(home, None)
     }
 
-    fn probe(
-        &mut self,
-        target: &super::probe::Target,
-        plate: usize,
-    ) -> Result<super::motion::Touch, Abort> {
-        Cell::probe(self, target, plate)
+    fn probe(&mut self, target: &Target, plate: usize) -> Result<Touch, Abort> {
+        self.probe_target(target, plate)
     }
 
     /// Sequential layouts take the plate out once the arm has retracted from
@@ -236,7 +305,7 @@ impl super::drive::Prober for Cell<'_> {
         self.ticks
     }
 
-    fn ball_centre(&self, q: &[f64]) -> nalgebra::Point3<f64> {
+    fn ball_centre(&self, q: &[f64]) -> Point3<f64> {
         Cell::ball_centre(self, q)
     }
 

@@ -5,32 +5,29 @@ use nalgebra::Point3;
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
-use super::cell::Abort;
-use super::motion::Touch;
-use super::probe::{self, Target};
-use super::{
-    Contact, PlateStats, Progress, Setup, SimError, SimSummary, Sink, Stream, TruthContact,
-    describe, rng,
-};
-use crate::scene::{LoadedRobot, Scene};
+use super::plan::{self, Target};
+use super::prober::{Abort, Prober, Touch, read_encoders, track};
+use super::{PlateStats, Progress, Setup, SimError, SimSummary, Stream, describe, rng};
+use crate::contact::{Contact, TruthContact};
+use crate::robot::ik::Goal;
+use crate::scene::{LoadedRobot, PlateSpec, Scene};
 
-/// What carries out probing attempts: the physics cell or exact kinematics.
-pub trait Prober {
-    /// True joint angles now.
-    fn q(&self) -> &[f64];
-    /// Plate `plate` enters the cell (if plates come one at a time) with the arm at home.
-    fn enter(&mut self, plate: usize) -> Result<(), Abort>;
-    /// One attempt from the current safe pose.
-    fn probe(&mut self, target: &Target, plate: usize) -> Result<Touch, Abort>;
-    /// Back home; plate `plate` leaves (if plates come one at a time).
-    fn leave(&mut self, plate: usize) -> Result<(), Abort>;
-    /// Simulated time now (s, ns), and the control ticks run.
-    fn time(&self) -> f64;
-    fn time_ns(&self) -> u64;
-    fn ticks(&self) -> u64;
-    /// Actual ball centre at true joint angles `q`.
-    fn ball_centre(&self, q: &[f64]) -> Point3<f64>;
-    fn sink(&mut self) -> &mut dyn Sink;
+/// The run's state across plates: its random streams and counts.
+struct Run<'a> {
+    scene: &'a Scene,
+    robot: &'a LoadedRobot,
+    targets: ChaCha8Rng,
+    contact_noise: ChaCha8Rng,
+    triggers: ChaCha8Rng,
+    /// Contacts taken and asked for, over all plates.
+    done: usize,
+    total: usize,
+}
+
+/// How probing a plate ended.
+enum PlateEnd {
+    Done,
+    Interrupted,
 }
 
 pub fn drive(
@@ -40,13 +37,16 @@ pub fn drive(
     prober: &mut dyn Prober,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SimSummary, SimError> {
-    let p = &scene.probing;
-    let mut targets = rng(scene.seed, Stream::Targets);
-    let mut contact_noise = rng(scene.seed, Stream::ContactNoise);
-    let mut triggers = rng(scene.seed, Stream::FalseTrigger);
-    let total: usize = scene.plates.iter().map(|p| p.points).sum();
+    let mut run = Run {
+        scene,
+        robot,
+        targets: rng(scene.seed, Stream::Targets),
+        contact_noise: rng(scene.seed, Stream::ContactNoise),
+        triggers: rng(scene.seed, Stream::FalseTrigger),
+        done: 0,
+        total: scene.plates.iter().map(|p| p.points).sum(),
+    };
     let mut stats: Vec<PlateStats> = Vec::new();
-    let mut done = 0;
     let mut interrupted = false;
     let mut warnings = Vec::new();
     let home_error = |plate: &str, e: Abort| match e {
@@ -59,7 +59,7 @@ pub fn drive(
             unreachable!("moving home fails only by collision, interruption or the sink: {other:?}")
         }
     };
-    'plates: for (k, plate) in scene.plates.iter().enumerate() {
+    for (k, plate) in scene.plates.iter().enumerate() {
         let mut st = PlateStats {
             name: plate.name.clone(),
             requested: plate.points,
@@ -70,78 +70,14 @@ pub fn drive(
             Err(Abort::Interrupted) => {
                 interrupted = true;
                 stats.push(st);
-                break 'plates;
+                break;
             }
             Err(e) => return Err(home_error(&plate.name, e)),
         }
-        let budget = plate.points * p.max_candidates;
-        while st.probed < plate.points && st.candidates() < budget {
-            let Some(target) = probe::plan(
-                &robot.chain,
-                plate,
-                prober.q(),
-                robot.ball_radius,
-                p,
-                &mut targets,
-            ) else {
-                st.unreachable += 1;
-                continue;
-            };
-            let planned = robot.chain.tip_pose(&target.q_contact).translation.vector;
-            let time_ns = prober.time_ns();
-            prober
-                .sink()
-                .target(time_ns, k, &planned.into(), &-target.normal.into_inner())
-                .map_err(SimError::Sink)?;
-            match prober.probe(&target, k) {
-                Ok(touch) => {
-                    let (touch, false_trigger) =
-                        false_trigger(scene, robot, &target, touch, &mut triggers);
-                    let time_ns = prober.time_ns();
-                    let readings = super::cell::Cell::read_encoders(
-                        &mut contact_noise,
-                        &touch.q,
-                        scene.noise.joint,
-                    );
-                    let contact = Contact {
-                        time_ns,
-                        plate: k,
-                        index: st.probed,
-                        readings,
-                        approach: -target.normal.into_inner(),
-                    };
-                    let truth = TruthContact {
-                        time_ns,
-                        plate: k,
-                        index: st.probed,
-                        tip_center: prober.ball_centre(&touch.q),
-                        joints: touch.q,
-                        contact_point: touch.point,
-                        false_trigger,
-                    };
-                    prober
-                        .sink()
-                        .contact(&contact, &truth)
-                        .map_err(SimError::Sink)?;
-                    st.probed += 1;
-                    done += 1;
-                }
-                Err(Abort::Unreachable) => st.unreachable += 1,
-                Err(Abort::Collision(_)) => st.collision += 1,
-                Err(Abort::NoContact) => st.no_contact += 1,
-                Err(Abort::Interrupted) => {
-                    interrupted = true;
-                    stats.push(st);
-                    break 'plates;
-                }
-                Err(Abort::Sink(e)) => return Err(SimError::Sink(e)),
-            }
-            prober.sink().checkpoint().map_err(SimError::Sink)?;
-            progress(Progress {
-                probed: done,
-                total,
-                sim_time: prober.time(),
-            });
+        if let PlateEnd::Interrupted = run.plate(k, plate, prober, &mut st, progress)? {
+            interrupted = true;
+            stats.push(st);
+            break;
         }
         if st.probed == 0 {
             return Err(SimError::NothingProbed {
@@ -158,7 +94,7 @@ pub fn drive(
             Ok(()) => {}
             Err(Abort::Interrupted) => {
                 interrupted = true;
-                break 'plates;
+                break;
             }
             // Every contact is taken: a blocked move home costs none of them.
             Err(Abort::Collision(hit)) if last => warnings.push(format!(
@@ -175,6 +111,95 @@ pub fn drive(
         interrupted,
         warnings,
     })
+}
+
+impl Run<'_> {
+    /// Plate `k`'s candidates until its points are probed or its budget spent.
+    fn plate(
+        &mut self,
+        k: usize,
+        plate: &PlateSpec,
+        prober: &mut dyn Prober,
+        st: &mut PlateStats,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<PlateEnd, SimError> {
+        let (scene, robot) = (self.scene, self.robot);
+        let budget = plate.points * scene.probing.max_candidates;
+        while st.probed < plate.points && st.candidates() < budget {
+            let Some(target) = plan::plan(
+                &robot.chain,
+                plate,
+                prober.q(),
+                robot.ball_radius,
+                &scene.probing,
+                &mut self.targets,
+            ) else {
+                st.unreachable += 1;
+                continue;
+            };
+            let planned = robot.chain.tip_pose(&target.q_contact).translation.vector;
+            let time_ns = prober.time_ns();
+            prober
+                .sink()
+                .target(time_ns, k, &planned.into(), &-target.normal.into_inner())
+                .map_err(SimError::Sink)?;
+            match prober.probe(&target, k) {
+                Ok(touch) => {
+                    self.log(k, st.probed, &target, touch, prober)?;
+                    st.probed += 1;
+                    self.done += 1;
+                }
+                Err(Abort::Unreachable) => st.unreachable += 1,
+                Err(Abort::Collision(_)) => st.collision += 1,
+                Err(Abort::NoContact) => st.no_contact += 1,
+                Err(Abort::Interrupted) => return Ok(PlateEnd::Interrupted),
+                Err(Abort::Sink(e)) => return Err(SimError::Sink(e)),
+            }
+            prober.sink().checkpoint().map_err(SimError::Sink)?;
+            progress(Progress {
+                probed: self.done,
+                total: self.total,
+                sim_time: prober.time(),
+            });
+        }
+        Ok(PlateEnd::Done)
+    }
+
+    /// Contact `index` of plate `k`: the readings latched (a false trigger
+    /// perhaps), with its truth, to the sink.
+    fn log(
+        &mut self,
+        k: usize,
+        index: usize,
+        target: &Target,
+        touch: Touch,
+        prober: &mut dyn Prober,
+    ) -> Result<(), SimError> {
+        let (touch, false_trigger) =
+            false_trigger(self.scene, self.robot, target, touch, &mut self.triggers);
+        let time_ns = prober.time_ns();
+        let readings = read_encoders(&mut self.contact_noise, &touch.q, self.scene.noise.joint);
+        let contact = Contact {
+            time_ns,
+            plate: k,
+            index,
+            readings,
+            approach: -target.normal.into_inner(),
+        };
+        let truth = TruthContact {
+            time_ns,
+            plate: k,
+            index,
+            tip_center: prober.ball_centre(&touch.q),
+            joints: touch.q,
+            contact_point: touch.point,
+            false_trigger,
+        };
+        prober
+            .sink()
+            .contact(&contact, &truth)
+            .map_err(SimError::Sink)
+    }
 }
 
 /// A false trigger, with the scene's probability: the joints latched at a
@@ -199,23 +224,18 @@ fn false_trigger(
     };
     let shift = if rng.random_bool(0.5) { size } else { -size };
     let from = robot.chain.tip_pose(&touch.q).translation.vector;
-    let goal = crate::robot::ik::Goal {
+    let goal = Goal {
         position: Point3::from(from - target.normal.into_inner() * shift),
         tool_axis: target.axis,
     };
-    let (q, pe, ae) =
-        crate::robot::ik::refine(&robot.chain, &goal, &touch.q, &super::motion::TRACK);
-    let ok = pe <= super::motion::TRACK_ACCEPT
-        && ae <= super::motion::TRACK_ACCEPT
-        && robot.chain.within_limits(&q);
-    if !ok {
-        return (touch, None);
+    match track(&robot.chain, &goal, &touch.q) {
+        Ok(q) => (
+            Touch {
+                q,
+                point: touch.point,
+            },
+            Some(shift),
+        ),
+        Err(_) => (touch, None),
     }
-    (
-        Touch {
-            q,
-            point: touch.point,
-        },
-        Some(shift),
-    )
 }

@@ -10,13 +10,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use nalgebra::{Point3, Unit, Vector3};
 
 use super::Sink;
-use super::cell::Abort;
-use super::drive::Prober;
-use super::motion::{TRACK, TRACK_ACCEPT, Touch};
-use super::probe::Target;
+use super::plan::Target;
+use super::prober::{Abort, Prober, Touch, track};
 use super::world::World;
 use crate::robot::Chain;
-use crate::robot::ik::{self, Goal};
+use crate::robot::ik::Goal;
 use crate::scene::{LoadedRobot, Probing};
 
 /// Step of the march along the approach line, m: well below the ball radius,
@@ -74,11 +72,7 @@ impl<'a> Exact<'a> {
             position: from + dir.into_inner() * s,
             tool_axis: axis,
         };
-        let (q, pe, ae) = ik::refine(self.nominal, &goal, q, &TRACK);
-        if pe > TRACK_ACCEPT || ae > TRACK_ACCEPT || !self.nominal.within_limits(&q) {
-            return Err(Abort::Unreachable);
-        }
-        Ok(q)
+        track(self.nominal, &goal, q)
     }
 
     /// Gap between the actual ball and plate `plate`'s rough surface at `q`, m.

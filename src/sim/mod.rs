@@ -9,7 +9,8 @@ mod drive;
 pub mod form;
 mod kinematic;
 mod motion;
-mod probe;
+mod plan;
+mod prober;
 pub mod world;
 
 use std::sync::atomic::AtomicBool;
@@ -18,11 +19,12 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::contact::{Contact, PlateTruth, TruthContact};
 use crate::robot::{Chain, perturb};
-use crate::scene::{Layout, LoadedRobot, Plane, Role, Scene};
-pub use cell::Abort;
+use crate::scene::{Layout, LoadedRobot, Scene};
 use cell::Cell;
-pub use probe::EDGE_MARGIN;
+pub use plan::EDGE_MARGIN;
+pub use prober::Abort;
 use world::{Obstacle, PlateBody, World};
 
 /// Seeded random streams, one per purpose, so that e.g. asking for more
@@ -48,58 +50,6 @@ pub fn rng(seed: u64, stream: Stream) -> ChaCha8Rng {
     let mut r = ChaCha8Rng::seed_from_u64(seed);
     r.set_stream(stream as u64);
     r
-}
-
-/// A latched contact as the controller logs it: what a real cell records.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Contact {
-    /// Simulated time of the trigger, ns.
-    pub time_ns: u64,
-    pub plate: usize,
-    /// Index of the contact on its plate, from 0.
-    pub index: usize,
-    /// Encoder readings at the trigger (true + noise), rad or m.
-    pub readings: Vec<f64>,
-    /// Commanded approach direction (−nominal normal), world.
-    pub approach: Vector3<f64>,
-}
-
-/// The simulator's truth for the same contact. For evaluation only.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TruthContact {
-    pub time_ns: u64,
-    pub plate: usize,
-    pub index: usize,
-    /// Noise-free joint angles at the trigger.
-    pub joints: Vec<f64>,
-    /// Actual ball centre, world m.
-    pub tip_center: Point3<f64>,
-    /// Contact point on the actual rough surface, world m.
-    pub contact_point: Point3<f64>,
-    /// A false trigger: the readings were latched this far (m) along the
-    /// approach from the true touch (negative: early, above the surface).
-    pub false_trigger: Option<f64>,
-}
-
-/// A plate as the run knows it: nominal (the controller's) and actual planes.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlateTruth {
-    pub name: String,
-    pub role: Role,
-    pub size: [f64; 2],
-    pub nominal_pose: Isometry3<f64>,
-    pub actual_pose: Isometry3<f64>,
-    /// The actual surface's form error about its plane, if the scene has a bow.
-    pub form: Option<form::Form>,
-}
-
-impl PlateTruth {
-    pub fn nominal_plane(&self) -> Plane {
-        Plane::of_pose(&self.nominal_pose)
-    }
-    pub fn actual_plane(&self) -> Plane {
-        Plane::of_pose(&self.actual_pose)
-    }
 }
 
 /// Failure of a sink to write.
@@ -212,6 +162,8 @@ pub enum SimError {
 pub struct Setup {
     pub actual: Chain,
     pub plates: Vec<PlateTruth>,
+    /// Each plate's form error about its plane, if the scene has a bow.
+    pub forms: Vec<Option<form::Form>>,
 }
 
 impl Setup {
@@ -233,14 +185,15 @@ impl Setup {
                 0.0
             }
         };
-        let mut forms = rng(scene.seed, Stream::Form);
+        let mut draws = rng(scene.seed, Stream::Form);
+        let mut forms = Vec::new();
         let plates = scene
             .plates
             .iter()
             .map(|p| {
-                let form = (scene.surface.bow > 0.0).then(|| {
-                    form::Form::draw(p.size, scene.surface.grid, scene.surface.bow, &mut forms)
-                });
+                forms.push((scene.surface.bow > 0.0).then(|| {
+                    form::Form::draw(p.size, scene.surface.grid, scene.surface.bow, &mut draws)
+                }));
                 let (x, y, z, ax, ay) = (u(dp), u(dp), u(dp), u(da), u(da));
                 let err = Isometry3::from_parts(
                     Translation3::new(x, y, z),
@@ -253,11 +206,14 @@ impl Setup {
                     size: p.size,
                     nominal_pose: p.pose,
                     actual_pose: p.pose * err,
-                    form,
                 }
             })
             .collect();
-        Setup { actual, plates }
+        Setup {
+            actual,
+            plates,
+            forms,
+        }
     }
 }
 
@@ -283,10 +239,11 @@ pub fn build_world(scene: &Scene, robot: &LoadedRobot, setup: &Setup) -> World {
     let bodies: Vec<PlateBody> = setup
         .plates
         .iter()
-        .map(|t| PlateBody {
+        .zip(&setup.forms)
+        .map(|(t, form)| PlateBody {
             pose: t.actual_pose,
             size: t.size,
-            form: t.form.clone(),
+            form: form.clone(),
         })
         .collect();
     World::new(
@@ -311,7 +268,7 @@ pub fn precheck(scene: &Scene, robot: &LoadedRobot) -> Result<(), SimError> {
     pre.set_stream(Stream::Targets as u64 + 100);
     for plate in &scene.plates {
         let reachable = (0..PRECHECK_CANDIDATES).any(|_| {
-            probe::plan(
+            plan::plan(
                 &robot.chain,
                 plate,
                 &robot.home,
@@ -343,8 +300,7 @@ pub fn planned_contacts(scene: &Scene, robot: &LoadedRobot) -> Vec<(usize, Vec<f
         let (mut found, mut tried) = (0, 0);
         while found < plate.points && tried < plate.points * p.max_candidates {
             tried += 1;
-            if let Some(t) =
-                probe::plan(&robot.chain, plate, &q, robot.ball_radius, p, &mut targets)
+            if let Some(t) = plan::plan(&robot.chain, plate, &q, robot.ball_radius, p, &mut targets)
             {
                 q = t.q_transit.clone();
                 out.push((k, t.q_contact));

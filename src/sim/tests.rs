@@ -297,7 +297,7 @@ fn a_bowed_plate_is_touched_on_its_bowed_surface() {
     let mut largest: f64 = 0.0;
     for (c, t) in &sink.contacts {
         let plate = &setup.plates[c.plate];
-        let form = plate.form.as_ref().expect("a bow on every plate");
+        let form = setup.forms[c.plate].as_ref().expect("a bow on every plate");
         // Height of the ball centre above the plate plane, less the radius,
         // against the form at that point of the plate (5 mm grid, smooth shape:
         // the triangulation is good to a few µm).
@@ -357,19 +357,19 @@ struct BlockedHome<'a> {
     last: usize,
 }
 
-impl drive::Prober for BlockedHome<'_> {
+impl prober::Prober for BlockedHome<'_> {
     fn q(&self) -> &[f64] {
         self.inner.q()
     }
-    fn enter(&mut self, plate: usize) -> Result<(), cell::Abort> {
+    fn enter(&mut self, plate: usize) -> Result<(), prober::Abort> {
         self.inner.enter(plate)
     }
-    fn probe(&mut self, t: &probe::Target, plate: usize) -> Result<motion::Touch, cell::Abort> {
+    fn probe(&mut self, t: &plan::Target, plate: usize) -> Result<prober::Touch, prober::Abort> {
         self.inner.probe(t, plate)
     }
-    fn leave(&mut self, plate: usize) -> Result<(), cell::Abort> {
+    fn leave(&mut self, plate: usize) -> Result<(), prober::Abort> {
         if plate == self.last {
-            return Err(cell::Abort::Collision(world::Hit {
+            return Err(prober::Abort::Collision(world::Hit {
                 link: 3,
                 obstacle: Obstacle::Plate(plate),
             }));

@@ -8,6 +8,7 @@ use nalgebra::Vector3;
 use rand::RngExt;
 
 use super::{Method, RunKey, RunResult, StudyError, variant};
+use crate::contact::{Contact, TruthContact};
 use crate::identify::data::TruthSet;
 use crate::identify::point::PointProblem;
 use crate::identify::{
@@ -15,7 +16,7 @@ use crate::identify::{
 };
 use crate::pipeline::{self, Options};
 use crate::scene::{self, NoiseType, Role, Scene};
-use crate::sim::{self, Contact, Mode, Setup, Sink, SinkError, TruthContact};
+use crate::sim::{self, Mode, Setup, Sink, SinkError};
 use crate::verify;
 
 /// Collects contacts in memory.

@@ -1,12 +1,10 @@
-//! One probing attempt: pick a target on the NOMINAL plate, reach above it,
-//! touch twice (fast, back off, slow) and latch the joints at the trigger.
+//! Planning a probing attempt with the NOMINAL model only: a point on the
+//! plate, a probe axis, and the joint angles above it and at the contact.
 
 use nalgebra::{Point3, Unit, Vector3};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
-use super::cell::{Abort, Cell};
-use super::motion::Touch;
 use crate::robot::Chain;
 use crate::robot::ik::{self, Goal, IkOptions};
 use crate::scene::{PlateSpec, Probing, ToolAxis};
@@ -128,40 +126,4 @@ pub fn plan(
         axis,
         q_transit,
     })
-}
-
-impl Cell<'_> {
-    /// Runs one target from the current (safe) pose; on any abort the arm
-    /// retreats along its own path to where it started.
-    pub fn probe(&mut self, target: &Target, plate: usize) -> Result<Touch, Abort> {
-        self.history.clear();
-        self.history.push(self.q.clone());
-        match self.probe_inner(target, plate) {
-            Ok(t) => Ok(t),
-            Err(Abort::Interrupted) => Err(Abort::Interrupted),
-            Err(Abort::Sink(e)) => Err(Abort::Sink(e)),
-            Err(why) => {
-                self.retreat()?;
-                Err(why)
-            }
-        }
-    }
-
-    fn probe_inner(&mut self, t: &Target, plate: usize) -> Result<Touch, Abort> {
-        let p = self.probing;
-        let down = -t.normal;
-        self.routed_joint_move(&t.q_transit.clone())?;
-        // Rapid descent to the standoff, then a fast approach until the first touch.
-        self.linear_move(&down, p.transit - p.standoff, p.rapid, t.axis, None, None)?;
-        let _first = self
-            .linear_move(&down, p.max_travel, p.fast, t.axis, Some(plate), None)?
-            .ok_or(Abort::NoContact)?;
-        // Back off and come in slowly: the second touch is the measurement.
-        self.linear_move(&t.normal, p.back_off, p.fast, t.axis, None, Some(plate))?;
-        let touch = self
-            .linear_move(&down, 2.0 * p.back_off, p.slow, t.axis, Some(plate), None)?
-            .ok_or(Abort::NoContact)?;
-        self.linear_move(&t.normal, p.transit, p.rapid, t.axis, None, Some(plate))?;
-        Ok(touch)
-    }
 }

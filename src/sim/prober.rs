@@ -1,0 +1,92 @@
+//! What the run asks of whatever makes the contacts (the physics cell or
+//! exact kinematics), and the vocabulary both share: why an attempt stopped,
+//! what a touch is, how the nominal path is tracked, how encoders read.
+
+use nalgebra::Point3;
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
+
+use super::plan::Target;
+use super::world::Hit;
+use super::{Sink, SinkError};
+use crate::robot::Chain;
+use crate::robot::ik::{self, Goal, IkOptions};
+
+/// Why a probing attempt stopped early.
+#[derive(Debug)]
+pub enum Abort {
+    /// Inverse kinematics found no pose (or lost the path).
+    Unreachable,
+    /// A link other than the probe touched a plate or the pedestal.
+    Collision(Hit),
+    /// No contact within the maximum travel.
+    NoContact,
+    /// Ctrl-C.
+    Interrupted,
+    /// The recording could not be written.
+    Sink(SinkError),
+}
+
+/// Contact found by an armed approach.
+#[derive(Debug, Clone)]
+pub struct Touch {
+    /// True joint angles at the trigger.
+    pub q: Vec<f64>,
+    /// Contact point on the actual surface, world m.
+    pub point: Point3<f64>,
+}
+
+/// What carries out probing attempts: the physics cell or exact kinematics.
+pub trait Prober {
+    /// True joint angles now.
+    fn q(&self) -> &[f64];
+    /// Plate `plate` enters the cell (if plates come one at a time) with the arm at home.
+    fn enter(&mut self, plate: usize) -> Result<(), Abort>;
+    /// One attempt from the current safe pose.
+    fn probe(&mut self, target: &Target, plate: usize) -> Result<Touch, Abort>;
+    /// Back home; plate `plate` leaves (if plates come one at a time).
+    fn leave(&mut self, plate: usize) -> Result<(), Abort>;
+    /// Simulated time now (s, ns), and the control ticks run.
+    fn time(&self) -> f64;
+    fn time_ns(&self) -> u64;
+    fn ticks(&self) -> u64;
+    /// Actual ball centre at true joint angles `q`.
+    fn ball_centre(&self, q: &[f64]) -> Point3<f64>;
+    fn sink(&mut self) -> &mut dyn Sink;
+}
+
+/// Per-tick inverse kinematics along a path: warm-started, so a few iterations.
+const TRACK: IkOptions = IkOptions {
+    max_iterations: 20,
+    position_tolerance: 1e-10,
+    axis_tolerance: 1e-10,
+    damping: 1e-4,
+    axis_weight: 0.2,
+    max_step: 0.3,
+};
+
+/// Largest tracking error accepted before a path counts as unreachable, m / rad.
+const TRACK_ACCEPT: f64 = 1e-8;
+
+/// The next pose along a nominal path, warm from `q`: unreachable when the
+/// tracking error exceeds [`TRACK_ACCEPT`] or a joint leaves its limits.
+pub fn track(nominal: &Chain, goal: &Goal, q: &[f64]) -> Result<Vec<f64>, Abort> {
+    let (q, pe, ae) = ik::refine(nominal, goal, q, &TRACK);
+    if pe > TRACK_ACCEPT || ae > TRACK_ACCEPT || !nominal.within_limits(&q) {
+        return Err(Abort::Unreachable);
+    }
+    Ok(q)
+}
+
+/// Encoder readings for true angles `q`: uniform noise of ± `bound`.
+pub fn read_encoders(rng: &mut ChaCha8Rng, q: &[f64], bound: f64) -> Vec<f64> {
+    q.iter()
+        .map(|v| {
+            if bound > 0.0 {
+                v + rng.random_range(-bound..=bound)
+            } else {
+                *v
+            }
+        })
+        .collect()
+}
