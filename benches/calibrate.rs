@@ -6,9 +6,10 @@ use std::path::Path;
 use std::time::Instant;
 
 use planecal::identify::robust::Loss;
-use planecal::identify::{Prior, Scaling, data::from_recordings};
+use planecal::identify::solve::{Fitting, PRIOR_SIGMA};
+use planecal::identify::{self, Prior, Scaling, data::from_recordings, solve};
 use planecal::pipeline::{self, Options};
-use planecal::recording::Recording;
+use planecal::recording::{Recording, Scope};
 use planecal::scene::{Role, Scene};
 use planecal::sim;
 
@@ -29,6 +30,18 @@ fn time(runs: usize, mut f: impl FnMut()) -> f64 {
     )
 }
 
+/// Median wall time of `planecal ARGS` as a whole process (exit 0 required).
+fn process(runs: usize, args: &[&str]) -> f64 {
+    let bin = env!("CARGO_BIN_EXE_planecal");
+    time(runs, || {
+        let out = std::process::Command::new(bin)
+            .args(args)
+            .output()
+            .expect("run planecal");
+        assert!(out.status.success(), "planecal {args:?}: {out:?}");
+    })
+}
+
 fn main() {
     let scaling = Scaling {
         length: 1e-3,
@@ -43,13 +56,41 @@ fn main() {
     paper.folds = 0;
     let mut timed = |options: &Options| {
         time(20, || {
-            let rec = Recording::read(path).unwrap();
+            let rec = Recording::read_scope(path, Scope::Contacts).unwrap();
             let recs = vec![(path.display().to_string(), rec)];
             let (data, truth) = from_recordings(&recs, None).unwrap();
             let o = pipeline::run(&data, &truth, options).unwrap();
             contacts = data.touches_with(Role::Calibration).len();
             assert!(o.verification.unwrap().calibrated.is_some());
         })
+    };
+    // The solve stage alone, on the problem calibrate builds: one solve()
+    // each way (the robust loss's reweighting calls it again per pass).
+    let solve_stage = {
+        let rec = Recording::read_scope(path, Scope::Contacts).unwrap();
+        let recs = vec![(path.display().to_string(), rec)];
+        let (data, _) = from_recordings(&recs, None).unwrap();
+        let o = &full;
+        let (problem, estimated) =
+            identify::build(&data, &o.planes, &o.selection, o.weighted).unwrap();
+        let analysis = identify::analyse(&data, &problem, &estimated, &o.scaling, &o.thresholds);
+        let mut times = vec![];
+        for prior in [Prior::Bounds, Prior::None] {
+            let how = Fitting {
+                prior,
+                prior_sigma: PRIOR_SIGMA,
+                scaling: &o.scaling,
+                thresholds: &o.thresholds,
+                lm: &o.lm,
+            };
+            let mut report = None;
+            let t = time(20, || {
+                report = Some(solve(&problem, &analysis.selected, None, None, &how).solver);
+            });
+            let r = report.unwrap();
+            times.push((prior, t, r.iterations, r.estimated));
+        }
+        times
     };
     let cal = timed(&full);
     let cal_paper = timed(&paper);
@@ -59,6 +100,29 @@ fn main() {
         let planned = sim::planned_contacts(&scene, &robot);
         assert!(!planned.is_empty());
     });
+    // The same contacts through the two inputs, interleaved so that machine
+    // load falls on both alike.
+    let cell = "recordings/three_plates_cell";
+    let (contacts_csv, plates_toml) = (
+        format!("{cell}/contacts.csv"),
+        format!("{cell}/plates.toml"),
+    );
+    let csv_args = [
+        "calibrate",
+        "--contacts",
+        &contacts_csv,
+        "--plates",
+        &plates_toml,
+        "--urdf",
+        "robots/puma560.urdf",
+    ];
+    let mcap_args = ["calibrate", "recordings/three_plates.mcap"];
+    let (mut p_mcap, mut p_csv) = (vec![], vec![]);
+    for _ in 0..9 {
+        p_mcap.push(process(1, &mcap_args));
+        p_csv.push(process(1, &csv_args));
+    }
+    let (p_mcap, p_csv) = (median(p_mcap), median(p_csv));
     println!("{:<46} {:>5} {:>10}", "what", "runs", "median");
     println!(
         "{:<46} {:>5} {:>7.1} ms",
@@ -71,6 +135,27 @@ fn main() {
         "  the same, --prior none --loss none --folds 0",
         20,
         cal_paper * 1e3
+    );
+    for (prior, t, iterations, estimated) in &solve_stage {
+        println!(
+            "{:<46} {:>5} {:>7.1} ms",
+            format!("  solve, prior {prior:?} ({estimated} params, {iterations} it.)"),
+            20,
+            t * 1e3
+        );
+    }
+    println!(
+        "{:<46} {:>5} {:>7.1} ms",
+        "process: planecal calibrate three_plates.mcap",
+        9,
+        p_mcap * 1e3
+    );
+    println!(
+        "{:<46} {:>5} {:>7.1} ms  (MCAP / CSV = {:.2})",
+        "process: the same contacts as CSV + plates.toml",
+        9,
+        p_csv * 1e3,
+        p_mcap / p_csv
     );
     println!(
         "{:<46} {:>5} {:>7.1} ms",

@@ -10,7 +10,7 @@ use crate::cli::CalibrateArgs;
 use planecal::identify::data::{TruthSet, check_limits, from_cell, from_recordings};
 use planecal::identify::{Dataset, Touch};
 use planecal::pipeline::{Status, Warning, WarningCode};
-use planecal::recording::{Recording, contacts_csv, rosbag};
+use planecal::recording::{Recording, Scope, contacts_csv, rosbag};
 use planecal::report::{CalibrationReport, figures, plot};
 use planecal::robot::{Chain, patch};
 use planecal::scene::{CellPlates, Scene};
@@ -44,7 +44,8 @@ fn load_recordings(args: &CalibrateArgs) -> Result<Loaded, Failure> {
     let mut warnings = Vec::new();
     for path in &args.recordings {
         let src = path.display().to_string();
-        let rec = Recording::read(path).map_err(|e| Failure::Input(e.into()))?;
+        let rec =
+            Recording::read_scope(path, Scope::Contacts).map_err(|e| Failure::Input(e.into()))?;
         if let Some(why) = &rec.info.truncated {
             let read = rec.observed.contacts.len();
             let planned = Scene::from_str(&rec.info.scene_text, Path::new(&rec.info.scene_path))

@@ -45,6 +45,13 @@ pub struct Param {
 const TRANSLATION: [&str; 3] = ["dx", "dy", "dz"];
 const ROTATION: [&str; 3] = ["drx", "dry", "drz"];
 
+/// The part of the tip Jacobian that depends on the parameter errors only:
+/// per joint, the right Jacobian of its rotation error times each axis.
+#[derive(Debug, Clone)]
+pub struct AtX {
+    rotation_columns: Vec<[Vector3<f64>; 3]>,
+}
+
 /// Which robot parameters take part (`--params`).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Selection {
@@ -253,7 +260,30 @@ impl ErrorModel {
         x: &[f64],
         q: &[f64],
     ) -> (Point3<f64>, Vec<Vector3<f64>>) {
-        let dr = self.rotations(chain.joints.len(), x);
+        self.tip_jacobian_at(chain, &self.at(chain.joints.len(), x), q)
+    }
+
+    /// What [`Self::tip_jacobian`] needs of `x` alone, for many readings.
+    pub fn at(&self, joints: usize, x: &[f64]) -> AtX {
+        let dr = self.rotations(joints, x);
+        AtX {
+            rotation_columns: dr
+                .iter()
+                .map(|d| {
+                    let rj = right_jacobian(d);
+                    std::array::from_fn(|k| rj * Vector3::<f64>::ith(k, 1.0))
+                })
+                .collect(),
+        }
+    }
+
+    /// [`Self::tip_jacobian`] with the part that depends on `x` only done.
+    pub fn tip_jacobian_at(
+        &self,
+        chain: &Chain,
+        at: &AtX,
+        q: &[f64],
+    ) -> (Point3<f64>, Vec<Vector3<f64>>) {
         // World pose of each parent link and of each joint frame.
         let mut parent = Vec::with_capacity(chain.joints.len());
         let mut frame = Vec::with_capacity(chain.joints.len());
@@ -279,9 +309,7 @@ impl ErrorModel {
                 let lever = c - Point3::from(f.translation.vector);
                 match p.kind {
                     Kind::Translation(k) => parent[j].rotation * Vector3::<f64>::ith(k, 1.0),
-                    Kind::Rotation(k) => (f.rotation
-                        * (right_jacobian(&dr[j]) * Vector3::<f64>::ith(k, 1.0)))
-                    .cross(&lever),
+                    Kind::Rotation(k) => (f.rotation * at.rotation_columns[j][k]).cross(&lever),
                     Kind::Offset => {
                         let a = f.rotation * joint.axis.into_inner();
                         if joint.kind == JointKind::Prismatic {

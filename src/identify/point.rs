@@ -172,8 +172,9 @@ impl Residuals for PointProblem<'_> {
         let n = p.model.len();
         let mut r = DVector::zeros(3 * p.rows());
         let mut jac = DMatrix::zeros(3 * p.rows(), n);
+        let at = p.model.at(chain.joints.len(), x);
         for (i, t) in p.touches.iter().enumerate() {
-            let (c, cols) = p.model.tip_jacobian(&chain, x, &t.q);
+            let (c, cols) = p.model.tip_jacobian_at(&chain, &at, &t.q);
             let d = c - self.measured[i];
             for a in 0..3 {
                 let w = 1.0 / self.sigma[i][a];

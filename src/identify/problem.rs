@@ -187,8 +187,9 @@ impl Problem {
         let n = self.model.len();
         let mut r = DVector::zeros(self.rows());
         let mut jac = DMatrix::zeros(self.rows(), n);
+        let at = self.model.at(chain.joints.len(), x);
         for (i, t) in self.touches.iter().enumerate() {
-            let (c, cols) = self.model.tip_jacobian(&chain, x, &t.q);
+            let (c, cols) = self.model.tip_jacobian_at(&chain, &at, &t.q);
             let plane = &planes[t.plate];
             let w = 1.0 / self.sigma[i];
             r[i] = (plane.signed_distance(&c) - self.ball_radius) * w;
@@ -211,8 +212,9 @@ impl Problem {
         let chain = self.model.apply(&self.nominal, x);
         let n = self.model.robot_count;
         let mut jac = DMatrix::zeros(3 * self.rows(), n);
+        let at = self.model.at(chain.joints.len(), x);
         for (i, t) in self.touches.iter().enumerate() {
-            let (_, cols) = self.model.tip_jacobian(&chain, x, &t.q);
+            let (_, cols) = self.model.tip_jacobian_at(&chain, &at, &t.q);
             let w = 1.0 / self.sigma[i];
             for (k, col) in cols.iter().enumerate() {
                 for a in 0..3 {

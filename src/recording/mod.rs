@@ -1,17 +1,22 @@
 //! The `recording` stage: MCAP files with JSON messages and JSON Schemas,
 //! readable by the official mcap tools and Foxglove. Times are simulated time.
 
+mod assemble;
 pub mod contacts_csv;
 pub mod export;
 pub mod foxglove;
+mod indexed;
+mod parts;
 mod reader;
+mod recorded;
 mod records;
 pub mod rosbag;
 pub mod schema;
 mod view;
 mod writer;
 
-pub use reader::{Observed, RecordedPlate, Recording, RecordingInfo, Truth};
+pub use reader::Scope;
+pub use recorded::{Observed, RecordedPlate, Recording, RecordingInfo, Truth};
 pub use writer::{Header, RecordingWriter, partial_path};
 
 /// Problems reading or writing a recording; each names the file.

@@ -3,6 +3,8 @@
 //! inside a chunk made it reserve whatever the length said (found by the
 //! `recording` fuzz target: an allocation of terabytes, an abort).
 
+use std::collections::HashSet;
+
 use mcap::McapResult;
 use mcap::records::Record;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
@@ -10,7 +12,7 @@ use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 /// No record of a valid file of `len` bytes is longer than this: the file
 /// itself, or 64 times it for a record that compressed that well (at
 /// least 16 MiB).
-fn limit(len: usize) -> usize {
+pub fn limit(len: usize) -> usize {
     len.saturating_mul(64).max(16 << 20)
 }
 
@@ -29,24 +31,76 @@ pub fn is_truncation(bytes: &[u8]) -> bool {
 pub struct Records<'a> {
     buf: &'a [u8],
     reader: LinearReader,
+    /// Messages kept: None, all; else those on these topics' channels.
+    keep: Option<Keep>,
 }
+
+/// The channels whose messages are decoded (the rest are skipped unread).
+struct Keep {
+    topics: &'static [&'static str],
+    ids: HashSet<u16>,
+}
+
+const MESSAGE: u8 = 0x05;
+const CHANNEL: u8 = 0x04;
 
 impl<'a> Records<'a> {
     pub fn new(bytes: &'a [u8]) -> Records<'a> {
+        Records::with_options(bytes, bytes.len(), LinearReaderOptions::default())
+    }
+
+    /// The records of `part`, a run of whole records of a file of
+    /// `file_len` bytes (no magic: a chunk, a metadata or attachment record).
+    pub fn part(part: &'a [u8], file_len: usize) -> Records<'a> {
+        let o = LinearReaderOptions::default().with_skip_start_magic(true);
+        Records::with_options(part, file_len, o)
+    }
+
+    fn with_options(bytes: &'a [u8], file_len: usize, o: LinearReaderOptions) -> Records<'a> {
         Records {
             buf: bytes,
             // CRCs are checked: mcap checks none by default, and a digit
             // changed inside an uncompressed chunk was read as data. Chunks
             // are checked before any of their records is handed out.
             reader: LinearReader::new_with_options(
-                LinearReaderOptions::default()
-                    .with_skip_end_magic(true)
-                    .with_record_length_limit(limit(bytes.len()))
+                o.with_skip_end_magic(true)
+                    .with_record_length_limit(limit(file_len))
                     .with_prevalidate_chunk_crcs(true)
                     .with_validate_data_section_crc(true)
                     .with_validate_summary_section_crc(true),
             ),
+            keep: None,
         }
+    }
+
+    /// Only messages on `topics` are decoded (their channels are known from
+    /// the channel records, which come before a channel's first message).
+    pub fn keeping(mut self, topics: &'static [&'static str]) -> Self {
+        self.keep = Some(Keep {
+            topics,
+            ids: HashSet::new(),
+        });
+        self
+    }
+}
+
+/// Whether a record is passed on: messages of unkept channels are not (a
+/// message record starts with its channel id, u16 little-endian).
+fn wanted(keep: &mut Option<Keep>, opcode: u8, data: &[u8]) -> bool {
+    let Some(keep) = keep else {
+        return true;
+    };
+    match opcode {
+        MESSAGE if data.len() >= 2 => keep.ids.contains(&u16::from_le_bytes([data[0], data[1]])),
+        CHANNEL => {
+            if let Ok(Record::Channel(c)) = mcap::parse_record(opcode, data)
+                && keep.topics.contains(&c.topic.as_str())
+            {
+                keep.ids.insert(c.id);
+            }
+            true
+        }
+        _ => true,
     }
 }
 
@@ -63,6 +117,9 @@ impl Iterator for Records<'_> {
                     self.buf = &self.buf[len..];
                 }
                 Ok(LinearReadEvent::Record { data, opcode }) => {
+                    if !wanted(&mut self.keep, opcode, data) {
+                        continue;
+                    }
                     return Some(mcap::parse_record(opcode, data).map(|r| r.into_owned()));
                 }
                 Err(e) => return Some(Err(e)),

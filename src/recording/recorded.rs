@@ -1,0 +1,67 @@
+//! What a recording holds, as the stages after it use it: what a real cell
+//! would know ([`Observed`]) apart from what only the simulator knows
+//! ([`Truth`]).
+
+use nalgebra::Isometry3;
+
+use crate::contact::{Contact, TruthContact};
+use crate::scene::{Plane, Role};
+
+/// A plate as recorded: nominal pose in [`Observed`], actual in [`Truth`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedPlate {
+    pub name: String,
+    pub role: Role,
+    pub size: [f64; 2],
+    pub pose: Isometry3<f64>,
+    pub plane: Plane,
+}
+
+/// Everything a real cell would have: for identification.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observed {
+    pub joint_names: Vec<String>,
+    pub base_link: String,
+    pub tip_link: String,
+    /// Probe ball radius, m.
+    pub ball_radius: f64,
+    /// Stated joint noise (± rad) and plate roughness (± m) of the run.
+    pub joint_noise: f64,
+    pub roughness: f64,
+    pub nominal_urdf: String,
+    /// Nominal plates, in scene order (`Contact::plate` indexes this).
+    pub plates: Vec<RecordedPlate>,
+    pub contacts: Vec<Contact>,
+    /// (time ns, readings) on the joint-state clock.
+    pub joint_states: Vec<(u64, Vec<f64>)>,
+}
+
+/// The simulator's ground truth: for verification and tests only.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Truth {
+    pub actual_urdf: Option<String>,
+    /// Actual plates, same order as `Observed::plates`.
+    pub plates: Vec<RecordedPlate>,
+    pub contacts: Vec<TruthContact>,
+}
+
+/// About the file itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordingInfo {
+    pub scene_name: String,
+    pub scene_path: String,
+    pub scene_text: String,
+    pub seed: u64,
+    pub mode: String,
+    /// `complete`, `interrupted`, `failed`, or None when the run never finished.
+    pub status: Option<String>,
+    /// Why reading stopped early (a truncated file), if it did.
+    pub truncated: Option<String>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recording {
+    pub info: RecordingInfo,
+    pub observed: Observed,
+    pub truth: Truth,
+}
