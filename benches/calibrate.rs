@@ -88,10 +88,39 @@ fn main() {
                 report = Some(solve(&problem, &analysis.selected, None, None, &how).solver);
             });
             let r = report.unwrap();
-            times.push((prior, t, r.iterations, r.estimated));
+            times.push((
+                format!("solve, prior {prior:?}"),
+                t,
+                r.iterations,
+                r.estimated,
+            ));
         }
+        // The robust fit calibrate makes (Huber IRLS: a solve a round, until
+        // the weights settle).
+        let how = Fitting {
+            prior: o.prior,
+            prior_sigma: PRIOR_SIGMA,
+            scaling: &o.scaling,
+            thresholds: &o.thresholds,
+            lm: &o.lm,
+        };
+        let mut report = None;
+        let t = time(20, || {
+            let f = identify::robust::fit(&problem, &analysis.selected, &how, &o.robust, None);
+            report = Some(f.calibration.solver);
+        });
+        let r = report.unwrap();
+        times.push(("robust fit (IRLS)".into(), t, r.iterations, r.estimated));
         times
     };
+    let read = time(20, || {
+        let rec = Recording::read_scope(path, Scope::Contacts).unwrap();
+        assert!(!rec.observed.contacts.is_empty());
+    });
+    let read_all = time(20, || {
+        let rec = Recording::read(path).unwrap();
+        assert!(!rec.observed.joint_states.is_empty());
+    });
     let cal = timed(&full);
     let cal_paper = timed(&paper);
     let scene = Scene::load(Path::new("scenes/three_plates.toml")).unwrap();
@@ -136,10 +165,22 @@ fn main() {
         20,
         cal_paper * 1e3
     );
-    for (prior, t, iterations, estimated) in &solve_stage {
+    println!(
+        "{:<46} {:>5} {:>7.1} ms",
+        "  of which reading it (no /joint_states)",
+        20,
+        read * 1e3
+    );
+    println!(
+        "{:<46} {:>5} {:>7.1} ms",
+        "  reading it all (Recording::read)",
+        20,
+        read_all * 1e3
+    );
+    for (what, t, iterations, estimated) in &solve_stage {
         println!(
             "{:<46} {:>5} {:>7.1} ms",
-            format!("  solve, prior {prior:?} ({estimated} params, {iterations} it.)"),
+            format!("  {what} ({estimated} params, {iterations} it.)"),
             20,
             t * 1e3
         );

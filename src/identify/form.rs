@@ -128,6 +128,21 @@ impl FormEffect {
             .collect()
     }
 
+    /// Whitens noise-weighted residuals in place (as [`Self::whiten`] does).
+    pub fn whiten_residuals(&self, r: &mut DVector<f64>) {
+        for b in &self.blocks {
+            let rp = DVector::from_iterator(b.rows.len(), b.rows.iter().map(|&i| r[i]));
+            let mut ur = b.u.transpose() * &rp;
+            for (k, c) in b.c.iter().enumerate() {
+                ur[k] *= c;
+            }
+            let dr = &b.u * ur;
+            for (n, &i) in b.rows.iter().enumerate() {
+                r[i] += dr[n];
+            }
+        }
+    }
+
     /// Whitens noise-weighted residuals and their Jacobian rows in place.
     pub fn whiten(&self, r: &mut DVector<f64>, j: &mut DMatrix<f64>) {
         for b in &self.blocks {

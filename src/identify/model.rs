@@ -277,6 +277,23 @@ impl ErrorModel {
         }
     }
 
+    /// The tip alone, as [`Self::tip_jacobian_at`] computes it (the same
+    /// products in the same order, so the same bits).
+    pub fn tip(&self, chain: &Chain, q: &[f64]) -> Point3<f64> {
+        let mut t = Isometry3::identity();
+        let mut qi = q.iter();
+        for joint in &chain.joints {
+            let f = t * joint.origin;
+            let v = if joint.is_movable() {
+                *qi.next().expect("readings match the chain")
+            } else {
+                0.0
+            };
+            t = f * joint.motion(v);
+        }
+        Point3::from(t.translation.vector)
+    }
+
     /// [`Self::tip_jacobian`] with the part that depends on `x` only done.
     pub fn tip_jacobian_at(
         &self,

@@ -180,6 +180,23 @@ impl Problem {
         )
     }
 
+    /// The weighted residuals of [`Problem::evaluate`] without the Jacobian.
+    pub fn weighted_residuals(&self, x: &[f64]) -> DVector<f64> {
+        let chain = self.model.apply(&self.nominal, x);
+        let planes = self.model.planes(&self.planes, x);
+        let mut r = DVector::from_iterator(
+            self.rows(),
+            self.touches.iter().zip(&self.sigma).map(|(t, s)| {
+                let c = self.model.tip(&chain, &t.q);
+                (planes[t.plate].signed_distance(&c) - self.ball_radius) * (1.0 / s)
+            }),
+        );
+        if let Some(f) = &self.form {
+            f.whiten_residuals(&mut r);
+        }
+        r
+    }
+
     /// Weighted residuals and their Jacobian (rows × parameters) at `x`.
     pub fn evaluate(&self, x: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
         let chain = self.model.apply(&self.nominal, x);
@@ -325,6 +342,15 @@ mod tests {
         for s in &p.sigma {
             // Roughness alone gives 10/√3 µm; joint noise through a ~1 m arm adds tens.
             assert!(*s > 10e-6 / 3f64.sqrt() && *s < 200e-6, "{s}");
+        }
+    }
+
+    #[test]
+    fn residuals_alone_are_the_bits_evaluate_gives() {
+        for (planes, form) in [(false, false), (true, true)] {
+            let (p, x) = problem(planes);
+            let p = if form { p.with_form(1e-4) } else { p };
+            assert_eq!(p.weighted_residuals(&x), p.evaluate(&x).0);
         }
     }
 }

@@ -7,7 +7,7 @@ use nalgebra::DVector;
 use serde::Serialize;
 
 use super::problem::Problem;
-use super::solve::{Calibration, Fitting, solve};
+use super::solve::{Calibration, Fit, Fitting, finish, solve_fit};
 
 /// The loss on the residuals.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -154,16 +154,17 @@ pub struct RobustFit {
     pub outliers: Vec<Outlier>,
 }
 
-/// Reweights until the weights settle, from `cal`.
+/// Reweights until the weights settle, from `fit` (made with row weights
+/// `used`). Only the last fit is finished into a calibration.
 fn reweight(
     problem: &Problem,
-    mut cal: Calibration,
+    mut fit: Fit,
     how: &Fitting,
     opt: &RobustOptions,
 ) -> (Calibration, Vec<f64>) {
     let mut last: Option<Vec<f64>> = None;
     for _ in 0..opt.max_rounds {
-        let (r, _) = problem.evaluate(&cal.x);
+        let r = problem.weighted_residuals(&fit.x);
         let w = row_weights(opt.loss, &r, robust_scale(&r, floor(problem)));
         let settled = last.as_ref().is_some_and(|l| {
             l.iter()
@@ -173,14 +174,15 @@ fn reweight(
                 < 1e-3
         });
         if settled {
-            return (cal, w);
+            return (finish(problem, fit, how, last.as_deref()), w);
         }
-        cal = solve(problem, &cal.selected, Some(&cal.x), Some(&w), how);
-        if !cal.solver.converged {
-            return (cal, w);
+        fit = solve_fit(problem, &fit.selected, Some(&fit.x), Some(&w), how);
+        if !fit.termination.converged() {
+            return (finish(problem, fit, how, Some(&w)), w);
         }
         last = Some(w);
     }
+    let cal = finish(problem, fit, how, last.as_deref());
     let w = last.unwrap_or_else(|| vec![1.0; problem.rows()]);
     (cal, w)
 }
@@ -202,21 +204,21 @@ pub fn fit(
     let (cal, kept, rows) = match keep {
         Some(keep) => {
             let sub = problem.subset(keep);
-            let cal = solve(&sub, selected, None, None, how);
-            if opt.loss == Loss::None || !cal.solver.converged {
-                (cal, keep.to_vec(), None)
+            let f = solve_fit(&sub, selected, None, None, how);
+            if opt.loss == Loss::None || !f.termination.converged() {
+                (finish(&sub, f, how, None), keep.to_vec(), None)
             } else {
-                let (cal, w) = reweight(&sub, cal, how, opt);
+                let (cal, w) = reweight(&sub, f, how, opt);
                 (cal, keep.to_vec(), Some(w))
             }
         }
         None => {
-            let cal = solve(problem, selected, None, None, how);
-            if opt.loss == Loss::None || !cal.solver.converged {
-                (cal, all, None)
+            let f = solve_fit(problem, selected, None, None, how);
+            if opt.loss == Loss::None || !f.termination.converged() {
+                (finish(problem, f, how, None), all, None)
             } else {
-                let (cal, w) = reweight(problem, cal, how, opt);
-                let (r, _) = problem.evaluate(&cal.x);
+                let (cal, w) = reweight(problem, f, how, opt);
+                let r = problem.weighted_residuals(&cal.x);
                 let s = robust_scale(&r, floor(problem));
                 let kept: Vec<usize> = all
                     .iter()
@@ -227,7 +229,7 @@ pub fn fit(
                     (cal, all, Some(w))
                 } else {
                     let sub = problem.subset(&kept);
-                    let start = solve(&sub, &cal.selected, Some(&cal.x), None, how);
+                    let start = solve_fit(&sub, &cal.selected, Some(&cal.x), None, how);
                     let (cal, w) = reweight(&sub, start, how, opt);
                     (cal, kept, Some(w))
                 }
@@ -241,7 +243,7 @@ pub fn fit(
         ..problem.clone()
     };
     // Suspects, judged by the spread of the kept contacts' residuals.
-    let (r, _) = problem.evaluate(&cal.x);
+    let r = problem.weighted_residuals(&cal.x);
     let raw = problem.raw_residuals(&cal.x);
     let kept_r = DVector::from_iterator(kept.len(), kept.iter().map(|&i| r[i]));
     let scale = robust_scale(&kept_r, floor(problem));

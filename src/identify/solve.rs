@@ -318,20 +318,38 @@ pub fn solve(
     rows: Option<&[f64]>,
     how: &Fitting,
 ) -> Calibration {
-    let n = problem.model.len();
-    let zero = vec![0.0; n];
-    let x0 = x0.unwrap_or(&zero);
-    let extra = Extra {
+    let f = solve_fit(problem, selected, x0, rows, how);
+    finish(problem, f, how, rows)
+}
+
+/// The extras of a solve: the row weights, and the prior when MAP.
+fn extras<'a>(problem: &Problem, rows: Option<&'a [f64]>, how: &Fitting) -> Extra<'a> {
+    Extra {
         rows,
         prior: (how.prior == Prior::Bounds).then_some(how.prior_sigma),
         robot_count: problem.model.robot_count,
-    };
+    }
+}
+
+/// [`solve`] without the calibration's covariance and report: for the
+/// rounds of a reweighting, which need only the estimate ([`finish`] the last).
+pub(crate) fn solve_fit(
+    problem: &Problem,
+    selected: &[usize],
+    x0: Option<&[f64]>,
+    rows: Option<&[f64]>,
+    how: &Fitting,
+) -> Fit {
+    let n = problem.model.len();
+    let zero = vec![0.0; n];
+    let x0 = x0.unwrap_or(&zero);
+    let extra = extras(problem, rows, how);
     // Choose the subset again at the estimate, with the caller's rules: the
     // noise decides whether second-order effects are resolvable.
     let reselect = |x: &[f64]| {
         analysis::analyse(problem, x, &[], how.scaling, how.thresholds, vec![]).selected
     };
-    let f = match how.prior {
+    match how.prior {
         Prior::None => fit(
             problem,
             x0,
@@ -350,12 +368,18 @@ pub fn solve(
             extra,
             None,
         ),
-    };
-    finish(problem, f, how.scaling, extra)
+    }
 }
 
-/// The calibration of a finished fit: model, covariance, report.
-fn finish(problem: &Problem, f: Fit, scaling: &Scaling, extra: Extra) -> Calibration {
+/// The calibration of a finished fit (made with row weights `rows`):
+/// model, covariance, report.
+pub(crate) fn finish(
+    problem: &Problem,
+    f: Fit,
+    how: &Fitting,
+    rows: Option<&[f64]>,
+) -> Calibration {
+    let (scaling, extra) = (how.scaling, extras(problem, rows, how));
     let (jd, a) = normal_matrix(problem, &f.x, &f.selected, scaling, extra);
     let covariance = a
         .clone()
@@ -392,11 +416,7 @@ pub fn refit(
     rows: Option<&[f64]>,
     how: &Fitting,
 ) -> Vec<f64> {
-    let extra = Extra {
-        rows,
-        prior: (how.prior == Prior::Bounds).then_some(how.prior_sigma),
-        robot_count: problem.model.robot_count,
-    };
+    let extra = extras(problem, rows, how);
     fit(
         problem,
         x0,

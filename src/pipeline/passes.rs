@@ -139,7 +139,7 @@ pub(super) fn fit<'a>(
 /// The fit's quality against the stated noise, on the contacts it kept.
 fn assess(problem: &Problem, fit: &RobustFit) -> FitQuality {
     let kept = problem.subset(&fit.kept);
-    let (weighted, _) = kept.evaluate(&fit.calibration.x);
+    let weighted = kept.weighted_residuals(&fit.calibration.x);
     let raw = kept.raw_residuals(&fit.calibration.x);
     quality::assess(
         &kept,
