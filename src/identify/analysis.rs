@@ -62,7 +62,7 @@ pub struct Scaling {
 
 impl Scaling {
     pub fn of(&self, p: &Param) -> f64 {
-        if p.angular { self.angle } else { self.length }
+        if p.angular() { self.angle } else { self.length }
     }
 }
 

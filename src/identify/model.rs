@@ -7,39 +7,61 @@
 //! and an offset change (m): the paper's three unknowns a plate.
 
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
-use serde::Serialize;
 
 use crate::robot::{Chain, JointKind};
 use crate::scene::Plane;
 
-/// What a parameter changes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
+/// What a parameter changes, and of which joint (an index into
+/// `Chain::joints`) or plate (an index into the plate list).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
     /// Origin translation along the parent axis 0, 1, 2 (m).
-    Translation(usize),
+    Translation { joint: usize, axis: usize },
     /// Origin rotation about the joint-frame axis 0, 1, 2 (rad).
-    Rotation(usize),
+    Rotation { joint: usize, axis: usize },
     /// Joint zero offset (rad, or m for a prismatic joint).
-    Offset,
+    Offset { joint: usize, prismatic: bool },
     /// Plate normal tilt along one of two fixed tangents (0, 1) of the nominal plane (rad).
-    PlaneTilt(usize),
+    PlaneTilt { plate: usize, tangent: usize },
     /// Plate offset d (m).
-    PlaneOffset,
+    PlaneOffset { plate: usize },
 }
 
 /// One unknown of the identification.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Param {
     /// e.g. `joint2.dx`, `joint3.offset`, `plate2.tilt_u`.
     pub name: String,
     pub kind: Kind,
-    /// Index into `Chain::joints`, for robot parameters.
-    pub joint: Option<usize>,
-    /// Index into the plate list, for plane parameters.
-    pub plate: Option<usize>,
+}
+
+impl Param {
+    /// The joint of a robot parameter.
+    pub fn joint(&self) -> Option<usize> {
+        match self.kind {
+            Kind::Translation { joint, .. }
+            | Kind::Rotation { joint, .. }
+            | Kind::Offset { joint, .. } => Some(joint),
+            Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => None,
+        }
+    }
+
+    /// The plate of a plane parameter.
+    pub fn plate(&self) -> Option<usize> {
+        match self.kind {
+            Kind::PlaneTilt { plate, .. } | Kind::PlaneOffset { plate } => Some(plate),
+            _ => None,
+        }
+    }
+
     /// Whether the parameter is an angle (rad) rather than a length (m).
-    pub angular: bool,
+    pub fn angular(&self) -> bool {
+        match self.kind {
+            Kind::Rotation { .. } | Kind::PlaneTilt { .. } => true,
+            Kind::Offset { prismatic, .. } => !prismatic,
+            Kind::Translation { .. } | Kind::PlaneOffset { .. } => false,
+        }
+    }
 }
 
 const TRANSLATION: [&str; 3] = ["dx", "dy", "dz"];
@@ -80,9 +102,9 @@ impl Selection {
         match self {
             Selection::All => true,
             Selection::Some(items) => items.iter().any(|it| match it.as_str() {
-                "offsets" => p.kind == Kind::Offset,
-                "origins" => matches!(p.kind, Kind::Translation(_) | Kind::Rotation(_)),
-                "tip" => p.joint == Some(tip_joint) && matches!(p.kind, Kind::Translation(_)),
+                "offsets" => matches!(p.kind, Kind::Offset { .. }),
+                "origins" => matches!(p.kind, Kind::Translation { .. } | Kind::Rotation { .. }),
+                "tip" => matches!(p.kind, Kind::Translation { joint, .. } if joint == tip_joint),
                 name => p.name == name,
             }),
         }
@@ -90,7 +112,7 @@ impl Selection {
 }
 
 /// The parameter vector's layout: robot parameters first, then plane ones.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ErrorModel {
     pub params: Vec<Param>,
     /// How many of `params` belong to the robot.
@@ -101,32 +123,27 @@ pub struct ErrorModel {
 pub fn robot_params(chain: &Chain) -> Vec<Param> {
     let mut out = Vec::new();
     for (j, joint) in chain.joints.iter().enumerate() {
-        for (k, n) in TRANSLATION.iter().enumerate() {
+        for (axis, n) in TRANSLATION.iter().enumerate() {
             out.push(Param {
                 name: format!("{}.{n}", joint.name),
-                kind: Kind::Translation(k),
-                joint: Some(j),
-                plate: None,
-                angular: false,
+                kind: Kind::Translation { joint: j, axis },
             });
         }
-        for (k, n) in ROTATION.iter().enumerate() {
+        for (axis, n) in ROTATION.iter().enumerate() {
             out.push(Param {
                 name: format!("{}.{n}", joint.name),
-                kind: Kind::Rotation(k),
-                joint: Some(j),
-                plate: None,
-                angular: true,
+                kind: Kind::Rotation { joint: j, axis },
             });
         }
         if joint.is_movable() {
-            let angular = joint.kind == JointKind::Revolute;
+            // A revolute offset is an angle; a prismatic one a length.
+            let prismatic = joint.kind != JointKind::Revolute;
             out.push(Param {
                 name: format!("{}.offset", joint.name),
-                kind: Kind::Offset,
-                joint: Some(j),
-                plate: None,
-                angular,
+                kind: Kind::Offset {
+                    joint: j,
+                    prismatic,
+                },
             });
         }
     }
@@ -165,21 +182,18 @@ impl ErrorModel {
             .collect();
         let robot_count = params.len();
         for (plate, name) in estimated_plates {
-            for (k, n) in ["tilt_u", "tilt_v"].iter().enumerate() {
+            for (tangent, n) in ["tilt_u", "tilt_v"].iter().enumerate() {
                 params.push(Param {
                     name: format!("{name}.{n}"),
-                    kind: Kind::PlaneTilt(k),
-                    joint: None,
-                    plate: Some(*plate),
-                    angular: true,
+                    kind: Kind::PlaneTilt {
+                        plate: *plate,
+                        tangent,
+                    },
                 });
             }
             params.push(Param {
                 name: format!("{name}.offset"),
-                kind: Kind::PlaneOffset,
-                joint: None,
-                plate: Some(*plate),
-                angular: false,
+                kind: Kind::PlaneOffset { plate: *plate },
             });
         }
         Ok(ErrorModel {
@@ -201,13 +215,12 @@ impl ErrorModel {
         let mut chain = nominal.clone();
         let mut dt = vec![Vector3::zeros(); chain.joints.len()];
         let mut dr = vec![Vector3::zeros(); chain.joints.len()];
-        for (p, v) in self.params[..self.robot_count].iter().zip(x) {
-            let j = p.joint.expect("robot parameter");
+        for (p, v) in self.params.iter().zip(x) {
             match p.kind {
-                Kind::Translation(k) => dt[j][k] += v,
-                Kind::Rotation(k) => dr[j][k] += v,
-                Kind::Offset => chain.joints[j].offset += v,
-                _ => unreachable!("plane parameter among robot parameters"),
+                Kind::Translation { joint, axis } => dt[joint][axis] += v,
+                Kind::Rotation { joint, axis } => dr[joint][axis] += v,
+                Kind::Offset { joint, .. } => chain.joints[joint].offset += v,
+                Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => {}
             }
         }
         for (j, joint) in chain.joints.iter_mut().enumerate() {
@@ -223,19 +236,16 @@ impl ErrorModel {
     /// The planes with plane parameters of `x` applied.
     pub fn planes(&self, nominal: &[Plane], x: &[f64]) -> Vec<Plane> {
         let mut planes = nominal.to_vec();
-        for (p, v) in self.params.iter().zip(x).skip(self.robot_count) {
-            let s = p.plate.expect("plane parameter");
-            let (u, w) = tangents(&nominal[s].normal);
-            let pl = &mut planes[s];
+        for (p, v) in self.params.iter().zip(x) {
             match p.kind {
-                Kind::PlaneTilt(0) => {
-                    pl.normal = Unit::new_normalize(pl.normal.into_inner() + u * *v)
+                Kind::PlaneTilt { plate, tangent } => {
+                    let (u, w) = tangents(&nominal[plate].normal);
+                    let t = if tangent == 0 { u } else { w };
+                    let pl = &mut planes[plate];
+                    pl.normal = Unit::new_normalize(pl.normal.into_inner() + t * *v);
                 }
-                Kind::PlaneTilt(_) => {
-                    pl.normal = Unit::new_normalize(pl.normal.into_inner() + w * *v)
-                }
-                Kind::PlaneOffset => pl.offset += v,
-                _ => unreachable!(),
+                Kind::PlaneOffset { plate } => planes[plate].offset += v,
+                _ => {}
             }
         }
         planes
@@ -244,9 +254,9 @@ impl ErrorModel {
     /// Rotation errors of `x` per joint (for the right Jacobian).
     fn rotations(&self, joints: usize, x: &[f64]) -> Vec<Vector3<f64>> {
         let mut dr = vec![Vector3::zeros(); joints];
-        for (p, v) in self.params[..self.robot_count].iter().zip(x) {
-            if let Kind::Rotation(k) = p.kind {
-                dr[p.joint.unwrap()][k] += v;
+        for (p, v) in self.params.iter().zip(x) {
+            if let Kind::Rotation { joint, axis } = p.kind {
+                dr[joint][axis] += v;
             }
         }
         dr
@@ -318,25 +328,27 @@ impl ErrorModel {
             t = f * joint.motion(v);
         }
         let c = Point3::from(t.translation.vector);
+        let lever = |j: usize| c - Point3::from(frame[j].translation.vector);
         let cols = self.params[..self.robot_count]
             .iter()
-            .map(|p| {
-                let j = p.joint.unwrap();
-                let (f, joint) = (&frame[j], &chain.joints[j]);
-                let lever = c - Point3::from(f.translation.vector);
-                match p.kind {
-                    Kind::Translation(k) => parent[j].rotation * Vector3::<f64>::ith(k, 1.0),
-                    Kind::Rotation(k) => (f.rotation * at.rotation_columns[j][k]).cross(&lever),
-                    Kind::Offset => {
-                        let a = f.rotation * joint.axis.into_inner();
-                        if joint.kind == JointKind::Prismatic {
-                            a
-                        } else {
-                            a.cross(&lever)
-                        }
-                    }
-                    _ => unreachable!(),
+            .filter_map(|p| match p.kind {
+                Kind::Translation { joint, axis } => {
+                    Some(parent[joint].rotation * Vector3::<f64>::ith(axis, 1.0))
                 }
+                Kind::Rotation { joint, axis } => Some(
+                    (frame[joint].rotation * at.rotation_columns[joint][axis]).cross(&lever(joint)),
+                ),
+                Kind::Offset { joint, .. } => {
+                    let (f, joint_) = (&frame[joint], &chain.joints[joint]);
+                    let a = f.rotation * joint_.axis.into_inner();
+                    Some(if joint_.kind == JointKind::Prismatic {
+                        a
+                    } else {
+                        a.cross(&lever(joint))
+                    })
+                }
+                // Robot parameters come first: none of these among them.
+                Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => None,
             })
             .collect();
         (c, cols)
@@ -355,27 +367,24 @@ impl ErrorModel {
         let (u, w) = tangents(&nominal[s].normal);
         // The raw normal n0 + a·u + b·w of this plate at x.
         let mut raw = nominal[s].normal.into_inner();
-        for (p, v) in self.params.iter().zip(x).skip(self.robot_count) {
-            if p.plate == Some(s) {
-                match p.kind {
-                    Kind::PlaneTilt(0) => raw += u * *v,
-                    Kind::PlaneTilt(_) => raw += w * *v,
-                    _ => {}
-                }
+        for (p, v) in self.params.iter().zip(x) {
+            match p.kind {
+                Kind::PlaneTilt { plate, tangent: 0 } if plate == s => raw += u * *v,
+                Kind::PlaneTilt { plate, .. } if plate == s => raw += w * *v,
+                _ => {}
             }
         }
         let norm = raw.norm();
         let n = raw / norm;
         let project = Matrix3::identity() - n * n.transpose();
-        for (i, p) in self.params.iter().enumerate().skip(self.robot_count) {
-            if p.plate != Some(s) {
-                continue;
-            }
+        for (i, p) in self.params.iter().enumerate() {
             let d = match p.kind {
-                Kind::PlaneTilt(0) => (project * u / norm).dot(&c.coords),
-                Kind::PlaneTilt(_) => (project * w / norm).dot(&c.coords),
-                Kind::PlaneOffset => 1.0,
-                _ => unreachable!(),
+                Kind::PlaneTilt { plate, tangent: 0 } if plate == s => {
+                    (project * u / norm).dot(&c.coords)
+                }
+                Kind::PlaneTilt { plate, .. } if plate == s => (project * w / norm).dot(&c.coords),
+                Kind::PlaneOffset { plate } if plate == s => 1.0,
+                _ => continue,
             };
             out.push((i, d));
         }

@@ -140,7 +140,7 @@ impl CalibrationReport {
                         name: p.name.clone(),
                         value: c.x[k] * 1e3,
                         standard_error: var.map(|v| v.sqrt() * bound * 1e3),
-                        unit: if p.angular { Unit::Mrad } else { Unit::Mm },
+                        unit: if p.angular() { Unit::Mrad } else { Unit::Mm },
                         bounds: c.x[k].abs() / bound,
                         determined: var
                             .filter(|_| with_prior)

@@ -153,32 +153,34 @@ pub fn true_parameters(problem: &Problem, actual: &Chain, truth: &TruthSet) -> O
     let model = &problem.model;
     let mut x = vec![0.0; model.len()];
     for (k, p) in model.params.iter().enumerate() {
-        x[k] = match (p.kind, p.joint, p.plate) {
-            (Kind::Translation(a), Some(j), _) => {
+        x[k] = match p.kind {
+            Kind::Translation { joint: j, axis: a } => {
                 actual.joints[j].origin.translation.vector[a]
                     - problem.nominal.joints[j].origin.translation.vector[a]
             }
-            (Kind::Rotation(a), Some(j), _) => {
+            Kind::Rotation { joint: j, axis: a } => {
                 // The actual URDF folds zero offsets into its origins.
                 let n = &problem.nominal.joints[j];
                 let act = actual.joints[j].origin.rotation * actual.joints[j].motion(0.0).rotation;
                 let rel: UnitQuaternion<f64> = n.origin.rotation.inverse() * act;
                 rel.scaled_axis()[a]
             }
-            (Kind::Offset, Some(j), _) => {
+            Kind::Offset { joint: j, .. } => {
                 actual.joints[j].offset - problem.nominal.joints[j].offset
             }
-            (Kind::PlaneOffset, _, Some(s)) => {
+            Kind::PlaneOffset { plate: s } => {
                 truth.planes.get(s).copied().flatten()?.offset - problem.planes[s].offset
             }
-            (Kind::PlaneTilt(a), _, Some(s)) => {
+            Kind::PlaneTilt {
+                plate: s,
+                tangent: a,
+            } => {
                 let act = truth.planes.get(s).copied().flatten()?;
                 let (u, w) = crate::identify::model::tangents(&problem.planes[s].normal);
                 let n0 = problem.planes[s].normal;
                 let t = if a == 0 { u } else { w };
                 act.normal.dot(&t) / act.normal.dot(&n0)
             }
-            _ => return None,
         };
     }
     Some(x)
