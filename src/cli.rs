@@ -93,13 +93,19 @@ pub struct StudyArgs {
     #[arg(long, default_value_t = 20)]
     pub seeds: u64,
     /// How contacts are made: `kinematic` (fast) or `physics`.
-    #[arg(long, value_name = "kinematic|physics", default_value = "kinematic", value_parser = parse_mode)]
+    #[arg(long, default_value = "kinematic", value_enum)]
     pub mode: planecal::sim::Mode,
     /// Parts to run, comma-separated: table (Table 4, one and two plates),
     /// methods (unknown planes, point measurement), measurements, angles,
     /// realism (bowed plates, false triggers, misstated noise, loose bounds,
     /// the real_cell scene).
-    #[arg(long, value_name = "PART,...", value_delimiter = ',', default_value = "table,methods,measurements,angles,realism", value_parser = parse_part)]
+    #[arg(
+        long,
+        value_name = "PART,...",
+        value_delimiter = ',',
+        default_value = "table,methods,measurements,angles,realism",
+        value_enum
+    )]
     pub parts: Vec<planecal::study::Part>,
     /// Output folder for the run files and plots; the tables go to <out>.md.
     #[arg(long, default_value = "docs/study", value_name = "DIR")]
@@ -129,8 +135,8 @@ pub enum StudyAction {
 #[derive(Debug, clap::Args)]
 pub struct ModelArgs {
     /// Plate planes as recorded (`known`, the paper's case) or estimated (`unknown`).
-    #[arg(long, value_name = "known|unknown", default_value = "known", value_parser = ["known", "unknown"])]
-    pub planes: String,
+    #[arg(long, default_value = "known", value_enum)]
+    pub planes: PlanesArg,
     /// With --planes unknown: a calibration plate whose plane is known (fixes the scale). Repeatable.
     #[arg(long, value_name = "PLATE")]
     pub known_plate: Vec<String>,
@@ -234,12 +240,12 @@ pub struct SimArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Override the joint noise with a paper Table 3 type: I (±50 µrad), II (±100), III (±150).
-    #[arg(long, value_name = "I|II|III", value_parser = parse_noise_type)]
+    #[arg(long, value_enum)]
     pub noise_type: Option<planecal::scene::NoiseType>,
     /// `physics` (the rapier world, stepped at the control rate) or
     /// `kinematic` (the same targets and approach lines, contacts solved
     /// exactly from the geometry: no trajectory, no collision checks).
-    #[arg(long, value_name = "physics|kinematic", default_value = "physics", value_parser = parse_mode)]
+    #[arg(long, default_value = "physics", value_enum)]
     pub mode: planecal::sim::Mode,
     /// Where `package://NAME/...` meshes live (repeatable); wins over the
     /// scene's `[robot] package_paths` and ROS_PACKAGE_PATH.
@@ -259,17 +265,11 @@ fn parse_package(s: &str) -> Result<(String, PathBuf), String> {
     }
 }
 
-fn parse_mode(s: &str) -> Result<planecal::sim::Mode, String> {
-    planecal::sim::Mode::from_name(s).ok_or_else(|| format!("`{s}`: expected physics or kinematic"))
-}
-
-fn parse_noise_type(s: &str) -> Result<planecal::scene::NoiseType, String> {
-    planecal::scene::NoiseType::parse(s).ok_or_else(|| format!("`{s}`: expected I, II or III"))
-}
-
-fn parse_part(s: &str) -> Result<planecal::study::Part, String> {
-    planecal::study::Part::from_name(s)
-        .ok_or_else(|| format!("`{s}`: expected table, methods, measurements, angles or realism"))
+/// Whether the plate planes are taken as given or estimated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlanesArg {
+    Known,
+    Unknown,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

@@ -154,7 +154,7 @@ fn handmade(dir: &Path, contacts: &[(usize, Vec<f64>)]) -> String {
         robot: &robot,
         plates: &setup.plates,
         actual_urdf: &actual,
-        mode: "test",
+        mode: sim::Mode::Kinematic,
         actual: &setup.actual,
     };
     let mut w = RecordingWriter::create(&out, &header).unwrap();

@@ -157,7 +157,18 @@ fn unknown_tip_link() {
 #[test]
 fn bad_noise_type_flag() {
     let (code, err) = planecal(&["sim", "--scene", "three_plates", "--noise-type", "IV"]);
-    assert_one_line(&err, code, 2, "`IV`: expected I, II or III");
+    assert_one_line(
+        &err,
+        code,
+        2,
+        "invalid value 'IV' for '--noise-type <NOISE_TYPE>' [possible values: I, II, III]",
+    );
+}
+
+#[test]
+fn bad_mode_flag() {
+    let (code, err) = planecal(&["sim", "--scene", "three_plates", "--mode", "fast"]);
+    assert_one_line(&err, code, 2, "[possible values: physics, kinematic]");
 }
 
 #[test]

@@ -46,7 +46,10 @@ fn round_trip_keeps_every_contact_and_separates_truth() {
     );
     assert!(!partial_path(&out).exists());
     let r = Recording::read(&out).unwrap();
-    assert_eq!(r.info.status.as_deref(), Some("complete"));
+    assert_eq!(
+        r.info.status,
+        Some(planecal::recording::RunStatus::Complete)
+    );
     assert_eq!(r.info.truncated, None);
     assert_eq!(r.info.scene_name, "small");
     assert_eq!(
@@ -191,7 +194,10 @@ fn ctrl_c_finalises_the_recording() {
     );
     assert!(String::from_utf8_lossy(&o.stderr).contains("INTERRUPTED"));
     let r = Recording::read(&out).unwrap();
-    assert_eq!(r.info.status.as_deref(), Some("interrupted"));
+    assert_eq!(
+        r.info.status,
+        Some(planecal::recording::RunStatus::Interrupted)
+    );
     assert_eq!(r.info.truncated, None);
     assert!(r.observed.contacts.len() < 11);
 }

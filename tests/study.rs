@@ -110,7 +110,7 @@ fn point_measurement_calibrates_where_parallel_plates_cannot() {
     let key = |method| RunKey {
         preset: Preset::Paper,
         setup: "parallel_plates".into(),
-        noise: 1,
+        noise: planecal::scene::NoiseType::I,
         seed: 3,
         method,
         measurements: None,
@@ -118,11 +118,11 @@ fn point_measurement_calibrates_where_parallel_plates_cannot() {
         fault: None,
     };
     let planes = run_one(&key(Method::KnownPlanes), Mode::Kinematic, &scenes).unwrap();
-    assert_eq!(planes.verdict, "unobservable");
+    assert_eq!(planes.verdict, planecal::identify::Verdict::Unobservable);
     assert!(planes.calibrated_mean_mm.is_none());
     // Theorem 1 the other way round: the same poses, measured in 3-D, are enough.
     let points = run_one(&key(Method::Points), Mode::Kinematic, &scenes).unwrap();
-    assert_eq!(points.verdict, "observable");
+    assert_eq!(points.verdict, planecal::identify::Verdict::Observable);
     assert_eq!(points.contacts, planes.contacts);
     let err = points.calibrated_mean_mm.unwrap();
     assert!(
@@ -140,7 +140,7 @@ fn unknown_planes_keep_setup_i_calibratable() {
     let key = RunKey {
         preset: Preset::Paper,
         setup: "three_plates".into(),
-        noise: 1,
+        noise: planecal::scene::NoiseType::I,
         seed: 3,
         method: Method::UnknownPlanes,
         measurements: None,
@@ -148,7 +148,7 @@ fn unknown_planes_keep_setup_i_calibratable() {
         fault: None,
     };
     let r = run_one(&key, Mode::Kinematic, &scenes).unwrap();
-    assert_ne!(r.verdict, "unobservable");
+    assert_ne!(r.verdict, planecal::identify::Verdict::Unobservable);
     // Paper Table 4, Setup I, noise I: 0.08 mm.
     assert!(r.calibrated_mean_mm.unwrap() < 0.08, "{r:?}");
 }

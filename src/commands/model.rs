@@ -6,21 +6,21 @@ use std::path::Path;
 use anyhow::anyhow;
 
 use super::Failure;
-use crate::cli::ModelArgs;
+use crate::cli::{ModelArgs, PlanesArg};
 use planecal::identify::{Dataset, Planes, Scaling, Selection, data::TruthSet};
 use planecal::pipeline::{self, Options, Outcome, Warning};
 use planecal::report::CalibrationReport;
 use planecal::scene::Scene;
 
 pub fn planes(args: &ModelArgs) -> Result<Planes, Failure> {
-    match args.planes.as_str() {
-        "unknown" => Ok(Planes::Unknown {
+    match args.planes {
+        PlanesArg::Unknown => Ok(Planes::Unknown {
             known: args.known_plate.clone(),
         }),
-        _ if !args.known_plate.is_empty() => Err(Failure::Input(anyhow!(
+        PlanesArg::Known if !args.known_plate.is_empty() => Err(Failure::Input(anyhow!(
             "--known-plate needs --planes unknown"
         ))),
-        _ => Ok(Planes::Known),
+        PlanesArg::Known => Ok(Planes::Known),
     }
 }
 

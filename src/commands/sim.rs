@@ -54,7 +54,7 @@ pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> 
         robot: &robot,
         plates: &setup.plates,
         actual_urdf: &actual_urdf,
-        mode: mode.as_str(),
+        mode,
         actual: &setup.actual,
     };
     let mut writer = RecordingWriter::create(&out, &header).map_err(|e| Failure::Run(e.into()))?;
@@ -93,7 +93,7 @@ pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> 
                 .map_err(|e| Failure::Run(e.into()))?;
             Ok(SimReport {
                 scene: scene.name.clone(),
-                mode: mode.as_str(),
+                mode,
                 seed: scene.seed,
                 joint_noise: scene.noise.joint,
                 summary,

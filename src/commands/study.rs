@@ -66,43 +66,59 @@ fn jsonl(runs: &[RunResult]) -> String {
         .collect()
 }
 
+/// The runs as CSV, one a line; numbers as Rust prints them (shortest
+/// round-trip), absent values empty.
 fn csv(runs: &[RunResult]) -> String {
-    let mut o = String::from(
-        "preset,setup,noise,seed,method,measurements,angle_deg,mode,verdict,rank_plane,rank_point,condition_number,contacts,iterations,converged,nominal_mean_mm,calibrated_mean_mm,calibrated_rms_mm,predicted_rms_mm\n",
-    );
+    let name = |v: serde_json::Value| v.as_str().unwrap_or("").to_string();
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "preset",
+        "setup",
+        "noise",
+        "seed",
+        "method",
+        "measurements",
+        "angle_deg",
+        "mode",
+        "verdict",
+        "rank_plane",
+        "rank_point",
+        "condition_number",
+        "contacts",
+        "iterations",
+        "converged",
+        "nominal_mean_mm",
+        "calibrated_mean_mm",
+        "calibrated_rms_mm",
+        "predicted_rms_mm",
+    ])
+    .expect("in memory");
     for r in runs {
-        let preset = serde_json::to_value(r.key.preset)
-            .expect("enum")
-            .as_str()
-            .unwrap_or("")
-            .to_string();
-        o += &format!(
-            "{preset},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-            r.key.setup,
-            r.key.noise,
-            r.key.seed,
-            serde_json::to_value(r.key.method)
-                .expect("enum")
-                .as_str()
-                .unwrap_or(""),
+        w.write_record([
+            name(serde_json::to_value(r.key.preset).expect("enum")),
+            r.key.setup.clone(),
+            r.key.noise.to_string(),
+            r.key.seed.to_string(),
+            name(serde_json::to_value(r.key.method).expect("enum")),
             r.key.measurements.map_or(String::new(), |n| n.to_string()),
             r.key.angle_deg.map_or(String::new(), |a| a.to_string()),
-            r.mode,
-            r.verdict,
-            r.rank_plane,
-            r.rank_point,
-            r.condition_number,
-            r.contacts,
+            r.mode.to_string(),
+            r.verdict.as_str().to_string(),
+            r.rank_plane.to_string(),
+            r.rank_point.to_string(),
+            r.condition_number.to_string(),
+            r.contacts.to_string(),
             r.iterations.map_or(String::new(), |i| i.to_string()),
             r.converged.map_or(String::new(), |c| c.to_string()),
-            r.nominal_mean_mm,
+            r.nominal_mean_mm.to_string(),
             opt(r.calibrated_mean_mm),
             opt(r.calibrated_rms_mm),
             opt(r.predicted_rms_mm),
-        );
+        ])
+        .expect("in memory");
     }
-    o
+    String::from_utf8(w.into_inner().expect("in memory")).expect("UTF-8 fields")
 }
 
 /// Tables and run files from a complete set of runs.

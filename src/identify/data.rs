@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use nalgebra::Point3;
 
 use super::{DataPlate, Dataset, NoiseModel, Touch};
-use crate::recording::Recording;
+use crate::recording::{Recording, RunStatus};
 use crate::robot::{Chain, RobotError};
 
 /// The simulator's truth aligned with `Dataset::touches`, for verification only.
@@ -156,7 +156,7 @@ pub fn from_recordings(
             };
             local.push(g);
         }
-        let complete = rec.info.status.as_deref() == Some("complete");
+        let complete = rec.info.status == Some(RunStatus::Complete);
         for (k, p) in obs.plates.iter().enumerate() {
             if complete && !obs.contacts.iter().any(|c| c.plate == k) {
                 return Err(DataError::EmptyPlate {

@@ -8,7 +8,7 @@ use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vect
 
 use super::RecordingError;
 use super::parts::Parts;
-use super::recorded::{Observed, RecordedPlate, Recording, RecordingInfo, Truth};
+use super::recorded::{Observed, RecordedPlate, Recording, RecordingInfo, RunStatus, Truth};
 use super::schema::*;
 use crate::contact::{Contact, TruthContact};
 use crate::scene::{Plane, Role};
@@ -84,11 +84,7 @@ pub(super) fn assemble(parts: Parts, src: &str) -> Result<Recording, RecordingEr
     let mut nominal = Vec::new();
     let mut actual = Vec::new();
     for (_, name, rec) in &plates {
-        let role = match rec.role.as_str() {
-            "calibration" => Role::Calibration,
-            "verification" => Role::Verification,
-            o => return Err(bad(format!("`plates.{name}`: unknown role `{o}`"))),
-        };
+        let role = Role::parse(&rec.role).map_err(|m| bad(format!("`plates.{name}`.role: {m}")))?;
         for (list, p) in [(&mut nominal, &rec.nominal), (&mut actual, &rec.actual)] {
             let pose = pose_of(p);
             let all = p
@@ -225,11 +221,21 @@ pub(super) fn assemble(parts: Parts, src: &str) -> Result<Recording, RecordingEr
         seed: field("run", "seed")?
             .parse()
             .map_err(|_| bad("`run.seed` is not an integer".into()))?,
-        mode: field("run", "mode")?,
+        mode: field("run", "mode")?
+            .parse()
+            .map_err(|e| bad(format!("`run.mode`: {e}")))?,
         status: parts
             .meta
             .get("summary")
-            .and_then(|m| m.get("status").cloned()),
+            .and_then(|m| m.get("status"))
+            .map(|s| {
+                RunStatus::parse(s).ok_or_else(|| {
+                    bad(format!(
+                        "`summary.status` = `{s}`: expected complete, interrupted or failed"
+                    ))
+                })
+            })
+            .transpose()?,
         truncated: parts.truncated,
     };
     let truth = Truth {

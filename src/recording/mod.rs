@@ -16,7 +16,7 @@ mod view;
 mod writer;
 
 pub use reader::Scope;
-pub use recorded::{Observed, RecordedPlate, Recording, RecordingInfo, Truth};
+pub use recorded::{Observed, RecordedPlate, Recording, RecordingInfo, RunStatus, Truth};
 pub use writer::{Header, RecordingWriter, partial_path};
 
 /// Problems reading or writing a recording; each names the file.

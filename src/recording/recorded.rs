@@ -6,6 +6,7 @@ use nalgebra::Isometry3;
 
 use crate::contact::{Contact, TruthContact};
 use crate::scene::{Plane, Role};
+use crate::sim::Mode;
 
 /// A plate as recorded: nominal pose in [`Observed`], actual in [`Truth`].
 #[derive(Debug, Clone, PartialEq)]
@@ -45,6 +46,35 @@ pub struct Truth {
     pub contacts: Vec<TruthContact>,
 }
 
+/// How the run that wrote a recording ended (its `summary.status`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunStatus {
+    Complete,
+    Interrupted,
+    /// The run stopped on an error; the file keeps its `.partial` name.
+    Failed,
+}
+
+impl RunStatus {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RunStatus::Complete => "complete",
+            RunStatus::Interrupted => "interrupted",
+            RunStatus::Failed => "failed",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<RunStatus> {
+        [
+            RunStatus::Complete,
+            RunStatus::Interrupted,
+            RunStatus::Failed,
+        ]
+        .into_iter()
+        .find(|r| r.as_str() == s)
+    }
+}
+
 /// About the file itself.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecordingInfo {
@@ -52,9 +82,9 @@ pub struct RecordingInfo {
     pub scene_path: String,
     pub scene_text: String,
     pub seed: u64,
-    pub mode: String,
-    /// `complete`, `interrupted`, `failed`, or None when the run never finished.
-    pub status: Option<String>,
+    pub mode: Mode,
+    /// None when the run never finished.
+    pub status: Option<RunStatus>,
     /// Why reading stopped early (a truncated file), if it did.
     pub truncated: Option<String>,
 }

@@ -13,11 +13,12 @@ use mcap::{Attachment, WriteOptions, Writer};
 
 use super::RecordingError;
 use super::foxglove;
+use super::recorded::RunStatus;
 use super::schema::*;
 use super::view::View;
 use crate::contact::{Contact, PlateTruth, TruthContact};
 use crate::scene::{LoadedRobot, Scene};
-use crate::sim::{SimSummary, Sink, SinkError};
+use crate::sim::{Mode, SimSummary, Sink, SinkError};
 
 /// Uncompressed bytes after which a chunk is closed early.
 const CHUNK_SIZE: u64 = 64 * 1024;
@@ -28,8 +29,7 @@ pub struct Header<'a> {
     pub robot: &'a LoadedRobot,
     pub plates: &'a [PlateTruth],
     pub actual_urdf: &'a str,
-    /// Simulation mode, e.g. "physics".
-    pub mode: &'a str,
+    pub mode: Mode,
     /// The actual robot, for the /tf and /scene views.
     pub actual: &'a crate::robot::Chain,
 }
@@ -229,7 +229,7 @@ impl RecordingWriter {
         Ok(())
     }
 
-    fn close(mut self, summary: &SimSummary, status: &str) -> Result<PathBuf, RecordingError> {
+    fn close(mut self, summary: &SimSummary, status: RunStatus) -> Result<PathBuf, RecordingError> {
         let err = |e: &dyn std::fmt::Display| RecordingError::Write {
             path: self.partial.display().to_string(),
             message: e.to_string(),
@@ -248,7 +248,7 @@ impl RecordingWriter {
         let m = Metadata {
             name: "summary".into(),
             metadata: [
-                ("status".to_string(), status.to_string()),
+                ("status".to_string(), status.as_str().to_string()),
                 ("sim_time_s".to_string(), summary.sim_time.to_string()),
                 ("ticks".to_string(), summary.ticks.to_string()),
                 ("plates".to_string(), plates),
@@ -274,12 +274,11 @@ impl RecordingWriter {
     }
 
     /// Writes the summary, closes the file and gives it its final name.
-    /// `status` is "complete" or "interrupted".
     pub fn finish(self, summary: &SimSummary) -> Result<PathBuf, RecordingError> {
         let status = if summary.interrupted {
-            "interrupted"
+            RunStatus::Interrupted
         } else {
-            "complete"
+            RunStatus::Complete
         };
         let path = self.path.clone();
         let partial = self.close(summary, status)?;
@@ -292,7 +291,7 @@ impl RecordingWriter {
 
     /// Closes the file after a failed run, keeping the `.partial` name.
     pub fn abandon(self, summary: &SimSummary) -> Result<PathBuf, RecordingError> {
-        self.close(summary, "failed")
+        self.close(summary, RunStatus::Failed)
     }
 }
 

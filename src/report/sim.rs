@@ -2,14 +2,13 @@
 
 use std::path::PathBuf;
 
-use crate::sim::SimSummary;
+use crate::sim::{Mode, SimSummary};
 
 /// A finished (or interrupted) `sim` run.
 #[derive(Debug, Clone)]
 pub struct SimReport {
     pub scene: String,
-    /// `physics` or `kinematic`.
-    pub mode: &'static str,
+    pub mode: Mode,
     pub seed: u64,
     /// Joint noise used, ± rad.
     pub joint_noise: f64,
@@ -65,7 +64,7 @@ pub fn render_sim_summary(r: &SimReport) -> String {
     } else {
         f64::INFINITY
     };
-    if r.mode == "kinematic" {
+    if r.mode == Mode::Kinematic {
         out += &format!(
             "kinematic mode: contacts solved from the geometry, no trajectory; {:.2} s wall\n",
             r.wall_time

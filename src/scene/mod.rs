@@ -39,22 +39,64 @@ pub enum SceneError {
     Robot { src: String, error: RobotError },
 }
 
-/// Paper Table 3 joint-reading noise types (uniform, ± µrad).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Paper Table 3 joint-reading noise types (uniform, ± µrad). Files and
+/// the study's runs number them 1-3.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(into = "u8", try_from = "u8")]
 pub enum NoiseType {
+    #[value(name = "I", alias = "1")]
     I,
+    #[value(name = "II", alias = "2")]
     II,
+    #[value(name = "III", alias = "3")]
     III,
 }
 
-impl NoiseType {
-    pub fn parse(s: &str) -> Option<NoiseType> {
-        match s {
-            "I" | "1" => Some(NoiseType::I),
-            "II" | "2" => Some(NoiseType::II),
-            "III" | "3" => Some(NoiseType::III),
-            _ => None,
+impl From<NoiseType> for u8 {
+    fn from(t: NoiseType) -> u8 {
+        match t {
+            NoiseType::I => 1,
+            NoiseType::II => 2,
+            NoiseType::III => 3,
         }
+    }
+}
+
+impl TryFrom<u8> for NoiseType {
+    type Error = String;
+    fn try_from(n: u8) -> Result<NoiseType, String> {
+        match n {
+            1 => Ok(NoiseType::I),
+            2 => Ok(NoiseType::II),
+            3 => Ok(NoiseType::III),
+            _ => Err(format!("noise type {n}: expected 1, 2 or 3")),
+        }
+    }
+}
+
+impl std::fmt::Display for NoiseType {
+    /// The number (1-3), as the study's tables and runs write it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", u8::from(*self))
+    }
+}
+
+impl NoiseType {
+    /// `I`, `II`, `III` (or `1`-`3`), as scenes and the command line give it.
+    pub fn parse(s: &str) -> Option<NoiseType> {
+        <NoiseType as clap::ValueEnum>::from_str(s, false).ok()
     }
 
     /// Half-width of the uniform joint noise, rad.

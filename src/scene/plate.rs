@@ -20,6 +20,14 @@ impl Role {
             Role::Verification => "verification",
         }
     }
+
+    /// `calibration` or `verification`, as scenes and recordings write it.
+    pub fn parse(s: &str) -> Result<Role, String> {
+        [Role::Calibration, Role::Verification]
+            .into_iter()
+            .find(|r| r.as_str() == s)
+            .ok_or_else(|| format!("`{s}`: expected `calibration` or `verification`"))
+    }
 }
 
 /// A plane `normal · x + offset = 0` in the world (robot base) frame, m.

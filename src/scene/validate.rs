@@ -350,16 +350,7 @@ impl Validator<'_> {
         let mut plates = Vec::with_capacity(raw.len());
         for (i, p) in raw.iter().enumerate() {
             let key = |k: &str| format!("plates[{i}] (`{}`).{k}", p.name);
-            let role = match p.role.as_str() {
-                "calibration" => Role::Calibration,
-                "verification" => Role::Verification,
-                o => {
-                    return Err(self.err(
-                        key("role"),
-                        format!("`{o}`: expected `calibration` or `verification`"),
-                    ));
-                }
-            };
+            let role = Role::parse(&p.role).map_err(|m| self.err(key("role"), m))?;
             if p.points == 0 {
                 return Err(self.err(key("points"), "must be at least 1"));
             }

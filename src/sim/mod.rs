@@ -315,7 +315,10 @@ pub fn planned_contacts(scene: &Scene, robot: &LoadedRobot) -> Vec<(usize, Vec<f
 /// the same controller's targets and approach lines with the contact solved
 /// exactly from the geometry (no world stepping, no collision checks), for
 /// large studies.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "lowercase")]
 pub enum Mode {
     Physics,
     Kinematic,
@@ -323,19 +326,26 @@ pub enum Mode {
 
 impl Mode {
     /// `physics` or `kinematic`.
-    pub fn from_name(s: &str) -> Option<Mode> {
-        match s {
-            "physics" => Some(Mode::Physics),
-            "kinematic" => Some(Mode::Kinematic),
-            _ => None,
-        }
-    }
-
     pub fn as_str(self) -> &'static str {
         match self {
             Mode::Physics => "physics",
             Mode::Kinematic => "kinematic",
         }
+    }
+}
+
+impl std::fmt::Display for Mode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for Mode {
+    type Err = String;
+    /// The names the command line takes.
+    fn from_str(s: &str) -> Result<Mode, String> {
+        <Mode as clap::ValueEnum>::from_str(s, false)
+            .map_err(|_| format!("`{s}`: expected physics or kinematic"))
     }
 }
 

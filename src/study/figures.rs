@@ -32,7 +32,7 @@ fn sweep_series<'a>(
         .filter(|c| {
             c.preset == preset
                 && c.setup == setup
-                && c.noise == noise
+                && u8::from(c.noise) == noise
                 && c.method == Method::KnownPlanes
         })
         .filter_map(|c| Some((value(c)?, c)))
@@ -185,7 +185,7 @@ fn methods(cells: &[Cell]) -> Option<Figure> {
                 let c = cells.iter().find(|c| {
                     c.preset == Preset::Paper
                         && c.setup == setup
-                        && c.noise == noise
+                        && u8::from(c.noise) == noise
                         && c.method == method
                         && c.measurements.is_none()
                         && c.angle_deg.is_none()

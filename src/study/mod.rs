@@ -18,9 +18,9 @@ pub use run::{SimulateError, Simulated, run_one, simulate};
 pub use table::{Cell, Tables, cells};
 pub use variant::{Fault, Method};
 
-use crate::identify;
+use crate::identify::{self, Verdict};
 use crate::robot::PerturbationBounds;
-use crate::scene::SceneError;
+use crate::scene::{NoiseType, SceneError};
 use crate::sim::{self, Mode};
 
 /// How large the actual robot's errors are.
@@ -51,8 +51,8 @@ pub struct RunKey {
     pub preset: Preset,
     /// Scene name (scenes/<name>.toml).
     pub setup: String,
-    /// Paper Table 3 noise type: 1, 2 or 3.
-    pub noise: u8,
+    /// Paper Table 3 noise type (1, 2 or 3 in the runs file).
+    pub noise: NoiseType,
     pub seed: u64,
     #[serde(default)]
     pub method: Method,
@@ -73,8 +73,8 @@ pub struct RunKey {
 pub struct RunResult {
     #[serde(flatten)]
     pub key: RunKey,
-    pub mode: String,
-    pub verdict: String,
+    pub mode: Mode,
+    pub verdict: Verdict,
     pub rank_plane: usize,
     pub rank_point: usize,
     pub condition_number: f64,
@@ -103,7 +103,7 @@ pub struct Spec {
 }
 
 /// The parts of a study.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Part {
     /// Table 4: setups × noise types, plus one and two plates.
     Table,
@@ -136,10 +136,6 @@ impl Part {
             Part::Realism => "realism",
         }
     }
-
-    pub fn from_name(s: &str) -> Option<Part> {
-        Part::ALL.into_iter().find(|p| p.as_str() == s)
-    }
 }
 
 /// Calibration measurements of the sweep: the paper's 110-120 and a wider range.
@@ -150,7 +146,7 @@ pub const MEASUREMENTS: [u32; 19] = [
 /// Plate angles of the sweep, degrees (Setup I is 10).
 pub const ANGLES: [u32; 11] = [0, 1, 2, 3, 5, 7, 10, 15, 20, 30, 45];
 
-fn key(preset: Preset, setup: &str, noise: u8, seed: u64) -> RunKey {
+fn key(preset: Preset, setup: &str, noise: NoiseType, seed: u64) -> RunKey {
     RunKey {
         preset,
         setup: setup.into(),
@@ -171,7 +167,7 @@ fn key(preset: Preset, setup: &str, noise: u8, seed: u64) -> RunKey {
 /// Angles: the Setup I family (paper, noise I-III).
 pub fn spec(seeds: u64, mode: Mode, parts: &[Part]) -> Spec {
     let mut runs = Vec::new();
-    let mut cell = |preset, setup: &str, noises: &[u8], f: &dyn Fn(&mut RunKey)| {
+    let mut cell = |preset, setup: &str, noises: &[NoiseType], f: &dyn Fn(&mut RunKey)| {
         for &noise in noises {
             for seed in 1..=seeds {
                 let mut k = key(preset, setup, noise, seed);
@@ -180,7 +176,7 @@ pub fn spec(seeds: u64, mode: Mode, parts: &[Part]) -> Spec {
             }
         }
     };
-    let all = [1, 2, 3];
+    let all = [NoiseType::I, NoiseType::II, NoiseType::III];
     let paper = ["three_plates", "setup_ii", "setup_iii", "parallel_plates"];
     for part in parts {
         match part {
@@ -215,7 +211,7 @@ pub fn spec(seeds: u64, mode: Mode, parts: &[Part]) -> Spec {
                 for n in MEASUREMENTS {
                     let set = |k: &mut RunKey| k.measurements = Some(n);
                     cell(Preset::Paper, "three_plates", &all, &set);
-                    cell(Preset::Realistic, "four_plates", &[1], &set);
+                    cell(Preset::Realistic, "four_plates", &[NoiseType::I], &set);
                 }
             }
             Part::Angles => {
@@ -228,12 +224,12 @@ pub fn spec(seeds: u64, mode: Mode, parts: &[Part]) -> Spec {
             Part::Realism => {
                 for f in Fault::ALL {
                     let set = |k: &mut RunKey| k.fault = Some(f);
-                    cell(Preset::Realistic, "four_plates", &[1], &set);
+                    cell(Preset::Realistic, "four_plates", &[NoiseType::I], &set);
                 }
                 // real_cell's own noise is type II; its faults are in the scene.
                 for method in [Method::KnownPlanes, Method::UnknownPlanes] {
                     for fault in [None, Some(Fault::LooseBounds)] {
-                        cell(Preset::Realistic, "real_cell", &[2], &|k| {
+                        cell(Preset::Realistic, "real_cell", &[NoiseType::II], &|k| {
                             k.method = method;
                             k.fault = fault;
                         });

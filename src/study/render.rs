@@ -3,6 +3,7 @@
 
 use super::table::Cell;
 use super::{ANGLES, MEASUREMENTS, Method, Preset};
+use crate::scene::NoiseType;
 
 /// The paper's figure for a Table-4 cell (mean error norm on plate 4, mm),
 /// or what it says of the setup.
@@ -75,7 +76,7 @@ fn error_cell(c: &Cell) -> String {
 /// Our figure against the paper's (like-for-like cells only), or a target.
 fn versus(c: &Cell) -> String {
     if c.preset == Preset::Realistic {
-        return match (c.setup.as_str(), c.noise, c.median_mm) {
+        return match (c.setup.as_str(), u8::from(c.noise), c.median_mm) {
             ("four_plates", 1, Some(m)) => {
                 if m <= 0.05 {
                     format!("target ≤ 0.05 met ({m:.3})")
@@ -89,7 +90,7 @@ fn versus(c: &Cell) -> String {
             _ => "–".into(),
         };
     }
-    match (paper(&c.setup, c.noise), c.median_mm) {
+    match (paper(&c.setup, c.noise.into()), c.median_mm) {
         (Some(word @ ("diverged" | "insufficient")), _) => {
             if flagged(c) == c.runs {
                 format!("flagged unobservable in every seed (paper: {word})")
@@ -129,7 +130,10 @@ fn realism(cells: &[Cell]) -> String {
     }
     // The clean four_plates cell of the table part, as the baseline.
     let baseline = cells.iter().find(|c| {
-        c.setup == "four_plates" && c.preset == Preset::Realistic && c.noise == 1 && is_table(c)
+        c.setup == "four_plates"
+            && c.preset == Preset::Realistic
+            && c.noise == NoiseType::I
+            && is_table(c)
     });
     rows.sort_by_key(|c| (c.setup != "four_plates", c.method, c.fault));
     let mut o = String::from(
@@ -207,13 +211,13 @@ fn table4(cells: &[Cell]) -> String {
             o += &format!(
                 "| {} | {} | {} | {} | {} [{}] | {} | {} | {:.3} | {:.0} | {} / {} | {} | {} | {} | {} |\n",
                 label(&c.setup),
-                roman(c.noise),
+                roman(c.noise.into()),
                 c.runs,
                 verdicts.join(", "),
                 fmt(c.median_mm, 4),
                 fmt(c.p90_mm, 4),
                 if c.preset == Preset::Paper {
-                    paper(&c.setup, c.noise).unwrap_or("–")
+                    paper(&c.setup, c.noise.into()).unwrap_or("–")
                 } else {
                     "–"
                 },
@@ -273,7 +277,7 @@ fn methods(cells: &[Cell]) -> String {
             o += &format!(
                 "| {} | {} | {} | {} | {} | {} | {} / {} |\n",
                 label(&p.setup),
-                roman(p.noise),
+                roman(p.noise.into()),
                 known.map_or("–".into(), error_cell),
                 unknown.map_or("–".into(), error_cell),
                 error_cell(p),
@@ -299,9 +303,9 @@ fn sweep(
     let present: Vec<_> = series
         .iter()
         .filter(|(p, s, n)| {
-            cells
-                .iter()
-                .any(|c| c.preset == *p && c.setup == *s && c.noise == *n && value(c).is_some())
+            cells.iter().any(|c| {
+                c.preset == *p && c.setup == *s && u8::from(c.noise) == *n && value(c).is_some()
+            })
         })
         .collect();
     if present.is_empty() {
@@ -320,7 +324,7 @@ fn sweep(
             let c = cells.iter().find(|c| {
                 c.preset == *p
                     && c.setup == *s
-                    && c.noise == *n
+                    && u8::from(c.noise) == *n
                     && c.method == Method::KnownPlanes
                     && value(c) == Some(v)
             });

@@ -15,7 +15,7 @@ use crate::identify::{
     self, Dataset, Planes, Problem, Scaling, Selection, Thresholds, Touch, Verdict, lm::LmOptions,
 };
 use crate::pipeline::{self, Options};
-use crate::scene::{self, NoiseType, Role, Scene};
+use crate::scene::{self, Role, Scene};
 use crate::sim::{self, Mode, Setup, Sink, SinkError};
 use crate::verify;
 
@@ -109,8 +109,7 @@ pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult,
     let path = scenes_dir.join(format!("{}.toml", key.setup));
     let mut scene = variant::scene(&path, key.measurements, key.angle_deg)?;
     scene.seed = key.seed;
-    scene.noise.joint =
-        NoiseType::parse(&key.noise.to_string()).map_or(scene.noise.joint, NoiseType::joint_rad);
+    scene.noise.joint = key.noise.joint_rad();
     scene.perturbation.robot = key.preset.bounds();
     if let Some(f) = key.fault {
         f.apply(&mut scene);
@@ -152,8 +151,9 @@ pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult,
     };
     let mut out = RunResult {
         key: key.clone(),
-        mode: mode.as_str().into(),
-        verdict: String::new(),
+        mode,
+        // Every branch below sets it.
+        verdict: Verdict::Unobservable,
         rank_plane: 0,
         rank_point: 0,
         condition_number: f64::NAN,
@@ -178,7 +178,7 @@ pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult,
             &scaling,
             &Thresholds::default(),
         );
-        out.verdict = id.verdict.as_str().into();
+        out.verdict = id.verdict;
         out.rank_plane = id.rank_plane;
         out.rank_point = id.rank_point;
         out.contacts = problem.rows();
@@ -191,9 +191,9 @@ pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult,
         // As for plates, the verdict is about the numerical rank and the
         // conditioning; points see every point-identifiable direction.
         out.verdict = if pa.condition_number > Thresholds::default().max_condition {
-            Verdict::IllConditioned.as_str().into()
+            Verdict::IllConditioned
         } else {
-            Verdict::Observable.as_str().into()
+            Verdict::Observable
         };
         out.condition_number = pa.condition_number;
         out.predicted_rms_mm = pa.predicted_verification_rms_mm;
@@ -203,7 +203,7 @@ pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult,
         verify::verify(&data, &problem, &id, Some(&cal), &scaling, &truth, false)
     } else {
         let o = pipeline::run(&data, &truth, &options).map_err(identify_err)?;
-        out.verdict = o.analysis.verdict.as_str().into();
+        out.verdict = o.analysis.verdict;
         out.rank_plane = o.analysis.rank_plane;
         out.rank_point = o.analysis.rank_point;
         out.condition_number = o.analysis.condition_number;

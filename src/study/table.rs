@@ -7,13 +7,14 @@ use serde::Serialize;
 
 use super::{Fault, Method, Preset, RunKey, RunResult};
 use crate::pipeline::Status;
+use crate::scene::NoiseType;
 
 /// One cell (every key field but the seed) over its seeds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Cell {
     pub preset: Preset,
     pub setup: String,
-    pub noise: u8,
+    pub noise: NoiseType,
     pub method: Method,
     pub measurements: Option<u32>,
     pub angle_deg: Option<u32>,
@@ -29,6 +30,7 @@ pub struct Cell {
     pub accepted_median_mm: Option<f64>,
     /// Median a-posteriori variance factor.
     pub variance_factor_median: Option<f64>,
+    /// Runs by verdict name (alphabetical, as the tables list them).
     pub verdicts: BTreeMap<String, usize>,
     /// Median, 10th and 90th percentile of the calibrated mean 3-D error on plate 4, mm.
     pub median_mm: Option<f64>,
@@ -83,7 +85,7 @@ pub fn cells(runs: &[RunResult]) -> Tables {
         .map(|(k, rs)| {
             let mut verdicts = BTreeMap::new();
             for r in &rs {
-                *verdicts.entry(r.verdict.clone()).or_insert(0) += 1;
+                *verdicts.entry(r.verdict.as_str().to_string()).or_insert(0) += 1;
             }
             let col = |f: &dyn Fn(&RunResult) -> Option<f64>| -> Vec<f64> {
                 rs.iter()
