@@ -12,6 +12,7 @@ use planecal::pipeline::{self, Options};
 use planecal::recording::{Recording, Scope};
 use planecal::scene::{Role, Scene};
 use planecal::sim;
+use planecal::verify::TruthSet;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -58,7 +59,8 @@ fn main() {
         time(20, || {
             let rec = Recording::read_scope(path, Scope::Contacts).unwrap();
             let recs = vec![(path.display().to_string(), rec)];
-            let (data, truth) = from_recordings(&recs, None).unwrap();
+            let data = from_recordings(&recs, None).unwrap();
+            let truth = TruthSet::from_recordings(&recs, &data);
             let o = pipeline::run(&data, &truth, options).unwrap();
             contacts = data.touches_with(Role::Calibration).len();
             assert!(o.verification.unwrap().calibrated.is_some());
@@ -69,7 +71,7 @@ fn main() {
     let solve_stage = {
         let rec = Recording::read_scope(path, Scope::Contacts).unwrap();
         let recs = vec![(path.display().to_string(), rec)];
-        let (data, _) = from_recordings(&recs, None).unwrap();
+        let data = from_recordings(&recs, None).unwrap();
         let o = &full;
         let (problem, estimated) =
             identify::build(&data, &o.planes, &o.selection, o.weighted).unwrap();

@@ -7,10 +7,11 @@ use super::Failure;
 use super::model;
 use crate::cli::AnalyzeArgs;
 use planecal::identify::Touch;
-use planecal::identify::data::{TruthSet, from_scene};
+use planecal::identify::data::from_scene;
 use planecal::report::{CalibrationReport, figures, plot};
 use planecal::scene::{self, Scene};
 use planecal::sim;
+use planecal::verify::TruthSet;
 
 pub fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
     let path = scene::resolve(&args.scene);
@@ -34,7 +35,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
     options.solve = false;
     let (outcome, report) = model::run(
         &data,
-        &TruthSet::default(),
+        &TruthSet::none(&data),
         &options,
         vec![format!("{} (planned, nominal poses)", path.display())],
         vec![],

@@ -7,13 +7,14 @@ use anyhow::anyhow;
 use super::Failure;
 use super::model;
 use crate::cli::CalibrateArgs;
-use planecal::identify::data::{TruthSet, check_limits, from_cell, from_recordings};
+use planecal::identify::data::{check_limits, from_cell, from_recordings};
 use planecal::identify::{Dataset, Touch};
 use planecal::pipeline::{Status, Warning, WarningCode};
 use planecal::recording::{Recording, Scope, contacts_csv, rosbag};
 use planecal::report::{CalibrationReport, figures, plot};
 use planecal::robot::{Chain, patch};
 use planecal::scene::{CellPlates, Scene};
+use planecal::verify::TruthSet;
 
 /// The report and the exit code it asks for.
 pub struct Outcome {
@@ -72,9 +73,15 @@ fn load_recordings(args: &CalibrateArgs) -> Result<Loaded, Failure> {
         Some(p) => Some((read_urdf(p)?, p.display().to_string())),
         None => None,
     };
-    let (data, truth) =
-        from_recordings(&recs, urdf.as_ref().map(|(t, s)| (t.as_str(), s.as_str())))
-            .map_err(|e| Failure::Input(e.into()))?;
+    let data = from_recordings(&recs, urdf.as_ref().map(|(t, s)| (t.as_str(), s.as_str())))
+        .map_err(|e| Failure::Input(e.into()))?;
+    let truth = TruthSet::from_recordings(&recs, &data);
+    warnings.extend(
+        truth
+            .problems
+            .iter()
+            .map(|p| Warning::new(WarningCode::GroundTruth, p.clone())),
+    );
     let info = &recs[0].1.info;
     let scene = Scene::from_str(&info.scene_text, Path::new(&info.scene_path)).ok();
     Ok(Loaded {
@@ -163,11 +170,10 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
             touches
         }
     };
-    let (data, truth) =
-        from_cell((&text, &src), &cell, touches).map_err(|e| Failure::Input(e.into()))?;
+    let data = from_cell((&text, &src), &cell, touches).map_err(|e| Failure::Input(e.into()))?;
     Ok(Loaded {
+        truth: TruthSet::none(&data),
         data,
-        truth,
         scene: None,
         inputs: vec![
             input.display().to_string(),

@@ -7,10 +7,11 @@ use anyhow::anyhow;
 
 use super::Failure;
 use crate::cli::{ModelArgs, PlanesArg};
-use planecal::identify::{Dataset, Planes, Scaling, Selection, data::TruthSet};
+use planecal::identify::{Dataset, Planes, Scaling, Selection};
 use planecal::pipeline::{self, Options, Outcome, Warning};
 use planecal::report::CalibrationReport;
 use planecal::scene::Scene;
+use planecal::verify::TruthSet;
 
 pub fn planes(args: &ModelArgs) -> Result<Planes, Failure> {
     match args.planes {

@@ -1,24 +1,12 @@
-//! Recordings → [`Dataset`]. The observed part of each recording feeds the
-//! identification; the truth part is collected separately, for verification.
+//! Recordings, scenes and cells → [`Dataset`]: what a real cell observes,
+//! for the identification (the truth part of a recording is verification's,
+//! `verify::TruthSet`).
 
 use std::collections::HashMap;
-
-use nalgebra::Point3;
 
 use super::{DataPlate, Dataset, NoiseModel, Touch};
 use crate::recording::{Recording, RunStatus};
 use crate::robot::{Chain, RobotError};
-
-/// The simulator's truth aligned with `Dataset::touches`, for verification only.
-#[derive(Debug, Clone, Default)]
-pub struct TruthSet {
-    /// Actual ball centre of each touch, when recorded.
-    pub tips: Vec<Option<Point3<f64>>>,
-    /// The actual robot, from the first recording that has `actual.urdf`.
-    pub actual: Option<Chain>,
-    /// Actual planes, index = plate.
-    pub planes: Vec<Option<crate::scene::Plane>>,
-}
 
 /// A recording set that cannot be combined or used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -86,7 +74,7 @@ pub fn check_limits(chain: &Chain, q: &[f64], at: &str) -> Result<(), DataError>
 pub fn from_recordings(
     recs: &[(String, Recording)],
     urdf: Option<(&str, &str)>,
-) -> Result<(Dataset, TruthSet), DataError> {
+) -> Result<Dataset, DataError> {
     let Some((first_src, first)) = recs.first() else {
         return Err(DataError::NoRecordings);
     };
@@ -101,7 +89,6 @@ pub fn from_recordings(
     let nominal = Chain::from_urdf_str(&text, &src, &obs0.base_link, &obs0.tip_link)?;
     let mut plates: Vec<DataPlate> = Vec::new();
     let mut index: HashMap<String, usize> = HashMap::new();
-    let mut truth = TruthSet::default();
     let mut touches = Vec::new();
     for (src, rec) in recs {
         let obs = &rec.observed;
@@ -129,7 +116,7 @@ pub fn from_recordings(
         }
         // Plates by name across recordings; the same name must be the same plane.
         let mut local = Vec::with_capacity(obs.plates.len());
-        for (k, p) in obs.plates.iter().enumerate() {
+        for p in &obs.plates {
             let g = match index.get(&p.name) {
                 Some(&g) => {
                     let q = &plates[g].plane;
@@ -150,7 +137,6 @@ pub fn from_recordings(
                         role: p.role,
                         plane: p.plane,
                     });
-                    truth.planes.push(rec.truth.plates.get(k).map(|t| t.plane));
                     plates.len() - 1
                 }
             };
@@ -165,12 +151,6 @@ pub fn from_recordings(
                 });
             }
         }
-        let truth_of: HashMap<(usize, usize), Point3<f64>> = rec
-            .truth
-            .contacts
-            .iter()
-            .map(|t| ((t.plate, t.index), t.tip_center))
-            .collect();
         for (n, c) in obs.contacts.iter().enumerate() {
             let q: Vec<f64> = order.iter().map(|&i| c.readings[i]).collect();
             check_limits(&nominal, &q, &format!("{src}: /probe/contact {n}"))?;
@@ -178,25 +158,17 @@ pub fn from_recordings(
                 plate: local[c.plate],
                 q,
             });
-            truth.tips.push(truth_of.get(&(c.plate, c.index)).copied());
-        }
-        if let (None, Some(a)) = (&truth.actual, &rec.truth.actual_urdf) {
-            let name = format!("{src}: actual.urdf");
-            truth.actual = Chain::from_urdf_str(a, &name, &obs.base_link, &obs.tip_link).ok();
         }
     }
     let noise = NoiseModel::stated(obs0.joint_noise, obs0.roughness);
-    Ok((
-        Dataset {
-            nominal,
-            nominal_urdf: text,
-            plates,
-            ball_radius: obs0.ball_radius,
-            noise,
-            touches,
-        },
-        truth,
-    ))
+    Ok(Dataset {
+        nominal,
+        nominal_urdf: text,
+        plates,
+        ball_radius: obs0.ball_radius,
+        noise,
+        touches,
+    })
 }
 
 /// Plates as the identification knows them: names, roles, nominal planes.
@@ -233,12 +205,12 @@ pub fn from_scene(
 }
 
 /// The data set of a real cell: a nominal URDF (text and name), a plates
-/// file and the contacts' readings (joint order of the URDF). No truth.
+/// file and the contacts' readings (joint order of the URDF).
 pub fn from_cell(
     urdf: (&str, &str),
     cell: &crate::scene::CellPlates,
     touches: Vec<Touch>,
-) -> Result<(Dataset, TruthSet), DataError> {
+) -> Result<Dataset, DataError> {
     let (text, src) = urdf;
     let nominal = Chain::from_urdf_str(text, src, &cell.base_link, &cell.tip_link)?;
     let ball_radius = cell
@@ -256,18 +228,12 @@ pub fn from_cell(
             });
         }
     }
-    let truth = TruthSet {
-        tips: vec![None; touches.len()],
-        actual: None,
-        planes: vec![None; cell.plates.len()],
-    };
-    let data = Dataset {
+    Ok(Dataset {
         nominal,
         nominal_urdf: text.to_string(),
         plates: data_plates(&cell.plates),
         ball_radius,
         noise: NoiseModel::stated(cell.noise.joint, cell.noise.roughness),
         touches,
-    };
-    Ok((data, truth))
+    })
 }

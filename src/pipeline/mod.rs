@@ -14,7 +14,6 @@ mod predict;
 pub use decision::{Decision, Reason, Rules, Status};
 pub use notice::{Warning, WarningCode};
 
-use crate::identify::data::TruthSet;
 use crate::identify::lm::LmOptions;
 use crate::identify::quality::FitQuality;
 use crate::identify::robust::{Outlier, RobustOptions};
@@ -24,6 +23,7 @@ use crate::identify::{
     Selection, Thresholds, Verdict,
 };
 use crate::scene::Role;
+use crate::verify::TruthSet;
 use crate::verify::{self, CrossValidation, Verification};
 
 /// What to run; the defaults are documented in the README.

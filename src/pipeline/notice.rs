@@ -32,6 +32,8 @@ pub enum WarningCode {
     LooseBounds,
     /// `--params` holds robot parameters at nominal: a partial model.
     PartialModel,
+    /// Ground truth in the input could not be used (verification has less to compare with).
+    GroundTruth,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -9,7 +9,6 @@ use rand::RngExt;
 
 use super::{Method, RunKey, RunResult, StudyError, variant};
 use crate::contact::{Contact, TruthContact};
-use crate::identify::data::TruthSet;
 use crate::identify::point::PointProblem;
 use crate::identify::{
     self, Dataset, Planes, Problem, Scaling, Selection, Thresholds, Touch, Verdict, lm::LmOptions,
@@ -18,6 +17,7 @@ use crate::pipeline::{self, Options};
 use crate::scene::{self, Role, Scene};
 use crate::sim::{self, Mode, Setup, Sink, SinkError};
 use crate::verify;
+use crate::verify::TruthSet;
 
 /// Collects contacts in memory.
 #[derive(Default)]
@@ -56,6 +56,7 @@ fn dataset(
             .iter()
             .map(|p| Some(p.actual_plane()))
             .collect(),
+        problems: vec![],
     };
     (data, truth)
 }

@@ -4,17 +4,18 @@
 //! and the parameter error in the identifiable subspace.
 
 mod cross;
+mod truth;
 
 pub use cross::{CrossValidation, cross_validate};
 
 use nalgebra::{DMatrix, DVector, Point3, UnitQuaternion};
 use serde::Serialize;
 
-use crate::identify::data::TruthSet;
 use crate::identify::model::Kind;
 use crate::identify::{Calibration, Dataset, Identifiability, Problem, Scaling};
 use crate::robot::Chain;
 use crate::scene::Role;
+pub use truth::TruthSet;
 
 /// mean / RMS / max of a set of non-negative errors, mm.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
