@@ -204,3 +204,18 @@ fn the_circle_finder_finds_a_circle() {
     }
     assert_eq!(circles(&nodes, &edges), vec![vec!["x/a", "x/b", "x/c"]]);
 }
+
+#[test]
+fn every_source_file_reads_in_one_sitting() {
+    // STYLE.md: files of 100-400 lines.
+    let mut paths = vec![];
+    files(Path::new("src"), &mut paths);
+    let long: Vec<String> = paths
+        .iter()
+        .filter_map(|p| {
+            let n = std::fs::read_to_string(p).unwrap().lines().count();
+            (n > 400).then(|| format!("{}: {n} lines", p.display()))
+        })
+        .collect();
+    assert!(long.is_empty(), "{long:?}");
+}

@@ -4,52 +4,15 @@
 //! error bounds (so lengths and angles compare) and rows weighted by the
 //! predicted noise (so a singular value of 1 means "known to ± the bound").
 
-use nalgebra::{DMatrix, DVector, SVD};
+use nalgebra::DMatrix;
 use serde::Serialize;
 
 use super::lost;
 pub use super::lost::{LostDirection, PlateEffect};
 use super::model::Param;
 use super::problem::{Problem, Touch};
-
-/// Analysis settings; the defaults are documented in the README.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Thresholds {
-    /// Numerical rank: singular values below this fraction of the largest
-    /// count as zero. Default 1e-7.
-    pub rank_tolerance: f64,
-    /// Practical rank (weighted problems only): a direction whose predicted
-    /// standard deviation exceeds its error bound (scaled singular value < 1)
-    /// is not identifiable in practice. Default on.
-    pub practical: bool,
-    /// Plate-constrained rank: a direction counts as lost when the plates see
-    /// less than this fraction of what point measurement at the same poses
-    /// sees (generalised singular value). Default 1e-4.
-    pub visibility: f64,
-    /// Condition number of the identifiable part above which the setup is
-    /// ill-conditioned. Default 1e4.
-    pub max_condition: f64,
-    /// The calibration plates' unit normals span 3-D when the smallest
-    /// singular value of their stack exceeds this (≈ the smallest angle, rad).
-    /// Default 1e-4.
-    pub normal_span: f64,
-    /// With unknown planes, a plate's points count as collinear when their
-    /// spread across the best-fit line is below this, m. Default 1 mm.
-    pub collinear: f64,
-}
-
-impl Default for Thresholds {
-    fn default() -> Self {
-        Self {
-            rank_tolerance: 1e-7,
-            practical: true,
-            visibility: 1e-4,
-            max_condition: 1e4,
-            normal_span: 1e-4,
-            collinear: 1e-3,
-        }
-    }
-}
+pub use super::select::Thresholds;
+use super::select::{self, pivot, rank, row_space, scaled, singular_values};
 
 /// Column scale: the stated error bounds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -152,71 +115,6 @@ pub struct Identifiability {
     pub identifiable_basis: DMatrix<f64>,
 }
 
-/// The right singular vectors of `m` (columns) for its `rank` largest singular values.
-fn row_space(m: &DMatrix<f64>, rank: usize) -> DMatrix<f64> {
-    if rank == 0 || m.ncols() == 0 {
-        return DMatrix::zeros(m.ncols(), 0);
-    }
-    let svd = SVD::new(m.clone(), false, true);
-    let v_t = svd.v_t.expect("requested");
-    v_t.rows(0, rank.min(v_t.nrows())).transpose()
-}
-
-pub(super) fn singular_values(m: &DMatrix<f64>) -> Vec<f64> {
-    if m.ncols() == 0 || m.nrows() == 0 {
-        return vec![];
-    }
-    SVD::new(m.clone(), false, false)
-        .singular_values
-        .iter()
-        .copied()
-        .collect()
-}
-
-pub(super) fn rank(s: &[f64], tol_rel: f64, floor: f64) -> usize {
-    let tol = (s.first().copied().unwrap_or(0.0) * tol_rel).max(floor);
-    s.iter().filter(|&&v| v > tol).count()
-}
-
-/// Greedy QR with column pivoting: picks `count` of `candidates`, each time
-/// the column with the largest part orthogonal to those already picked.
-pub(super) fn pivot(m: &DMatrix<f64>, candidates: &[usize], count: usize) -> Vec<usize> {
-    let mut cols: Vec<(usize, DVector<f64>)> = candidates
-        .iter()
-        .map(|&c| (c, m.column(c).into_owned()))
-        .collect();
-    let mut picked = Vec::new();
-    while picked.len() < count && !cols.is_empty() {
-        let (best, _) = cols
-            .iter()
-            .enumerate()
-            .map(|(i, (_, v))| (i, v.norm_squared()))
-            .fold((0, -1.0), |a, b| if b.1 > a.1 { b } else { a });
-        let (c, v) = cols.swap_remove(best);
-        let norm = v.norm();
-        if norm == 0.0 {
-            break;
-        }
-        let q = v / norm;
-        for (_, w) in cols.iter_mut() {
-            let d = q.dot(w);
-            w.axpy(-d, &q, 1.0);
-        }
-        picked.push(c);
-    }
-    picked.sort_unstable();
-    picked
-}
-
-/// Scales the columns of `m` by `scale`.
-pub(super) fn scaled(m: &DMatrix<f64>, scale: &[f64]) -> DMatrix<f64> {
-    let mut out = m.clone();
-    for (k, s) in scale.iter().enumerate() {
-        out.column_mut(k).scale_mut(*s);
-    }
-    out
-}
-
 /// Analyses `problem` at the parameter errors `at` (the nominal model when
 /// all zero). `verification` are the verification contacts (readings only),
 /// for predicted effects there.
@@ -257,10 +155,12 @@ pub fn analyse(
         v.gamma.iter().filter(|&&g| g < th.visibility).count()
     });
     let rank_plane = candidates.len() - lost;
-    let identifiable = pivot(&js, &candidates, rank_plane);
-    let sv_id = singular_values(&js.select_columns(&identifiable));
-    let practical_rank = rank(&sv_id, th.rank_tolerance, floor);
-    let selected = pivot(&js, &identifiable, practical_rank);
+    let select::Choice {
+        identifiable,
+        singular_values: sv_id,
+        practical_rank,
+        selected,
+    } = select::choose(&js, &candidates, rank_plane, th.rank_tolerance, floor);
     let mut exclusions = Vec::new();
     for (k, p) in model.params.iter().enumerate() {
         if selected.contains(&k) {
@@ -278,10 +178,7 @@ pub fn analyse(
             reason,
         });
     }
-    let condition_number = match (sv_id.first(), sv_id.last()) {
-        (Some(a), Some(b)) if *b > 0.0 => a / b,
-        _ => f64::INFINITY,
-    };
+    let condition_number = select::condition(&sv_id);
     let js_sel = js.select_columns(&selected);
 
     // Necessary conditions (paper section 4.3) and the verdict.

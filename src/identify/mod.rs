@@ -6,6 +6,10 @@
 pub mod analysis;
 pub mod data;
 pub mod form;
+mod jacobian;
+mod restricted;
+pub mod select;
+pub use jacobian::AtX;
 pub mod lm;
 mod lost;
 pub mod model;

@@ -10,7 +10,9 @@ use serde::Serialize;
 use super::analysis::{self, Scaling, Thresholds};
 use super::lm::LmOptions;
 use super::problem::{Problem, Touch};
-use super::solve::{Calibration, Extra, Residuals, SolverReport, fit, normal_matrix, rms};
+use super::restricted::{Extra, Residuals, normal_matrix};
+use super::select;
+use super::solve::{Calibration, SolverReport, fit, rms};
 
 /// The point-measurement problem at the poses of a plate-constrained one.
 pub struct PointProblem<'a> {
@@ -85,20 +87,17 @@ impl<'a> PointProblem<'a> {
         let model = &self.plates.model;
         let scale: Vec<f64> = model.params.iter().map(|p| scaling.of(p)).collect();
         let (_, jac) = self.residuals(at);
-        let js = analysis::scaled(&jac, &scale);
+        let js = select::scaled(&jac, &scale);
         let robot: Vec<usize> = (0..model.robot_count).collect();
-        let rank = analysis::rank(&analysis::singular_values(&js), th.rank_tolerance, 0.0);
-        let identifiable = analysis::pivot(&js, &robot, rank);
-        let sv = analysis::singular_values(&js.select_columns(&identifiable));
+        let rank = select::rank(&select::singular_values(&js), th.rank_tolerance, 0.0);
         let floor = if self.plates.weighted { 1.0 } else { 0.0 };
-        let practical_rank = analysis::rank(&sv, th.rank_tolerance, floor);
-        let selected = analysis::pivot(&js, &identifiable, practical_rank);
+        let select::Choice {
+            practical_rank,
+            selected,
+            ..
+        } = select::choose(&js, &robot, rank, th.rank_tolerance, floor);
         let js_sel = js.select_columns(&selected);
-        let sv_sel = analysis::singular_values(&js_sel);
-        let condition_number = match (sv_sel.first(), sv_sel.last()) {
-            (Some(a), Some(b)) if *b > 0.0 => a / b,
-            _ => f64::INFINITY,
-        };
+        let condition_number = select::condition(&select::singular_values(&js_sel));
         let predicted = match (
             self.plates.noise,
             (js_sel.transpose() * &js_sel).try_inverse(),
@@ -193,19 +192,10 @@ mod tests {
     use super::*;
     use crate::identify::model::{ErrorModel, Selection};
     use crate::identify::problem::NoiseModel;
-    use crate::robot::Chain;
     use crate::scene::{Plane, relative_pose};
     use nalgebra::Vector3;
 
-    fn puma() -> Chain {
-        Chain::from_urdf_str(
-            include_str!("../../robots/puma560.urdf"),
-            "puma",
-            "base_link",
-            "probe_tip",
-        )
-        .unwrap()
-    }
+    use crate::robot::chain::tests::puma;
 
     /// Contacts spread over the workspace, measured on a robot with errors `x_true`.
     fn setup(x_true: &[f64]) -> (Problem, Vec<Point3<f64>>) {

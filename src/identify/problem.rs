@@ -247,18 +247,9 @@ impl Problem {
 mod tests {
     use super::*;
     use crate::identify::model::Selection;
-    use crate::robot::Chain;
     use crate::scene::relative_pose;
 
-    fn puma() -> Chain {
-        Chain::from_urdf_str(
-            include_str!("../../robots/puma560.urdf"),
-            "puma",
-            "base_link",
-            "probe_tip",
-        )
-        .unwrap()
-    }
+    use crate::robot::chain::tests::puma;
 
     fn problem(x_planes: bool) -> (Problem, Vec<f64>) {
         let chain = puma();

@@ -1,7 +1,7 @@
 //! Robot models: URDF → serial chain, kinematics, inverse kinematics and the
 //! seeded perturbation that makes the "actual" robot.
 
-mod chain;
+pub(crate) mod chain;
 pub mod dh;
 pub mod ik;
 mod mesh;

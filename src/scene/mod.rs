@@ -5,6 +5,7 @@ mod cell;
 mod plate;
 mod raw;
 mod validate;
+mod validate_plates;
 
 use std::path::{Path, PathBuf};
 

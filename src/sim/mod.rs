@@ -11,20 +11,22 @@ mod kinematic;
 mod motion;
 mod plan;
 mod prober;
+mod setup;
 pub mod world;
 
 use std::sync::atomic::AtomicBool;
 
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use rand::{RngExt, SeedableRng};
+use nalgebra::{Point3, Vector3};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::contact::{Contact, PlateTruth, TruthContact};
-use crate::robot::{Chain, perturb};
+use crate::contact::{Contact, TruthContact};
+use crate::robot::Chain;
 use crate::scene::{Layout, LoadedRobot, Scene};
 use cell::Cell;
 pub use plan::EDGE_MARGIN;
 pub use prober::Abort;
+pub use setup::Setup;
 use world::{Obstacle, PlateBody, World};
 
 /// Seeded random streams, one per purpose, so that e.g. asking for more
@@ -155,66 +157,6 @@ pub enum SimError {
         "link `{link}`: its collision mesh was not read (Scene::load_meshes before a physics run)"
     )]
     MeshNotRead { link: String },
-}
-
-/// The cell of a scene: the actual robot and plates, drawn from its seed.
-#[derive(Debug, Clone)]
-pub struct Setup {
-    pub actual: Chain,
-    pub plates: Vec<PlateTruth>,
-    /// Each plate's form error about its plane, if the scene has a bow.
-    pub forms: Vec<Option<form::Form>>,
-}
-
-impl Setup {
-    pub fn new(scene: &Scene, robot: &LoadedRobot) -> Setup {
-        let actual = perturb(
-            &robot.chain,
-            &scene.perturbation.robot,
-            &mut rng(scene.seed, Stream::Robot),
-        );
-        let mut placement = rng(scene.seed, Stream::PlatePlacement);
-        let (dp, da) = (
-            scene.perturbation.plate_position,
-            scene.perturbation.plate_angle,
-        );
-        let mut u = |h: f64| {
-            if h > 0.0 {
-                placement.random_range(-h..=h)
-            } else {
-                0.0
-            }
-        };
-        let mut draws = rng(scene.seed, Stream::Form);
-        let mut forms = Vec::new();
-        let plates = scene
-            .plates
-            .iter()
-            .map(|p| {
-                forms.push((scene.surface.bow > 0.0).then(|| {
-                    form::Form::draw(p.size, scene.surface.grid, scene.surface.bow, &mut draws)
-                }));
-                let (x, y, z, ax, ay) = (u(dp), u(dp), u(dp), u(da), u(da));
-                let err = Isometry3::from_parts(
-                    Translation3::new(x, y, z),
-                    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), ax)
-                        * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), ay),
-                );
-                PlateTruth {
-                    name: p.name.clone(),
-                    role: p.role,
-                    size: p.size,
-                    nominal_pose: p.pose,
-                    actual_pose: p.pose * err,
-                }
-            })
-            .collect();
-        Setup {
-            actual,
-            plates,
-            forms,
-        }
-    }
 }
 
 /// A run in progress, for the caller's progress display.
@@ -419,3 +361,5 @@ pub fn run_mode(
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_drive;

@@ -1,0 +1,169 @@
+//! Derivatives of the error model: the tip position and d(tip)/d(robot
+//! parameters) at given readings, exact at any parameter errors (the right
+//! Jacobian of each rotation error), and the plane parameters' derivatives
+//! of a plane distance. Tested against central differences in problem.rs.
+
+use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
+
+use super::model::{ErrorModel, Kind, tangents};
+use crate::robot::{Chain, JointKind};
+use crate::scene::Plane;
+
+/// The part of the tip Jacobian that depends on the parameter errors only:
+/// per joint, the right Jacobian of its rotation error times each axis.
+#[derive(Debug, Clone)]
+pub struct AtX {
+    rotation_columns: Vec<[Vector3<f64>; 3]>,
+}
+
+impl ErrorModel {
+    /// Rotation errors of `x` per joint (for the right Jacobian).
+    fn rotations(&self, joints: usize, x: &[f64]) -> Vec<Vector3<f64>> {
+        let mut dr = vec![Vector3::zeros(); joints];
+        for (p, v) in self.params.iter().zip(x) {
+            if let Kind::Rotation { joint, axis } = p.kind {
+                dr[joint][axis] += v;
+            }
+        }
+        dr
+    }
+
+    /// Tip position at readings `q` of the robot `chain = apply(nominal, x)`,
+    /// and d(tip)/d(robot parameters) (3 × robot_count), exact at `x`.
+    pub fn tip_jacobian(
+        &self,
+        chain: &Chain,
+        x: &[f64],
+        q: &[f64],
+    ) -> (Point3<f64>, Vec<Vector3<f64>>) {
+        self.tip_jacobian_at(chain, &self.at(chain.joints.len(), x), q)
+    }
+
+    /// What [`Self::tip_jacobian`] needs of `x` alone, for many readings.
+    pub fn at(&self, joints: usize, x: &[f64]) -> AtX {
+        let dr = self.rotations(joints, x);
+        AtX {
+            rotation_columns: dr
+                .iter()
+                .map(|d| {
+                    let rj = right_jacobian(d);
+                    std::array::from_fn(|k| rj * Vector3::<f64>::ith(k, 1.0))
+                })
+                .collect(),
+        }
+    }
+
+    /// The tip alone, as [`Self::tip_jacobian_at`] computes it (the same
+    /// products in the same order, so the same bits).
+    pub fn tip(&self, chain: &Chain, q: &[f64]) -> Point3<f64> {
+        let mut t = Isometry3::identity();
+        let mut qi = q.iter();
+        for joint in &chain.joints {
+            let f = t * joint.origin;
+            let v = if joint.is_movable() {
+                *qi.next().expect("readings match the chain")
+            } else {
+                0.0
+            };
+            t = f * joint.motion(v);
+        }
+        Point3::from(t.translation.vector)
+    }
+
+    /// [`Self::tip_jacobian`] with the part that depends on `x` only done.
+    pub fn tip_jacobian_at(
+        &self,
+        chain: &Chain,
+        at: &AtX,
+        q: &[f64],
+    ) -> (Point3<f64>, Vec<Vector3<f64>>) {
+        // World pose of each parent link and of each joint frame.
+        let mut parent = Vec::with_capacity(chain.joints.len());
+        let mut frame = Vec::with_capacity(chain.joints.len());
+        let mut t = Isometry3::identity();
+        let mut qi = q.iter();
+        for joint in &chain.joints {
+            parent.push(t);
+            let f = t * joint.origin;
+            frame.push(f);
+            let v = if joint.is_movable() {
+                *qi.next().expect("readings match the chain")
+            } else {
+                0.0
+            };
+            t = f * joint.motion(v);
+        }
+        let c = Point3::from(t.translation.vector);
+        let lever = |j: usize| c - Point3::from(frame[j].translation.vector);
+        let cols = self.params[..self.robot_count]
+            .iter()
+            .filter_map(|p| match p.kind {
+                Kind::Translation { joint, axis } => {
+                    Some(parent[joint].rotation * Vector3::<f64>::ith(axis, 1.0))
+                }
+                Kind::Rotation { joint, axis } => Some(
+                    (frame[joint].rotation * at.rotation_columns[joint][axis]).cross(&lever(joint)),
+                ),
+                Kind::Offset { joint, .. } => {
+                    let (f, joint_) = (&frame[joint], &chain.joints[joint]);
+                    let a = f.rotation * joint_.axis.into_inner();
+                    Some(if joint_.kind == JointKind::Prismatic {
+                        a
+                    } else {
+                        a.cross(&lever(joint))
+                    })
+                }
+                // Robot parameters come first: none of these among them.
+                Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => None,
+            })
+            .collect();
+        (c, cols)
+    }
+
+    /// d(plane distance of `c`)/d(plane parameters of plate `s`) at `x`, as
+    /// (parameter index, derivative) pairs.
+    pub fn plane_derivatives(
+        &self,
+        nominal: &[Plane],
+        x: &[f64],
+        s: usize,
+        c: &Point3<f64>,
+    ) -> Vec<(usize, f64)> {
+        let mut out = Vec::new();
+        let (u, w) = tangents(&nominal[s].normal);
+        // The raw normal n0 + a·u + b·w of this plate at x.
+        let mut raw = nominal[s].normal.into_inner();
+        for (p, v) in self.params.iter().zip(x) {
+            match p.kind {
+                Kind::PlaneTilt { plate, tangent: 0 } if plate == s => raw += u * *v,
+                Kind::PlaneTilt { plate, .. } if plate == s => raw += w * *v,
+                _ => {}
+            }
+        }
+        let norm = raw.norm();
+        let n = raw / norm;
+        let project = Matrix3::identity() - n * n.transpose();
+        for (i, p) in self.params.iter().enumerate() {
+            let d = match p.kind {
+                Kind::PlaneTilt { plate, tangent: 0 } if plate == s => {
+                    (project * u / norm).dot(&c.coords)
+                }
+                Kind::PlaneTilt { plate, .. } if plate == s => (project * w / norm).dot(&c.coords),
+                Kind::PlaneOffset { plate } if plate == s => 1.0,
+                _ => continue,
+            };
+            out.push((i, d));
+        }
+        out
+    }
+}
+
+/// Right Jacobian of SO(3): d(R·Exp(φ)) = R·Exp(φ)·[J_r(φ)·dφ]×.
+fn right_jacobian(phi: &Vector3<f64>) -> Matrix3<f64> {
+    let t = phi.norm();
+    let k = phi.cross_matrix();
+    if t < 1e-8 {
+        return Matrix3::identity() - 0.5 * k;
+    }
+    Matrix3::identity() - (1.0 - t.cos()) / (t * t) * k + (t - t.sin()) / (t * t * t) * k * k
+}

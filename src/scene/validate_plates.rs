@@ -1,0 +1,119 @@
+//! The `[[plates]]` tables: names, roles, sizes and placements (a plate
+//! may be placed relative to another, resolved in any order, cycles refused).
+
+use std::collections::HashMap;
+
+use nalgebra::{Isometry3, Vector3};
+
+use super::raw::RawPlate;
+use super::validate::Validator;
+use super::*;
+
+impl Validator<'_> {
+    pub(super) fn plates(&self, raw: &[RawPlate]) -> Result<Vec<PlateSpec>, SceneError> {
+        if raw.is_empty() {
+            return Err(self.err("plates", "no plates"));
+        }
+        let mut index = HashMap::new();
+        for (i, p) in raw.iter().enumerate() {
+            let key = format!("plates[{i}].name");
+            if p.name.is_empty() || p.name.contains(char::is_whitespace) {
+                return Err(self.err(key, "must be a non-empty word"));
+            }
+            if index.insert(p.name.as_str(), i).is_some() {
+                return Err(self.err(key, format!("`{}` is used twice", p.name)));
+            }
+        }
+        // Resolve placements, following `relative_to` chains (loops are errors).
+        let mut poses: Vec<Option<Isometry3<f64>>> = vec![None; raw.len()];
+        for i in 0..raw.len() {
+            self.resolve_pose(raw, &index, i, &mut poses, 0)?;
+        }
+        let mut plates = Vec::with_capacity(raw.len());
+        for (i, p) in raw.iter().enumerate() {
+            let key = |k: &str| format!("plates[{i}] (`{}`).{k}", p.name);
+            let role = Role::parse(&p.role).map_err(|m| self.err(key("role"), m))?;
+            if p.points == 0 {
+                return Err(self.err(key("points"), "must be at least 1"));
+            }
+            for (k, v) in p.size_mm.iter().enumerate() {
+                self.num(
+                    &key(&format!("size_mm[{k}]")),
+                    Some(*v),
+                    0.0,
+                    0.0,
+                    1e5,
+                    true,
+                )?;
+            }
+            plates.push(PlateSpec {
+                name: p.name.clone(),
+                role,
+                points: p.points as usize,
+                size: [p.size_mm[0] / 1e3, p.size_mm[1] / 1e3],
+                pose: poses[i].expect("resolved above"),
+            });
+        }
+        if !plates.iter().any(|p| p.role == Role::Calibration) {
+            return Err(self.err("plates", "no plate has role = \"calibration\""));
+        }
+        Ok(plates)
+    }
+
+    fn resolve_pose(
+        &self,
+        raw: &[RawPlate],
+        index: &HashMap<&str, usize>,
+        i: usize,
+        poses: &mut [Option<Isometry3<f64>>],
+        depth: usize,
+    ) -> Result<Isometry3<f64>, SceneError> {
+        if let Some(p) = poses[i] {
+            return Ok(p);
+        }
+        let p = &raw[i];
+        let key = |k: &str| format!("plates[{i}] (`{}`).{k}", p.name);
+        if depth > raw.len() {
+            return Err(self.err(
+                key("relative_to"),
+                "placements refer to each other in a loop",
+            ));
+        }
+        for (k, v) in p.rotation_deg.iter().enumerate() {
+            self.num(
+                &key(&format!("rotation_deg[{k}]")),
+                Some(*v),
+                0.0,
+                -360.0,
+                360.0,
+                false,
+            )?;
+        }
+        for (k, v) in p.translation_mm.iter().enumerate() {
+            self.num(
+                &key(&format!("translation_mm[{k}]")),
+                Some(*v),
+                0.0,
+                -1e5,
+                1e5,
+                false,
+            )?;
+        }
+        let rel = relative_pose(
+            p.rotation_deg[0].to_radians(),
+            p.rotation_deg[1].to_radians(),
+            Vector3::from(p.translation_mm) / 1e3,
+        );
+        let pose = match &p.relative_to {
+            None => rel,
+            Some(parent) => {
+                let &j = index.get(parent.as_str()).ok_or_else(|| {
+                    self.err(key("relative_to"), format!("no plate named `{parent}`"))
+                })?;
+                self.resolve_pose(raw, index, j, poses, depth + 1)? * rel
+            }
+        };
+        poses[i] = Some(pose);
+        Ok(pose)
+    }
+}

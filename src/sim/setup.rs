@@ -1,0 +1,70 @@
+//! The actual cell of a scene, drawn from its seed: the perturbed robot and
+//! the plates as placed (and bowed). The controller never sees it.
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use rand::RngExt;
+
+use super::{Stream, form, rng};
+use crate::contact::PlateTruth;
+use crate::robot::{Chain, perturb};
+use crate::scene::{LoadedRobot, Scene};
+
+/// The cell of a scene: the actual robot and plates, drawn from its seed.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    pub actual: Chain,
+    pub plates: Vec<PlateTruth>,
+    /// Each plate's form error about its plane, if the scene has a bow.
+    pub forms: Vec<Option<form::Form>>,
+}
+
+impl Setup {
+    pub fn new(scene: &Scene, robot: &LoadedRobot) -> Setup {
+        let actual = perturb(
+            &robot.chain,
+            &scene.perturbation.robot,
+            &mut rng(scene.seed, Stream::Robot),
+        );
+        let mut placement = rng(scene.seed, Stream::PlatePlacement);
+        let (dp, da) = (
+            scene.perturbation.plate_position,
+            scene.perturbation.plate_angle,
+        );
+        let mut u = |h: f64| {
+            if h > 0.0 {
+                placement.random_range(-h..=h)
+            } else {
+                0.0
+            }
+        };
+        let mut draws = rng(scene.seed, Stream::Form);
+        let mut forms = Vec::new();
+        let plates = scene
+            .plates
+            .iter()
+            .map(|p| {
+                forms.push((scene.surface.bow > 0.0).then(|| {
+                    form::Form::draw(p.size, scene.surface.grid, scene.surface.bow, &mut draws)
+                }));
+                let (x, y, z, ax, ay) = (u(dp), u(dp), u(dp), u(da), u(da));
+                let err = Isometry3::from_parts(
+                    Translation3::new(x, y, z),
+                    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), ax)
+                        * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), ay),
+                );
+                PlateTruth {
+                    name: p.name.clone(),
+                    role: p.role,
+                    size: p.size,
+                    nominal_pose: p.pose,
+                    actual_pose: p.pose * err,
+                }
+            })
+            .collect();
+        Setup {
+            actual,
+            plates,
+            forms,
+        }
+    }
+}
