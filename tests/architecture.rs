@@ -219,3 +219,82 @@ fn every_source_file_reads_in_one_sitting() {
         .collect();
     assert!(long.is_empty(), "{long:?}");
 }
+
+/// The functions of `text` longer than `max` lines (signature to closing
+/// brace) without a `Long:` note in the doc comment above them: (line, name, lines).
+fn long_functions(text: &str, max: usize) -> Vec<(usize, String, usize)> {
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out = vec![];
+    for (i, l) in lines.iter().enumerate() {
+        let t = l.trim_start();
+        let t = ["pub(crate) ", "pub(super) ", "pub "]
+            .iter()
+            .fold(t, |t, p| t.strip_prefix(p).unwrap_or(t));
+        let t = t.strip_prefix("const ").unwrap_or(t);
+        let Some(rest) = t.strip_prefix("fn ") else {
+            continue;
+        };
+        let name: String = rest
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
+        let (mut depth, mut opened, mut end) = (0i32, false, i);
+        'scan: for (j, m) in lines.iter().enumerate().skip(i) {
+            // Strings, character literals and comments hold no braces that count.
+            let code = m.split("//").next().unwrap_or("");
+            let mut in_str = false;
+            let mut prev = ' ';
+            for c in code.replace("'{'", "").replace("'}'", "").chars() {
+                match c {
+                    '"' if prev != '\\' => in_str = !in_str,
+                    '{' if !in_str => {
+                        depth += 1;
+                        opened = true;
+                    }
+                    '}' if !in_str => depth -= 1,
+                    _ => {}
+                }
+                prev = c;
+            }
+            end = j;
+            if (opened && depth == 0) || (!opened && code.trim_end().ends_with(';')) {
+                break 'scan;
+            }
+        }
+        let n = end - i + 1;
+        let noted = lines[..i]
+            .iter()
+            .rev()
+            .take_while(|l| l.trim_start().starts_with("///") || l.trim_start().starts_with("#["))
+            .any(|l| l.contains("Long:"));
+        if n > max && !noted {
+            out.push((i + 1, name, n));
+        }
+    }
+    out
+}
+
+#[test]
+fn no_function_over_80_lines_without_a_note_saying_why() {
+    let mut paths = vec![];
+    files(Path::new("src"), &mut paths);
+    let mut long = vec![];
+    for p in &paths {
+        let text = std::fs::read_to_string(p).unwrap();
+        for (line, name, n) in long_functions(&text, 80) {
+            long.push(format!("{}:{line} {name}: {n} lines", p.display()));
+        }
+    }
+    assert!(long.is_empty(), "{long:#?}");
+}
+
+#[test]
+fn the_length_check_counts_a_function_to_its_closing_brace() {
+    let body: String = (0..81)
+        .map(|k| format!("    let _x{k} = \"{{\";\n"))
+        .collect();
+    let text = format!("fn short() {{}}\n\n/// Doc.\npub fn long() {{\n{body}}}\n");
+    assert_eq!(long_functions(&text, 80), vec![(4, "long".to_string(), 83)]);
+    let noted = text.replace("/// Doc.", "/// Long: a test.");
+    assert!(long_functions(&noted, 80).is_empty());
+}

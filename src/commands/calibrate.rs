@@ -185,6 +185,7 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
     })
 }
 
+/// Long: inputs, the pipeline, then each output (report, JSON, URDF, corrections), in order.
 pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
     let Loaded {
         data,

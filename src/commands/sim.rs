@@ -17,6 +17,7 @@ use planecal::scene::{self, Scene};
 use planecal::sim::{self, Setup};
 
 /// Runs the simulation; returns the report (interrupted or not).
+/// Long: load, precheck, progress, run and report, in order.
 pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> {
     let path = scene::resolve(&args.scene);
     let mut scene = Scene::load(&path).map_err(|e| Failure::Input(e.into()))?;

@@ -156,6 +156,7 @@ fn publish(runs: &mut [RunResult], out: &Path, header: &str) -> Result<Vec<PathB
     Ok(wrote)
 }
 
+/// Long: shards, the runs with progress, merge and publish, in order.
 pub fn run(args: &StudyArgs) -> Result<Outcome, Failure> {
     let started = Instant::now();
     if let Some(StudyAction::Merge { files, out }) = &args.action {

@@ -118,6 +118,7 @@ pub struct Identifiability {
 /// Analyses `problem` at the parameter errors `at` (the nominal model when
 /// all zero). `verification` are the verification contacts (readings only),
 /// for predicted effects there.
+/// Long: the paper's analysis in its order (ranks, lost directions, selection, verdict, predictions), each step a call; what remains fills the struct.
 pub fn analyse(
     problem: &Problem,
     at: &[f64],

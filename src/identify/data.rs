@@ -71,6 +71,7 @@ pub fn check_limits(chain: &Chain, q: &[f64], at: &str) -> Result<(), DataError>
 
 /// Builds the data set of one or more recordings (paths name them in
 /// errors). `urdf` replaces the recorded nominal URDF: (text, name).
+/// Long: the checks across recordings (joints by name, probe radius, plates by name, empty plates, limits) in the order their errors are reported, a few lines each.
 pub fn from_recordings(
     recs: &[(String, Recording)],
     urdf: Option<(&str, &str)>,

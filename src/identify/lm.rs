@@ -98,6 +98,7 @@ fn cosine(j: &DMatrix<f64>, r: &DVector<f64>, g: &DVector<f64>) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// Long: one Levenberg-Marquardt loop, its stopping tests and damping update together as Nielsen gives them; split, the state (x, r, J, cost, μ, ν) would travel between the parts.
 pub fn minimize<P: LeastSquares>(problem: &P, x0: DVector<f64>, opt: &LmOptions) -> LmResult {
     let mut x = x0;
     let (mut r, mut j) = problem.evaluate(&x);

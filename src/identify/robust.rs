@@ -193,6 +193,7 @@ fn reweight(
 /// the suspects are only listed. `keep` fixes the contacts left in (a later
 /// pass of the same data keeps the first pass's judgement: whitened
 /// residuals of bowed plates are no better a judge of outliers).
+/// Long: the three cases (contacts given, all kept, gross outliers left out and fitted again) and the suspects, in the order the doc gives them.
 pub fn fit(
     problem: &Problem,
     selected: &[usize],

@@ -116,6 +116,7 @@ fn spread(problem: &Problem, chain: &crate::robot::Chain) -> f64 {
 }
 
 /// The decision on `cal`, fitted on `problem`'s contacts.
+/// Long: the acceptance rules in order, each a few lines with its reason.
 pub fn decide(
     problem: &Problem,
     cal: &Calibration,

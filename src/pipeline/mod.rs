@@ -157,7 +157,50 @@ impl Outcome {
     }
 }
 
+/// What the prediction at the verification contacts needs.
+struct Prediction<'a> {
+    data: &'a Dataset,
+    problem: &'a Problem,
+    /// The problem at the fit's noise, on the contacts it kept.
+    kept: &'a Problem,
+    verification: &'a [identify::Touch],
+    opt: &'a Options,
+}
+
+impl Prediction<'_> {
+    /// The predicted RMS 3-D error at the verification contacts, mm, with
+    /// what a partial model's held parameters can leave (and a warning).
+    fn rms_mm(
+        &self,
+        cal: &Calibration,
+        analysis: &Identifiability,
+        warnings: &mut Vec<Warning>,
+    ) -> Option<f64> {
+        let opt = self.opt;
+        let predicted =
+            predict::verification_rms_mm(self.kept, cal, analysis, self.verification, &opt.scaling);
+        let Some((held, rms)) = predict::held_rms_mm(
+            self.data,
+            &opt.planes,
+            &opt.selection,
+            self.problem,
+            self.verification,
+            &opt.scaling,
+        ) else {
+            return predicted;
+        };
+        warnings.push(Warning::new(
+            WarningCode::PartialModel,
+            format!(
+                "a partial model: --params holds {held} robot parameters at nominal; their errors within the bounds can leave {rms:.3} mm RMS at the verification points (included in the prediction)"
+            ),
+        ));
+        predicted.map(|p| (p * p + rms * rms).sqrt())
+    }
+}
+
 /// The pipeline on `data`; `truth` only for the verification's true errors.
+/// Long: the pipeline's stages in order, each a call; what remains hands their results on.
 pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, IdentifyError> {
     let (problem, estimated) = identify::build(data, &opt.planes, &opt.selection, opt.weighted)?;
     identify::check_finite(&problem)?;
@@ -263,29 +306,14 @@ pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
             "no verification plate: the cross-validation over the calibration contacts is the only check",
         ));
     }
-    let mut predicted_rms_mm = predict::verification_rms_mm(
-        &kept,
-        &fit.calibration,
-        &analysis,
-        &verification_touches,
-        &opt.scaling,
-    );
-    if let Some((held, rms)) = predict::held_rms_mm(
+    let at = Prediction {
         data,
-        &opt.planes,
-        &opt.selection,
-        &problem,
-        &verification_touches,
-        &opt.scaling,
-    ) {
-        predicted_rms_mm = predicted_rms_mm.map(|p| (p * p + rms * rms).sqrt());
-        warnings.push(Warning::new(
-            WarningCode::PartialModel,
-            format!(
-                "a partial model: --params holds {held} robot parameters at nominal; their errors within the bounds can leave {rms:.3} mm RMS at the verification points (included in the prediction)"
-            ),
-        ));
-    }
+        problem: &problem,
+        kept: &kept,
+        verification: &verification_touches,
+        opt,
+    };
+    let predicted_rms_mm = at.rms_mm(&fit.calibration, &analysis, &mut warnings);
     let decision = decision::decide(
         &problem.subset(&fit.kept),
         &fit.calibration,

@@ -53,6 +53,7 @@ impl Warning {
 
 /// Warnings about the noise: inconsistent with the statement (with the
 /// likely causes), and parameters left out only because it is larger.
+/// Long: the noise notices (inconsistent, smooth plates, parameters held back by the noise), each with its message.
 pub(super) fn noise(
     q: &FitQuality,
     problem: &Problem,

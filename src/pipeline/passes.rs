@@ -45,6 +45,7 @@ fn spread(scaled: &Problem, fit: &RobustFit, scaling: &Scaling) -> Option<f64> {
 
 /// Fits `problem` (its analysis at the stated noise given) at the noise the
 /// data show.
+/// Long: the noise passes and the empirical prior as the module doc describes them; split, the pass state (k, form, kept) would travel between the parts.
 pub(super) fn fit<'a>(
     problem: &Problem,
     estimated: &[usize],

@@ -2,7 +2,7 @@
 //! plates checked, contacts put in the run's joint order. Every problem is
 //! an error naming the file.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
@@ -48,93 +48,146 @@ fn check_plane(p: &PlaneRecord) -> Result<(), String> {
     Ok(())
 }
 
-pub(super) fn assemble(parts: Parts, src: &str) -> Result<Recording, RecordingError> {
-    let bad = |message: String| RecordingError::Format {
-        path: src.into(),
-        message,
-    };
-    let meta = |name: &str| {
-        parts.meta.get(name).ok_or_else(|| bad(format!("no `{name}` metadata record (not a planecal recording, or cut off before its header)")))
-    };
-    let field = |rec: &str, key: &str| -> Result<String, RecordingError> {
-        meta(rec)?
+/// The records of one file, and the file's name for its errors.
+struct Source<'a> {
+    parts: &'a Parts,
+    src: &'a str,
+}
+
+type Plates = (
+    Vec<RecordedPlate>,
+    Vec<RecordedPlate>,
+    HashMap<String, usize>,
+);
+
+impl Source<'_> {
+    fn bad(&self, message: String) -> RecordingError {
+        RecordingError::Format {
+            path: self.src.into(),
+            message,
+        }
+    }
+
+    fn meta(&self, name: &str) -> Result<&BTreeMap<String, String>, RecordingError> {
+        self.parts.meta.get(name).ok_or_else(|| self.bad(format!("no `{name}` metadata record (not a planecal recording, or cut off before its header)")))
+    }
+
+    fn field(&self, rec: &str, key: &str) -> Result<String, RecordingError> {
+        self.meta(rec)?
             .get(key)
             .cloned()
-            .ok_or_else(|| bad(format!("`{rec}` metadata has no `{key}`")))
-    };
-    let number = |rec: &str, key: &str| -> Result<f64, RecordingError> {
-        let s = field(rec, key)?;
+            .ok_or_else(|| self.bad(format!("`{rec}` metadata has no `{key}`")))
+    }
+
+    fn number(&self, rec: &str, key: &str) -> Result<f64, RecordingError> {
+        let s = self.field(rec, key)?;
         s.parse::<f64>()
             .ok()
             .filter(|v| v.is_finite())
-            .ok_or_else(|| bad(format!("`{rec}.{key}` = `{s}` is not a finite number")))
-    };
-    let joint_names: Vec<String> = serde_json::from_str(&field("run", "joint_names")?)
-        .map_err(|e| bad(format!("`run.joint_names`: {e}")))?;
-    let mut plates: Vec<(usize, String, PlateRecord)> = Vec::new();
-    for (name, json) in meta("plates")? {
-        let rec: PlateRecord =
-            serde_json::from_str(json).map_err(|e| bad(format!("`plates.{name}`: {e}")))?;
-        plates.push((rec.index, name.clone(), rec));
+            .ok_or_else(|| self.bad(format!("`{rec}.{key}` = `{s}` is not a finite number")))
     }
-    plates.sort_by_key(|p| p.0);
-    if plates.iter().enumerate().any(|(i, p)| p.0 != i) {
-        return Err(bad("`plates` metadata: plate indices are not 0..n".into()));
+
+    fn text(&self, name: &str) -> Result<Option<String>, RecordingError> {
+        self.parts
+            .attachments
+            .get(name)
+            .map(|b| {
+                String::from_utf8(b.clone())
+                    .map_err(|_| self.bad(format!("attachment `{name}` is not UTF-8")))
+            })
+            .transpose()
     }
-    let mut nominal = Vec::new();
-    let mut actual = Vec::new();
-    for (_, name, rec) in &plates {
-        let role = Role::parse(&rec.role).map_err(|m| bad(format!("`plates.{name}`.role: {m}")))?;
-        for (list, p) in [(&mut nominal, &rec.nominal), (&mut actual, &rec.actual)] {
-            let pose = pose_of(p);
-            let all = p
-                .normal
-                .iter()
-                .chain(&p.translation_m)
-                .chain(&p.rotation_xyzw)
-                .chain(&rec.size_m);
-            if all.clone().any(|v| !v.is_finite()) || !p.offset_m.is_finite() {
-                return Err(bad(format!("`plates.{name}`: non-finite number")));
-            }
-            check_plane(p).map_err(|m| bad(format!("`plates.{name}`: {m}")))?;
-            list.push(RecordedPlate {
-                name: name.clone(),
-                role,
-                size: rec.size_m,
-                pose,
-                plane: Plane::of_pose(&pose),
-            });
+
+    /// Nominal and actual plates in index order, and the index of each name.
+    fn plates(&self) -> Result<Plates, RecordingError> {
+        let bad = |m: String| self.bad(m);
+        let mut plates: Vec<(usize, String, PlateRecord)> = Vec::new();
+        for (name, json) in self.meta("plates")? {
+            let rec: PlateRecord =
+                serde_json::from_str(json).map_err(|e| bad(format!("`plates.{name}`: {e}")))?;
+            plates.push((rec.index, name.clone(), rec));
         }
+        plates.sort_by_key(|p| p.0);
+        if plates.iter().enumerate().any(|(i, p)| p.0 != i) {
+            return Err(bad("`plates` metadata: plate indices are not 0..n".into()));
+        }
+        let mut nominal = Vec::new();
+        let mut actual = Vec::new();
+        for (_, name, rec) in &plates {
+            let role =
+                Role::parse(&rec.role).map_err(|m| bad(format!("`plates.{name}`.role: {m}")))?;
+            for (list, p) in [(&mut nominal, &rec.nominal), (&mut actual, &rec.actual)] {
+                let pose = pose_of(p);
+                let all = p
+                    .normal
+                    .iter()
+                    .chain(&p.translation_m)
+                    .chain(&p.rotation_xyzw)
+                    .chain(&rec.size_m);
+                if all.clone().any(|v| !v.is_finite()) || !p.offset_m.is_finite() {
+                    return Err(bad(format!("`plates.{name}`: non-finite number")));
+                }
+                check_plane(p).map_err(|m| bad(format!("`plates.{name}`: {m}")))?;
+                list.push(RecordedPlate {
+                    name: name.clone(),
+                    role,
+                    size: rec.size_m,
+                    pose,
+                    plane: Plane::of_pose(&pose),
+                });
+            }
+        }
+        let index = plates.into_iter().map(|p| (p.1, p.0)).collect();
+        Ok((nominal, actual, index))
     }
-    let plate_index: HashMap<&str, usize> = plates.iter().map(|p| (p.1.as_str(), p.0)).collect();
-    let dof = joint_names.len();
-    let check_joints = |what: &str, n: usize, v: &[f64]| -> Result<(), RecordingError> {
+
+    /// `v` is message `n` of `what`'s joint values: one a joint, finite.
+    fn check_joints(
+        &self,
+        what: &str,
+        n: usize,
+        v: &[f64],
+        dof: usize,
+    ) -> Result<(), RecordingError> {
         if v.len() != dof {
-            return Err(bad(format!(
+            return Err(self.bad(format!(
                 "{what} {n}: {} joint values, expected {dof}",
                 v.len()
             )));
         }
         if v.iter().any(|x| !x.is_finite()) {
-            return Err(bad(format!("{what} {n}: non-finite joint value")));
+            return Err(self.bad(format!("{what} {n}: non-finite joint value")));
         }
         Ok(())
-    };
-    let find_plate = |what: &str, n: usize, name: &str| -> Result<usize, RecordingError> {
-        plate_index
+    }
+
+    fn find_plate(
+        &self,
+        index: &HashMap<String, usize>,
+        what: &str,
+        n: usize,
+        name: &str,
+    ) -> Result<usize, RecordingError> {
+        index
             .get(name)
             .copied()
-            .ok_or_else(|| bad(format!("{what} {n}: unknown plate `{name}`")))
-    };
-    // Each contact names its joints: readings are put in the run's order by
-    // name (a recording whose contacts list them in another order is read
-    // right, not as garbage).
-    let in_run_order = |n: usize, c: &ProbeContact| -> Result<Vec<f64>, RecordingError> {
+            .ok_or_else(|| self.bad(format!("{what} {n}: unknown plate `{name}`")))
+    }
+
+    /// Each contact names its joints: readings are put in the run's order by
+    /// name (a recording whose contacts list them in another order is read
+    /// right, not as garbage).
+    fn in_run_order(
+        &self,
+        n: usize,
+        c: &ProbeContact,
+        joint_names: &[String],
+    ) -> Result<Vec<f64>, RecordingError> {
         if c.joint_names == joint_names {
             return Ok(c.joint_positions.clone());
         }
         if c.joint_names.len() != c.joint_positions.len() {
-            return Err(bad(format!(
+            return Err(self.bad(format!(
                 "{PROBE_CONTACT} {n}: {} joint names for {} positions",
                 c.joint_names.len(),
                 c.joint_positions.len()
@@ -148,98 +201,121 @@ pub(super) fn assemble(parts: Parts, src: &str) -> Result<Recording, RecordingEr
                     .position(|k| k == j)
                     .map(|i| c.joint_positions[i])
                     .ok_or_else(|| {
-                        bad(format!(
+                        self.bad(format!(
                             "{PROBE_CONTACT} {n}: joints {:?} do not match the run's {joint_names:?}",
                             c.joint_names
                         ))
                     })
             })
             .collect()
-    };
-    let mut contacts = Vec::with_capacity(parts.contacts.len());
-    for (n, c) in parts.contacts.iter().enumerate() {
-        check_joints(PROBE_CONTACT, n, &c.joint_positions)?;
-        let readings = in_run_order(n, c)?;
-        let approach: Vector3<f64> = c.approach_direction.into();
-        if !approach.iter().all(|v| v.is_finite()) {
-            return Err(bad(format!(
-                "{PROBE_CONTACT} {n}: non-finite approach direction"
-            )));
+    }
+
+    fn contacts(
+        &self,
+        index: &HashMap<String, usize>,
+        joint_names: &[String],
+    ) -> Result<Vec<Contact>, RecordingError> {
+        let mut contacts = Vec::with_capacity(self.parts.contacts.len());
+        for (n, c) in self.parts.contacts.iter().enumerate() {
+            self.check_joints(PROBE_CONTACT, n, &c.joint_positions, joint_names.len())?;
+            let readings = self.in_run_order(n, c, joint_names)?;
+            let approach: Vector3<f64> = c.approach_direction.into();
+            if !approach.iter().all(|v| v.is_finite()) {
+                return Err(self.bad(format!(
+                    "{PROBE_CONTACT} {n}: non-finite approach direction"
+                )));
+            }
+            contacts.push(Contact {
+                time_ns: c.timestamp.ns(),
+                plate: self.find_plate(index, PROBE_CONTACT, n, &c.plate)?,
+                index: c.index as usize,
+                readings,
+                approach,
+            });
         }
-        contacts.push(Contact {
-            time_ns: c.timestamp.ns(),
-            plate: find_plate(PROBE_CONTACT, n, &c.plate)?,
-            index: c.index as usize,
-            readings,
-            approach,
-        });
+        Ok(contacts)
     }
-    let mut truth = Vec::with_capacity(parts.truth.len());
-    for (n, t) in parts.truth.iter().enumerate() {
-        check_joints(GROUND_TRUTH_CONTACT, n, &t.joint_positions)?;
-        truth.push(TruthContact {
-            time_ns: t.timestamp.ns(),
-            plate: find_plate(GROUND_TRUTH_CONTACT, n, &t.plate)?,
-            index: t.index as usize,
-            joints: t.joint_positions.clone(),
-            tip_center: Point3::from(Vector3::from(t.tip_center)),
-            contact_point: Point3::from(Vector3::from(t.contact_point)),
-            false_trigger: t.false_trigger_m,
-        });
+
+    fn truth_contacts(
+        &self,
+        index: &HashMap<String, usize>,
+        dof: usize,
+    ) -> Result<Vec<TruthContact>, RecordingError> {
+        let mut truth = Vec::with_capacity(self.parts.truth.len());
+        for (n, t) in self.parts.truth.iter().enumerate() {
+            self.check_joints(GROUND_TRUTH_CONTACT, n, &t.joint_positions, dof)?;
+            truth.push(TruthContact {
+                time_ns: t.timestamp.ns(),
+                plate: self.find_plate(index, GROUND_TRUTH_CONTACT, n, &t.plate)?,
+                index: t.index as usize,
+                joints: t.joint_positions.clone(),
+                tip_center: Point3::from(Vector3::from(t.tip_center)),
+                contact_point: Point3::from(Vector3::from(t.contact_point)),
+                false_trigger: t.false_trigger_m,
+            });
+        }
+        Ok(truth)
     }
-    let text = |name: &str| -> Result<Option<String>, RecordingError> {
-        parts
-            .attachments
-            .get(name)
-            .map(|b| {
-                String::from_utf8(b.clone())
-                    .map_err(|_| bad(format!("attachment `{name}` is not UTF-8")))
-            })
-            .transpose()
-    };
+
+    fn info(&self) -> Result<RecordingInfo, RecordingError> {
+        Ok(RecordingInfo {
+            scene_name: self.field("scene", "name")?,
+            scene_path: self.field("scene", "path")?,
+            scene_text: self.field("scene", "text")?,
+            seed: self
+                .field("run", "seed")?
+                .parse()
+                .map_err(|_| self.bad("`run.seed` is not an integer".into()))?,
+            mode: self
+                .field("run", "mode")?
+                .parse()
+                .map_err(|e| self.bad(format!("`run.mode`: {e}")))?,
+            status: self
+                .parts
+                .meta
+                .get("summary")
+                .and_then(|m| m.get("status"))
+                .map(|s| {
+                    RunStatus::parse(s).ok_or_else(|| {
+                        self.bad(format!(
+                            "`summary.status` = `{s}`: expected complete, interrupted or failed"
+                        ))
+                    })
+                })
+                .transpose()?,
+            truncated: self.parts.truncated.clone(),
+        })
+    }
+}
+
+pub(super) fn assemble(mut parts: Parts, src: &str) -> Result<Recording, RecordingError> {
+    let joint_states = std::mem::take(&mut parts.joint_states);
+    let f = Source { parts: &parts, src };
+    let joint_names: Vec<String> = serde_json::from_str(&f.field("run", "joint_names")?)
+        .map_err(|e| f.bad(format!("`run.joint_names`: {e}")))?;
+    let (nominal, actual, index) = f.plates()?;
+    let contacts = f.contacts(&index, &joint_names)?;
+    let truth = f.truth_contacts(&index, joint_names.len())?;
     let observed = Observed {
+        base_link: f.field("run", "base_link")?,
+        tip_link: f.field("run", "tip_link")?,
+        ball_radius: f.number("run", "ball_radius_m")?,
+        joint_noise: f.number("run", "joint_noise_rad")?,
+        roughness: f.number("run", "roughness_m")?,
+        nominal_urdf: f
+            .text("nominal.urdf")?
+            .ok_or_else(|| f.bad("no `nominal.urdf` attachment".into()))?,
         joint_names,
-        base_link: field("run", "base_link")?,
-        tip_link: field("run", "tip_link")?,
-        ball_radius: number("run", "ball_radius_m")?,
-        joint_noise: number("run", "joint_noise_rad")?,
-        roughness: number("run", "roughness_m")?,
-        nominal_urdf: text("nominal.urdf")?
-            .ok_or_else(|| bad("no `nominal.urdf` attachment".into()))?,
         plates: nominal,
         contacts,
-        joint_states: parts
-            .joint_states
+        joint_states: joint_states
             .into_iter()
             .map(|j| (j.timestamp.ns(), j.position))
             .collect(),
     };
-    let info = RecordingInfo {
-        scene_name: field("scene", "name")?,
-        scene_path: field("scene", "path")?,
-        scene_text: field("scene", "text")?,
-        seed: field("run", "seed")?
-            .parse()
-            .map_err(|_| bad("`run.seed` is not an integer".into()))?,
-        mode: field("run", "mode")?
-            .parse()
-            .map_err(|e| bad(format!("`run.mode`: {e}")))?,
-        status: parts
-            .meta
-            .get("summary")
-            .and_then(|m| m.get("status"))
-            .map(|s| {
-                RunStatus::parse(s).ok_or_else(|| {
-                    bad(format!(
-                        "`summary.status` = `{s}`: expected complete, interrupted or failed"
-                    ))
-                })
-            })
-            .transpose()?,
-        truncated: parts.truncated,
-    };
+    let info = f.info()?;
     let truth = Truth {
-        actual_urdf: text("actual.urdf")?,
+        actual_urdf: f.text("actual.urdf")?,
         plates: actual,
         contacts: truth,
     };

@@ -265,6 +265,7 @@ fn line_type() -> Value {
         {"title": "LINE_LIST", "const": 2, "description": "Individual line segments: 0-1, 2-3, 4-5, ..."}]})
 }
 
+/// Long: the official foxglove.SceneEntity schema written out field by field.
 fn scene_entity() -> Value {
     let indices = array(
         json!({"type": "integer", "minimum": 0}),

@@ -61,6 +61,7 @@ pub struct BagContact {
 
 /// Reads the contacts of `bytes` (`src` names it in errors): triggers on
 /// `trigger_topic`, joint states on `joint_topic`, joints named `joints`.
+/// Long: a bag's topics read, joint states interpolated, contacts matched, each error naming its message.
 pub fn read_contacts(
     bytes: &[u8],
     src: &str,

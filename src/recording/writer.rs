@@ -74,6 +74,7 @@ fn plane_record(pose: &nalgebra::Isometry3<f64>) -> PlaneRecord {
 impl RecordingWriter {
     /// Starts `<path>.partial` and writes the scene, plates, run settings and
     /// both URDFs.
+    /// Long: the recording's header records (schemas, channels, metadata, attachments) in file order.
     pub fn create(path: &Path, h: &Header) -> Result<RecordingWriter, RecordingError> {
         let partial = partial_path(path);
         let err = |e: &dyn std::fmt::Display| RecordingError::Write {

@@ -99,6 +99,7 @@ pub struct CalibrationReport {
 impl CalibrationReport {
     /// The report of `o` on `data`; `inputs` name the data, `warnings` are the
     /// inputs' own (e.g. a truncated recording), before the pipeline's.
+    /// Long: the report's fields filled from the outcome, a line or two each.
     pub fn new(
         inputs: Vec<String>,
         mut warnings: Vec<Warning>,

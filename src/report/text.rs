@@ -181,6 +181,7 @@ fn quality(r: &CalibrationReport, o: &mut String) {
 }
 
 /// The human-readable report.
+/// Long: the report's sections in reading order, a few lines of text each.
 pub fn render_calibration(r: &CalibrationReport) -> String {
     let mut o = String::new();
     o += &format!("data: {}\n", r.inputs.join(", "));

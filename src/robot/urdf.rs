@@ -173,6 +173,7 @@ fn convert_joint(src: &str, j: &urdf_rs::Joint) -> Result<Joint, RobotError> {
 impl Chain {
     /// Builds the chain from `base` to `tip` out of URDF text; `src` names the
     /// document in error messages.
+    /// Long: the chain walk with every problem collected before one error, a check a joint field.
     pub fn from_urdf_str(
         text: &str,
         src: &str,

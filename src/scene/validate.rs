@@ -90,6 +90,7 @@ impl Validator<'_> {
         })
     }
 
+    /// Long: one check a key of the scene, in file order, two or three lines each.
     pub(super) fn scene(
         &self,
         raw: RawScene,
@@ -224,6 +225,7 @@ impl Validator<'_> {
         Ok(spec)
     }
 
+    /// Long: one check a key of `[probing]`, in file order, two or three lines each.
     fn probing(&self, p: &raw::RawProbing) -> Result<Probing, SceneError> {
         let tool_axis = match p.tool_axis.as_deref() {
             None | Some("normal") => ToolAxis::Normal,

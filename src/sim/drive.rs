@@ -30,6 +30,7 @@ enum PlateEnd {
     Interrupted,
 }
 
+/// Long: the plate loop with its ways to end (interrupted, nothing probed, a blocked move home), a match arm each.
 pub fn drive(
     scene: &Scene,
     robot: &LoadedRobot,

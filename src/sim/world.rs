@@ -106,6 +106,7 @@ impl World {
     /// Link collisions are checked against each plate's body, whose top is the
     /// highest surface vertex (at least the roughness): conservative by at
     /// most twice the roughness plus the bow.
+    /// Long: the rapier world built in one pass (pedestal, link colliders, plates and their relief), a few builder calls each.
     pub fn new<R: Rng>(
         actual: &Chain,
         ball_radius: f64,

@@ -106,6 +106,7 @@ pub enum SimulateError {
 }
 
 /// One run: sim → identify → verify.
+/// Long: one study run (sim, then the method, then verification) as one sequence.
 pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult, StudyError> {
     let path = scenes_dir.join(format!("{}.toml", key.setup));
     let mut scene = variant::scene(&path, key.measurements, key.angle_deg)?;
