@@ -7,6 +7,7 @@
 use nalgebra::DMatrix;
 use serde::Serialize;
 
+pub use super::conditions::necessary_conditions;
 use super::lost;
 pub use super::lost::{LostDirection, PlateEffect};
 use super::model::Param;
@@ -115,18 +116,23 @@ pub struct Identifiability {
     pub identifiable_basis: DMatrix<f64>,
 }
 
-/// Analyses `problem` at the parameter errors `at` (the nominal model when
-/// all zero). `verification` are the verification contacts (readings only),
-/// for predicted effects there.
-/// Long: the paper's analysis in its order (ranks, lost directions, selection, verdict, predictions), each step a call; what remains fills the struct.
-pub fn analyse(
-    problem: &Problem,
-    at: &[f64],
-    verification: &[Touch],
-    scaling: &Scaling,
-    th: &Thresholds,
-    notes_in: Vec<String>,
-) -> Identifiability {
+/// What the analysis and the solver's re-selection share: the scaled,
+/// weighted Jacobians at `at`, the ranks, the lost directions' count and
+/// the choice of what to estimate.
+struct Core {
+    scale: Vec<f64>,
+    js: DMatrix<f64>,
+    sv_point: Vec<f64>,
+    rank_point: usize,
+    point_set: Vec<usize>,
+    candidates: Vec<usize>,
+    visibility: Option<lost::Visibility>,
+    lost: usize,
+    rank_plane: usize,
+    choice: select::Choice,
+}
+
+fn core(problem: &Problem, at: &[f64], scaling: &Scaling, th: &Thresholds) -> Core {
     let model = &problem.model;
     let n = model.len();
     let nr = model.robot_count;
@@ -140,9 +146,7 @@ pub fn analyse(
     } else {
         0.0
     };
-    let sv_plane = singular_values(&js);
     let sv_point = singular_values(&jps);
-    let plane_params = n - nr;
     // The point-measurement rank is numerical; the plate-constrained rank is
     // measured against it: directions the plates see far less than points do
     // are lost. The practical rank decides what is worth estimating.
@@ -156,12 +160,64 @@ pub fn analyse(
         v.gamma.iter().filter(|&&g| g < th.visibility).count()
     });
     let rank_plane = candidates.len() - lost;
+    let choice = select::choose(&js, &candidates, rank_plane, th.rank_tolerance, floor);
+    Core {
+        scale,
+        js,
+        sv_point,
+        rank_point,
+        point_set,
+        candidates,
+        visibility,
+        lost,
+        rank_plane,
+        choice,
+    }
+}
+
+/// The parameters to estimate at `at`, as [`analyse`] selects them, without
+/// the rest of the analysis (for the solver's re-selection rounds).
+pub fn selection(problem: &Problem, at: &[f64], scaling: &Scaling, th: &Thresholds) -> Vec<usize> {
+    core(problem, at, scaling, th).choice.selected
+}
+
+/// Analyses `problem` at the parameter errors `at` (the nominal model when
+/// all zero). `verification` are the verification contacts (readings only),
+/// for predicted effects there.
+/// Long: the paper's analysis in its order (selection from the core, the
+/// exclusions and their reasons, verdict, predictions), each step a call or
+/// a few lines; what remains fills the struct.
+pub fn analyse(
+    problem: &Problem,
+    at: &[f64],
+    verification: &[Touch],
+    scaling: &Scaling,
+    th: &Thresholds,
+    notes_in: Vec<String>,
+) -> Identifiability {
+    let model = &problem.model;
+    let n = model.len();
+    let nr = model.robot_count;
+    let Core {
+        scale,
+        js,
+        sv_point,
+        rank_point,
+        point_set,
+        candidates,
+        visibility,
+        lost,
+        rank_plane,
+        choice,
+    } = core(problem, at, scaling, th);
+    let sv_plane = singular_values(&js);
+    let plane_params = n - nr;
     let select::Choice {
         identifiable,
         singular_values: sv_id,
         practical_rank,
         selected,
-    } = select::choose(&js, &candidates, rank_plane, th.rank_tolerance, floor);
+    } = choice;
     let mut exclusions = Vec::new();
     for (k, p) in model.params.iter().enumerate() {
         if selected.contains(&k) {
@@ -316,50 +372,4 @@ pub(crate) fn predicted_rms_mm(
         total += param + reading;
     }
     Some((total / verification.len() as f64).sqrt() * 1e3)
-}
-
-/// The paper's necessary conditions that can be checked before any
-/// Jacobian: calibration plate normals spanning 3-D; with unknown planes,
-/// non-collinear points on each estimated plate and at least one known plate.
-pub fn necessary_conditions(
-    problem: &Problem,
-    estimated: &[usize],
-    th: &Thresholds,
-) -> Vec<String> {
-    let mut notes = Vec::new();
-    let plates = problem.plates();
-    let normals = DMatrix::from_fn(plates.len(), 3, |i, j| problem.planes[plates[i]].normal[j]);
-    let s = singular_values(&normals);
-    let smallest = if s.len() < 3 { 0.0 } else { s[2] };
-    if smallest <= th.normal_span {
-        let what = match plates.len() {
-            1 => "a single calibration plate sees the tip error along its normal only".to_string(),
-            2 => "two calibration plates: their normals cannot span 3-D".to_string(),
-            k => format!("the {k} calibration plates are parallel or their normals share a plane"),
-        };
-        notes.push(format!("{what} (smallest singular value of the normals {smallest:.1e}); the paper's necessary condition 1 fails"));
-    }
-    for &s in estimated {
-        let pts: Vec<nalgebra::Point3<f64>> = problem
-            .touches
-            .iter()
-            .filter(|t| t.plate == s)
-            .map(|t| nalgebra::Point3::from(problem.nominal.tip_pose(&t.q).translation.vector))
-            .collect();
-        if pts.is_empty() {
-            continue;
-        }
-        let mean = pts.iter().map(|p| p.coords).sum::<nalgebra::Vector3<f64>>() / pts.len() as f64;
-        let centred = DMatrix::from_fn(pts.len(), 3, |i, j| pts[i].coords[j] - mean[j]);
-        let sv = singular_values(&centred);
-        let spread = sv.get(1).copied().unwrap_or(0.0) / (pts.len() as f64).sqrt();
-        if spread < th.collinear {
-            notes.push(format!("plate `{}`: its points are (nearly) collinear, so its unknown plane cannot be estimated", lost::plate_name(problem, s)));
-        }
-    }
-    let estimated_calibration = plates.iter().filter(|p| estimated.contains(p)).count();
-    if !estimated.is_empty() && estimated_calibration == plates.len() {
-        notes.push("every calibration plane is unknown: a global scale of all lengths and plane offsets leaves the residuals unchanged (declare a plate known with --known-plate)".into());
-    }
-    notes
 }

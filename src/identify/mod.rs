@@ -4,6 +4,7 @@
 //! simulated recording cannot reach it.
 
 pub mod analysis;
+mod conditions;
 pub mod data;
 pub mod form;
 mod jacobian;

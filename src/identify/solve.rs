@@ -213,9 +213,7 @@ pub(crate) fn solve_fit(
     let extra = extras(problem, rows, how);
     // Choose the subset again at the estimate, with the caller's rules: the
     // noise decides whether second-order effects are resolvable.
-    let reselect = |x: &[f64]| {
-        analysis::analyse(problem, x, &[], how.scaling, how.thresholds, vec![]).selected
-    };
+    let reselect = |x: &[f64]| analysis::selection(problem, x, how.scaling, how.thresholds);
     match how.prior {
         Prior::None => fit(
             problem,
