@@ -53,7 +53,7 @@ fn nearly_parallel_plates_are_worse_conditioned_than_setup_i() {
     let (_, i) = analyze("three_plates");
     let (_, iii) = analyze("setup_iii");
     assert!(f(&iii, &["condition_number"]) > 2.0 * f(&i, &["condition_number"]));
-    let p = |r: &serde_json::Value| f(r, &["identifiability", "predicted_verification_rms_mm"]);
+    let p = |r: &serde_json::Value| f(r, &["predicted_verification_rms_mm"]);
     assert!(
         p(&iii) > p(&i),
         "predicted error should grow as plates become parallel"

@@ -148,7 +148,7 @@ fn three_plates_lose_a_direction_that_explains_the_error_left() {
     // ...and what is left on plate 4 beyond the noise is within what it can
     // leave: the headline prediction includes that worst case.
     let worst: f64 = lost.iter().map(|d| f(d, &["worst_case_mm"])).sum();
-    let predicted = f(&r, &["identifiability", "predicted_verification_rms_mm"]);
+    let predicted = f(&r, &["predicted_verification_rms_mm"]);
     let squares: f64 = lost.iter().map(|d| f(d, &["worst_case_mm"]).powi(2)).sum();
     let noise = (predicted * predicted - squares).max(0.0).sqrt();
     assert!(

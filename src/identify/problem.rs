@@ -175,7 +175,7 @@ impl Problem {
             self.rows(),
             self.touches.iter().map(|t| {
                 let c = Point3::from(chain.tip_pose(&t.q).translation.vector);
-                planes[t.plate].signed_distance(&c) - self.ball_radius
+                planes[t.plate].residual(&c, self.ball_radius)
             }),
         )
     }
@@ -188,7 +188,7 @@ impl Problem {
             self.rows(),
             self.touches.iter().zip(&self.sigma).map(|(t, s)| {
                 let c = self.model.tip(&chain, &t.q);
-                (planes[t.plate].signed_distance(&c) - self.ball_radius) * (1.0 / s)
+                planes[t.plate].residual(&c, self.ball_radius) * (1.0 / s)
             }),
         );
         if let Some(f) = &self.form {
@@ -209,7 +209,7 @@ impl Problem {
             let (c, cols) = self.model.tip_jacobian_at(&chain, &at, &t.q);
             let plane = &planes[t.plate];
             let w = 1.0 / self.sigma[i];
-            r[i] = (plane.signed_distance(&c) - self.ball_radius) * w;
+            r[i] = plane.residual(&c, self.ball_radius) * w;
             for (k, col) in cols.iter().enumerate() {
                 jac[(i, k)] = plane.normal.dot(col) * w;
             }

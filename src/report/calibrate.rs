@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use crate::identify::quality::FitQuality;
 use crate::identify::robust::{Loss, Outlier};
-use crate::identify::{Dataset, Identifiability, Prior, SolverReport, Verdict};
+use crate::identify::{Dataset, Identifiability, Prior, SolverReport};
 use crate::pipeline::{Decision, Outcome, Warning};
 use crate::scene::Role;
 use crate::verify::{CrossValidation, Verification};
@@ -69,13 +69,9 @@ pub struct CalibrationReport {
     /// The stated noise of the data, if any.
     pub noise: Option<StatedNoise>,
     pub plates: Vec<PlateUse>,
-    pub verdict: Verdict,
-    pub rank_plane: usize,
-    pub rank_point: usize,
-    pub parameter_count: usize,
-    pub condition_number: f64,
-    pub unidentifiable: Vec<String>,
-    pub lost_directions: Vec<crate::identify::analysis::LostDirection>,
+    /// The analysis (verdict, ranks, condition number, what is left out and
+    /// why, lost directions, predictions), its fields at the top level.
+    #[serde(flatten)]
     pub identifiability: Identifiability,
     /// The noise the analysis and fit used, in units of the stated noise.
     pub noise_scale: f64,
@@ -168,13 +164,6 @@ impl CalibrationReport {
                 roughness_um: n.roughness * 1e6,
             }),
             plates,
-            verdict: id.verdict,
-            rank_plane: id.rank_plane,
-            rank_point: id.rank_point,
-            parameter_count: id.parameter_count,
-            condition_number: id.condition_number,
-            unidentifiable: id.unidentifiable.clone(),
-            lost_directions: id.lost_directions.clone(),
             identifiability: id,
             noise_scale: o.noise_scale,
             form_sigma_um: o.form_sigma.map(|s| s * 1e6),

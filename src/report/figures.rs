@@ -17,7 +17,7 @@ fn residuals(data: &Dataset, chain: &Chain, plane: &Plane, plate: usize) -> Vec<
         .filter(|t| t.plate == plate)
         .map(|t| {
             let c = Point3::from(chain.tip_pose(&t.q).translation.vector);
-            (plane.signed_distance(&c) - data.ball_radius) * 1e6
+            plane.residual(&c, data.ball_radius) * 1e6
         })
         .collect()
 }

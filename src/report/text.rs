@@ -70,7 +70,7 @@ fn identifiability(r: &CalibrationReport, o: &mut String) {
     if !setup.is_empty() {
         *o += &format!("  lost to the setup or the noise: {}\n", setup.join(", "));
     }
-    for (k, d) in r.lost_directions.iter().enumerate() {
+    for (k, d) in r.identifiability.lost_directions.iter().enumerate() {
         let comps: Vec<String> = d
             .components
             .iter()
@@ -98,7 +98,7 @@ fn identifiability(r: &CalibrationReport, o: &mut String) {
     if let Some(p) = id.predicted_verification_rms_mm {
         *o += &format!(
             "  predicted RMS 3-D error at the verification points after calibration: {p:.4} mm{}\n",
-            if r.lost_directions.is_empty() {
+            if r.identifiability.lost_directions.is_empty() {
                 ""
             } else {
                 " (incl. the lost directions' worst case)"
@@ -269,7 +269,7 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
         .any(|w| w.code == crate::pipeline::WarningCode::PartialModel);
     o += &format!(
         "\nverdict: {}{}\n",
-        r.verdict.as_str().to_uppercase(),
+        r.identifiability.verdict.as_str().to_uppercase(),
         if partial_model {
             " (PARTIAL MODEL: --params holds parameters at nominal; the prediction includes what they can leave)"
         } else {

@@ -53,6 +53,12 @@ impl Plane {
     pub fn signed_distance(&self, p: &Point3<f64>) -> f64 {
         self.normal.dot(&p.coords) + self.offset
     }
+
+    /// The plane residual of a probe ball of `radius` centred at `c`, m: its
+    /// gap to the plane (0 when it touches; the paper's constraint).
+    pub fn residual(&self, c: &Point3<f64>, radius: f64) -> f64 {
+        self.signed_distance(c) - radius
+    }
 }
 
 /// A plate placement of the scene, resolved to the world frame.

@@ -117,7 +117,12 @@ fn check(
         let t = &data.touches[i];
         let c = centre(i);
         if !refit {
-            plane.push((data.plates[t.plate].plane.signed_distance(&c) - data.ball_radius).abs());
+            plane.push(
+                data.plates[t.plate]
+                    .plane
+                    .residual(&c, data.ball_radius)
+                    .abs(),
+            );
         }
         if let Some(Some(tip)) = truth.tips.get(i) {
             true_err.push((c - tip).norm());
