@@ -126,8 +126,11 @@ fn a_truncated_recording_still_yields_its_complete_chunks() {
     let bytes = std::fs::read(&out).unwrap();
     let full = Recording::from_bytes(&bytes, "full").unwrap();
     let mut counts = Vec::new();
+    // Cuts inside the data section (the summary after it grows with the
+    // schemas, so fractions of the whole file would say less).
+    let data_end = mcap::read::footer(&bytes).unwrap().summary_start as f64;
     for frac in [0.35, 0.6, 0.9] {
-        let cut = &bytes[..(bytes.len() as f64 * frac) as usize];
+        let cut = &bytes[..(data_end * frac) as usize];
         let r = Recording::from_bytes(cut, "cut").unwrap();
         assert!(r.info.truncated.is_some());
         assert_eq!(r.info.status, None);

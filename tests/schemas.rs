@@ -64,3 +64,100 @@ fn every_message_of_the_committed_recording_matches_its_schema() {
     assert_eq!(names["/tf"], "foxglove.FrameTransforms");
     assert_eq!(names["/scene"], "foxglove.SceneUpdate");
 }
+
+/// The official schema of `name` (tests/fixtures/foxglove-schemas).
+fn official(name: &str) -> serde_json::Value {
+    let path = format!("tests/fixtures/foxglove-schemas/{name}.json");
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Every object of a schema with its `required` set, by its path of
+/// property names ("items" for array elements).
+fn required(v: &serde_json::Value, path: &str, out: &mut Vec<(String, Vec<String>)>) {
+    if let Some(p) = v.get("properties").and_then(|p| p.as_object()) {
+        let mut r: Vec<String> = v
+            .get("required")
+            .and_then(|r| r.as_array())
+            .map(|a| a.iter().map(|s| s.as_str().unwrap().to_string()).collect())
+            .unwrap_or_default();
+        r.sort();
+        out.push((path.to_string(), r));
+        for (k, x) in p {
+            required(x, &format!("{path}.{k}"), out);
+        }
+    }
+    if let Some(items) = v.get("items") {
+        required(items, &format!("{path}[]"), out);
+    }
+}
+
+/// The schema the committed recording embeds for `name`.
+fn embedded(bytes: &[u8], name: &str) -> serde_json::Value {
+    let s = mcap::read::Summary::read(bytes).unwrap().unwrap();
+    let schema = s
+        .schemas
+        .values()
+        .find(|x| x.name == name)
+        .expect("schema in the recording");
+    serde_json::from_slice(&schema.data).unwrap()
+}
+
+#[test]
+fn the_embedded_schemas_require_what_the_official_ones_require() {
+    let bytes = std::fs::read("recordings/three_plates.mcap").unwrap();
+    for name in ["FrameTransforms", "SceneUpdate"] {
+        let (mut ours, mut theirs) = (vec![], vec![]);
+        required(
+            &embedded(&bytes, &format!("foxglove.{name}")),
+            "",
+            &mut ours,
+        );
+        required(&official(name), "", &mut theirs);
+        ours.sort();
+        theirs.sort();
+        assert!(theirs.iter().any(|(_, r)| !r.is_empty()));
+        assert_eq!(ours, theirs, "{name}");
+    }
+}
+
+#[test]
+fn every_tf_and_scene_message_matches_the_official_schemas() {
+    let bytes = std::fs::read("recordings/three_plates.mcap").unwrap();
+    let tf = jsonschema::validator_for(&official("FrameTransforms")).unwrap();
+    let scene = jsonschema::validator_for(&official("SceneUpdate")).unwrap();
+    let mut n = 0;
+    for m in MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let v = match m.channel.topic.as_str() {
+            "/tf" => &tf,
+            "/scene" => &scene,
+            _ => continue,
+        };
+        let msg: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        if let Err(e) = v.validate(&msg) {
+            panic!("{} message {}: {e}", m.channel.topic, m.sequence);
+        }
+        n += 1;
+    }
+    assert!(n > 1000, "{n} messages");
+}
+
+#[test]
+fn a_message_missing_a_field_fails_the_embedded_schema() {
+    let bytes = std::fs::read("recordings/three_plates.mcap").unwrap();
+    let ours = jsonschema::validator_for(&embedded(&bytes, "foxglove.FrameTransforms")).unwrap();
+    let m = MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .find(|m| m.channel.topic == "/tf")
+        .unwrap();
+    let mut msg: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+    assert!(ours.validate(&msg).is_ok());
+    msg["transforms"][0]
+        .as_object_mut()
+        .unwrap()
+        .remove("child_frame_id");
+    assert!(ours.validate(&msg).is_err());
+    let official = jsonschema::validator_for(&official("FrameTransforms")).unwrap();
+    assert!(official.validate(&msg).is_err());
+}

@@ -5,6 +5,7 @@ mod assemble;
 pub mod contacts_csv;
 pub mod export;
 pub mod foxglove;
+mod foxglove_schema;
 mod indexed;
 mod parts;
 mod reader;
