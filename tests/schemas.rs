@@ -38,7 +38,9 @@ fn every_message_of_the_committed_recording_matches_its_schema() {
         "/probe/contact",
         "/ground_truth/contact",
         "/tf",
-        "/scene",
+        "/scene/static",
+        "/scene/contacts",
+        "/scene/target",
         "/robot_description",
     ] {
         assert!(
@@ -48,8 +50,9 @@ fn every_message_of_the_committed_recording_matches_its_schema() {
     }
     // /tf at the /joint_states rate, plus the home pose at time 0.
     assert_eq!(counts["/tf"], counts["/joint_states"] + 1);
-    // Plates and links, then a target and a contact per probe at least.
-    assert!(counts["/scene"] > 2 * counts["/probe/contact"]);
+    // The contacts entity grows with every contact; a target a probing attempt.
+    assert_eq!(counts["/scene/contacts"], counts["/probe/contact"]);
+    assert!(counts["/scene/target"] >= counts["/probe/contact"]);
 
     let stream = MessageStream::new(&bytes).unwrap();
     let names: HashMap<String, String> = stream
@@ -62,7 +65,9 @@ fn every_message_of_the_committed_recording_matches_its_schema() {
         })
         .collect();
     assert_eq!(names["/tf"], "foxglove.FrameTransforms");
-    assert_eq!(names["/scene"], "foxglove.SceneUpdate");
+    for t in ["/scene/static", "/scene/contacts", "/scene/target"] {
+        assert_eq!(names[t], "foxglove.SceneUpdate", "{t}");
+    }
 }
 
 /// The official schema of `name` (tests/fixtures/foxglove-schemas).
@@ -130,7 +135,7 @@ fn every_tf_and_scene_message_matches_the_official_schemas() {
         let m = m.unwrap();
         let v = match m.channel.topic.as_str() {
             "/tf" => &tf,
-            "/scene" => &scene,
+            t if t.starts_with("/scene/") => &scene,
             _ => continue,
         };
         let msg: serde_json::Value = serde_json::from_slice(&m.data).unwrap();

@@ -8,8 +8,14 @@ pub const PROBE_CONTACT: &str = "/probe/contact";
 pub const GROUND_TRUTH_CONTACT: &str = "/ground_truth/contact";
 /// Link frames of the actual arm (foxglove.FrameTransforms).
 pub const TF: &str = "/tf";
-/// Plates, links, contacts and the current target (foxglove.SceneUpdate).
-pub const SCENE: &str = "/scene";
+/// The plates in the cell and the links' shapes (foxglove.SceneUpdate): each
+/// message the whole static scene, so the last one before any time is all
+/// of it (a seek keeps only the last message of a topic).
+pub const SCENE_STATIC: &str = "/scene/static";
+/// Every contact so far, one cumulative entity republished as it grows.
+pub const SCENE_CONTACTS: &str = "/scene/contacts";
+/// The current target: an arrow, replaced at every target.
+pub const SCENE_TARGET: &str = "/scene/target";
 /// The nominal URDF, once at time 0 (as ROS's std_msgs/msg/String).
 pub const ROBOT_DESCRIPTION: &str = "/robot_description";
 

@@ -1,8 +1,10 @@
 //! What a recording shows in Foxglove's 3D panel: the actual arm's link
-//! frames on /tf (at the /joint_states rate), and on /scene the plates as
-//! boxes, the links' collision shapes locked to their frames, every contact
-//! as a sphere coloured by plate and the current target as an arrow. This is
-//! the simulator's truth, for people to look at; the reader ignores it.
+//! frames on /tf (at the /joint_states rate); on /scene/static the plates in
+//! the cell as boxes and the links' collision shapes locked to their frames;
+//! on /scene/contacts every contact so far as a sphere coloured by plate; on
+//! /scene/target the current target as an arrow. Each topic's last message
+//! is its whole state, so a seek (which keeps only that) loses nothing.
+//! This is the simulator's truth, for people to look at; the reader ignores it.
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
@@ -31,13 +33,21 @@ const CONTACT_SCALE: f64 = 3.0;
 pub struct View {
     actual: Chain,
     ball_radius: f64,
+    plates: Vec<PlateTruth>,
+    /// Plate thickness, m (the box is drawn below the surface).
+    thickness: f64,
+    /// Every contact so far: (plate, sphere).
+    contacts: Vec<SizedPrimitive>,
 }
 
 impl View {
-    pub fn new(actual: &Chain, ball_radius: f64) -> View {
+    pub fn new(actual: &Chain, ball_radius: f64, plates: &[PlateTruth], thickness: f64) -> View {
         View {
             actual: actual.clone(),
             ball_radius,
+            plates: plates.to_vec(),
+            thickness,
+            contacts: Vec::new(),
         }
     }
 
@@ -68,14 +78,17 @@ impl View {
         FrameTransforms { transforms }
     }
 
-    /// The plates (actual poses, the body below the surface) and the links.
-    pub fn initial_scene(&self, plates: &[PlateTruth], thickness: f64) -> SceneUpdate {
+    /// The static scene at `time_ns`: everything before it deleted, then the
+    /// plates `present` (actual poses, the body below the surface) and the
+    /// links' shapes.
+    pub fn static_scene(&self, time_ns: u64, present: &[usize]) -> SceneUpdate {
         let base = self.actual.base_link().to_string();
-        let mut entities: Vec<SceneEntity> = plates
+        let thickness = self.thickness;
+        let mut entities: Vec<SceneEntity> = present
             .iter()
-            .enumerate()
+            .map(|&k| (k, &self.plates[k]))
             .map(|(k, p)| {
-                let mut e = SceneEntity::new(0, &base, format!("plate/{}", p.name));
+                let mut e = SceneEntity::new(time_ns, &base, format!("plate/{}", p.name));
                 let centre = p.actual_pose * Translation3::new(0.0, 0.0, -thickness / 2.0);
                 e.cubes.push(SizedPrimitive {
                     pose: pose(&centre),
@@ -99,7 +112,7 @@ impl View {
             if link.collisions.is_empty() {
                 continue;
             }
-            let mut e = SceneEntity::new(0, &link.name, format!("link/{}", link.name));
+            let mut e = SceneEntity::new(time_ns, &link.name, format!("link/{}", link.name));
             e.frame_locked = true;
             for c in &link.collisions {
                 let p = pose(&c.origin);
@@ -130,30 +143,25 @@ impl View {
             entities.push(e);
         }
         SceneUpdate {
-            deletions: vec![],
+            deletions: vec![SceneEntityDeletion {
+                timestamp: Time::from_ns(time_ns),
+                kind: 1,
+                id: String::new(),
+            }],
             entities,
         }
     }
 
-    /// A contact: a sphere at the true ball centre, coloured by plate.
-    pub fn contact(
-        &self,
-        time_ns: u64,
-        plate: usize,
-        name: &str,
-        index: usize,
-        centre: &Point3<f64>,
-    ) -> SceneUpdate {
-        let mut e = SceneEntity::new(
-            time_ns,
-            self.actual.base_link(),
-            format!("contact/{name}/{index}"),
-        );
-        e.spheres.push(SizedPrimitive {
+    /// A new contact: a sphere at the true ball centre, coloured by plate,
+    /// added to the one `contacts` entity, which comes back whole.
+    pub fn contact(&mut self, time_ns: u64, plate: usize, centre: &Point3<f64>) -> SceneUpdate {
+        self.contacts.push(SizedPrimitive {
             pose: pose(&Isometry3::translation(centre.x, centre.y, centre.z)),
             size: vector(&Vector3::repeat(2.0 * CONTACT_SCALE * self.ball_radius)),
             color: colour(plate, 1.0),
         });
+        let mut e = SceneEntity::new(time_ns, self.actual.base_link(), "contacts".into());
+        e.spheres = self.contacts.clone();
         SceneUpdate {
             deletions: vec![],
             entities: vec![e],

@@ -17,7 +17,7 @@ use super::recorded::RunStatus;
 use super::schema::*;
 use super::view::View;
 use crate::contact::{Contact, PlateTruth, TruthContact};
-use crate::scene::{LoadedRobot, Scene};
+use crate::scene::{Layout, LoadedRobot, Scene};
 use crate::sim::{Mode, SimSummary, Sink, SinkError};
 
 /// Uncompressed bytes after which a chunk is closed early.
@@ -40,8 +40,8 @@ pub struct RecordingWriter {
     path: PathBuf,
     joint_names: Vec<String>,
     plates: Vec<(String, String)>,
-    channels: [u16; 6],
-    sequence: [u32; 6],
+    channels: [u16; 8],
+    sequence: [u32; 8],
     view: View,
 }
 
@@ -50,8 +50,10 @@ const JS: usize = 0;
 const CONTACT: usize = 1;
 const TRUTH: usize = 2;
 const TF_CH: usize = 3;
-const SCENE_CH: usize = 4;
+const TARGET_CH: usize = 4;
 const DESCRIPTION: usize = 5;
+const STATIC_CH: usize = 6;
+const CONTACTS_CH: usize = 7;
 
 /// `<out>.partial`, the name a recording has until it is complete.
 pub fn partial_path(path: &Path) -> PathBuf {
@@ -104,8 +106,10 @@ impl RecordingWriter {
             add(probe_contact_schema(), PROBE_CONTACT)?,
             add(ground_truth_schema(), GROUND_TRUTH_CONTACT)?,
             add(foxglove::frame_transforms_schema(), TF)?,
-            add(foxglove::scene_update_schema(), SCENE)?,
+            add(foxglove::scene_update_schema(), SCENE_TARGET)?,
             add(robot_description_schema(), ROBOT_DESCRIPTION)?,
+            add(foxglove::scene_update_schema(), SCENE_STATIC)?,
+            add(foxglove::scene_update_schema(), SCENE_CONTACTS)?,
         ];
         let scene = h.scene;
         let meta = |name: &str, pairs: Vec<(&str, String)>| Metadata {
@@ -193,8 +197,13 @@ impl RecordingWriter {
             joint_names,
             plates,
             channels,
-            sequence: [0; 6],
-            view: View::new(h.actual, h.robot.ball_radius),
+            sequence: [0; 8],
+            view: View::new(
+                h.actual,
+                h.robot.ball_radius,
+                h.plates,
+                h.scene.surface.thickness,
+            ),
         };
         let shown = w.partial.display().to_string();
         let fail = |e: SinkError| RecordingError::Write {
@@ -205,8 +214,13 @@ impl RecordingWriter {
             data: h.robot.urdf_text.clone(),
         };
         w.write(DESCRIPTION, 0, &description).map_err(fail)?;
-        let scene = w.view.initial_scene(h.plates, h.scene.surface.thickness);
-        w.write(SCENE_CH, 0, &scene).map_err(fail)?;
+        // Plates that come one at a time enter with their placement (Sink::plates).
+        let present: Vec<usize> = match h.scene.layout {
+            Layout::Simultaneous => (0..h.plates.len()).collect(),
+            Layout::Sequential => vec![],
+        };
+        let scene = w.view.static_scene(0, &present);
+        w.write(STATIC_CH, 0, &scene).map_err(fail)?;
         let home = w.view.transforms(0, &h.robot.home);
         w.write(TF_CH, 0, &home).map_err(fail)?;
         Ok(w)
@@ -319,7 +333,7 @@ impl Sink for RecordingWriter {
         approach: &nalgebra::Vector3<f64>,
     ) -> Result<(), SinkError> {
         let msg = self.view.target(time_ns, plate, contact, approach);
-        self.write(SCENE_CH, time_ns, &msg)
+        self.write(TARGET_CH, time_ns, &msg)
     }
 
     fn contact(&mut self, c: &Contact, t: &TruthContact) -> Result<(), SinkError> {
@@ -344,11 +358,13 @@ impl Sink for RecordingWriter {
             false_trigger_m: t.false_trigger,
         };
         self.write(TRUTH, t.time_ns, &truth)?;
-        let name = self.plates[c.plate].0.clone();
-        let msg = self
-            .view
-            .contact(t.time_ns, c.plate, &name, c.index, &t.tip_center);
-        self.write(SCENE_CH, t.time_ns, &msg)
+        let msg = self.view.contact(t.time_ns, c.plate, &t.tip_center);
+        self.write(CONTACTS_CH, t.time_ns, &msg)
+    }
+
+    fn plates(&mut self, time_ns: u64, present: &[usize]) -> Result<(), SinkError> {
+        let msg = self.view.static_scene(time_ns, present);
+        self.write(STATIC_CH, time_ns, &msg)
     }
 
     fn checkpoint(&mut self) -> Result<(), SinkError> {

@@ -10,7 +10,7 @@ use super::prober::{Abort, Prober, Touch, read_encoders, track};
 use super::{PlateStats, Progress, Setup, SimError, SimSummary, Stream, describe, rng};
 use crate::contact::{Contact, TruthContact};
 use crate::robot::ik::Goal;
-use crate::scene::{LoadedRobot, PlateSpec, Scene};
+use crate::scene::{Layout, LoadedRobot, PlateSpec, Scene};
 
 /// The run's state across plates: its random streams and counts.
 struct Run<'a> {
@@ -48,6 +48,7 @@ pub fn drive(
         total: scene.plates.iter().map(|p| p.points).sum(),
     };
     let mut stats: Vec<PlateStats> = Vec::new();
+    let sequential = scene.layout == Layout::Sequential;
     let mut interrupted = false;
     let mut warnings = Vec::new();
     let home_error = |plate: &str, e: Abort| match e {
@@ -75,6 +76,10 @@ pub fn drive(
             }
             Err(e) => return Err(home_error(&plate.name, e)),
         }
+        if sequential {
+            let t = prober.time_ns();
+            prober.sink().plates(t, &[k]).map_err(SimError::Sink)?;
+        }
         if let PlateEnd::Interrupted = run.plate(k, plate, prober, &mut st, progress)? {
             interrupted = true;
             stats.push(st);
@@ -91,7 +96,13 @@ pub fn drive(
         }
         stats.push(st);
         let last = k + 1 == scene.plates.len();
-        match prober.leave(k) {
+        let left = prober.leave(k);
+        if sequential {
+            // The plate is taken out before the move home (Cell::leave).
+            let t = prober.time_ns();
+            prober.sink().plates(t, &[]).map_err(SimError::Sink)?;
+        }
+        match left {
             Ok(()) => {}
             Err(Abort::Interrupted) => {
                 interrupted = true;

@@ -85,6 +85,10 @@ pub trait Sink {
     fn pose(&mut self, _time_ns: u64, _q: &[f64]) -> Result<(), SinkError> {
         Ok(())
     }
+    /// The plates in the cell changed (sequential layouts): these are in it now.
+    fn plates(&mut self, _time_ns: u64, _present: &[usize]) -> Result<(), SinkError> {
+        Ok(())
+    }
     /// A new target: the planned contact (nominal model, world m) and the
     /// approach direction.
     fn target(

@@ -1,0 +1,123 @@
+//! A seek in Foxglove keeps only the last message at or before the new time
+//! of every topic. Replayed here: for several times T, those messages taken
+//! together must still show every link, the plates in the cell at T and
+//! every contact made by T.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use mcap::MessageStream;
+use serde_json::Value;
+
+/// Per topic, its messages as (log time ns, JSON).
+fn messages(bytes: &[u8]) -> BTreeMap<String, Vec<(u64, Value)>> {
+    let mut out: BTreeMap<String, Vec<(u64, Value)>> = BTreeMap::new();
+    for m in MessageStream::new(bytes).unwrap() {
+        let m = m.unwrap();
+        let v = serde_json::from_slice(&m.data).unwrap();
+        out.entry(m.channel.topic.clone())
+            .or_default()
+            .push((m.log_time, v));
+    }
+    out
+}
+
+/// The last message of `topic` at or before `t`.
+fn last<'a>(
+    all: &'a BTreeMap<String, Vec<(u64, Value)>>,
+    topic: &str,
+    t: u64,
+) -> Option<&'a Value> {
+    all.get(topic)?
+        .iter()
+        .take_while(|(lt, _)| *lt <= t)
+        .last()
+        .map(|(_, v)| v)
+}
+
+fn ids(update: Option<&Value>) -> BTreeSet<String> {
+    update
+        .and_then(|u| u["entities"].as_array())
+        .into_iter()
+        .flatten()
+        .map(|e| e["id"].as_str().unwrap().to_string())
+        .collect()
+}
+
+/// Checks the seek state at 21 times over the run: every link shown, every
+/// contact made so far shown, the plates shown include every plate probed
+/// both before and after `t` (it is in the cell then), and no more than
+/// `at_most` plates.
+fn check(bytes: &[u8], at_most: usize) {
+    let all = messages(bytes);
+    let contacts: Vec<(u64, String)> = all["/probe/contact"]
+        .iter()
+        .map(|(t, v)| (*t, v["plate"].as_str().unwrap().to_string()))
+        .collect();
+    let links: BTreeSet<String> = ids(all["/scene/static"].first().map(|(_, v)| v))
+        .into_iter()
+        .filter(|id| id.starts_with("link/"))
+        .collect();
+    assert!(!links.is_empty());
+    let end = all.values().flatten().map(|(t, _)| *t).max().unwrap();
+    for k in 0..=20 {
+        let t = end / 20 * k;
+        let shown = ids(last(&all, "/scene/static", t));
+        assert!(
+            links.is_subset(&shown),
+            "t = {t} ns: links missing from {shown:?}"
+        );
+        let plates: BTreeSet<&String> = shown.iter().filter(|i| i.starts_with("plate/")).collect();
+        assert!(plates.len() <= at_most, "t = {t} ns: {plates:?}");
+        for (_, name) in &contacts {
+            let of = contacts.iter().filter(|c| &c.1 == name);
+            let (first, last) = (
+                of.clone().map(|c| c.0).min().unwrap(),
+                of.map(|c| c.0).max().unwrap(),
+            );
+            if first <= t && t <= last {
+                assert!(
+                    plates.contains(&format!("plate/{name}")),
+                    "t = {t} ns: plate {name} missing"
+                );
+            }
+        }
+        let made = contacts.iter().filter(|(ct, _)| *ct <= t).count();
+        let spheres = last(&all, "/scene/contacts", t)
+            .map_or(0, |u| u["entities"][0]["spheres"].as_array().unwrap().len());
+        assert_eq!(spheres, made, "t = {t} ns: contacts shown");
+    }
+}
+
+#[test]
+fn a_seek_in_the_committed_recording_keeps_links_plates_and_contacts() {
+    // three_plates is sequential: one plate in the cell at a time, or none.
+    let bytes = std::fs::read("recordings/three_plates.mcap").unwrap();
+    check(&bytes, 1);
+}
+
+#[test]
+fn a_seek_in_a_simultaneous_layout_shows_every_plate_throughout() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("s.toml");
+    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/puma560.urdf");
+    let text = std::fs::read_to_string("tests/fixtures/small.toml")
+        .unwrap()
+        .replace("../../robots/puma560.urdf", urdf);
+    std::fs::write(&scene, format!("layout = \"simultaneous\"\n{text}")).unwrap();
+    let out = dir.path().join("s.mcap");
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_planecal"))
+        .args(["sim", "--quiet", "--mode", "kinematic", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let bytes = std::fs::read(&out).unwrap();
+    let all = messages(&bytes);
+    // One static message at time 0 holds all three plates.
+    assert_eq!(all["/scene/static"].len(), 1);
+    let plates = ids(Some(&all["/scene/static"][0].1));
+    assert_eq!(plates.iter().filter(|i| i.starts_with("plate/")).count(), 3);
+    check(&bytes, 3);
+}
