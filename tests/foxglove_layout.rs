@@ -52,7 +52,12 @@ fn every_panel_is_placed_and_every_topic_it_names_is_recorded() {
             named.push(t.into());
         }
     }
-    named.push(config["RawMessages!contact"]["topicPath"].as_str().unwrap().into());
+    named.push(
+        config["RawMessages!contact"]["topicPath"]
+            .as_str()
+            .unwrap()
+            .into(),
+    );
     for p in config["Plot!joints"]["paths"].as_array().unwrap() {
         // "/joint_states.position[3]": the topic, a field, an index it has.
         let v = p["value"].as_str().unwrap();
@@ -63,7 +68,10 @@ fn every_panel_is_placed_and_every_topic_it_names_is_recorded() {
         named.push(topic.into());
     }
     for t in &named {
-        assert!(first.contains_key(t), "the layout names {t}, not in the recording");
+        assert!(
+            first.contains_key(t),
+            "the layout names {t}, not in the recording"
+        );
     }
     // Every viewing topic is on in the 3D panel.
     for t in first.keys().filter(|t| t.starts_with("/scene/")) {

@@ -308,10 +308,7 @@ pub(super) fn assemble(mut parts: Parts, src: &str) -> Result<Recording, Recordi
         joint_names,
         plates: nominal,
         contacts,
-        joint_states: joint_states
-            .into_iter()
-            .map(|j| (j.timestamp.ns(), j.position))
-            .collect(),
+        joint_states,
     };
     let info = f.info()?;
     let truth = Truth {

@@ -14,7 +14,8 @@ pub struct Parts {
     pub topics: HashMap<u16, String>,
     pub contacts: Vec<ProbeContact>,
     pub truth: Vec<GroundTruthContact>,
-    pub joint_states: Vec<JointState>,
+    /// (time ns, positions), either message shape.
+    pub joint_states: Vec<(u64, Vec<f64>)>,
     pub truncated: Option<String>,
 }
 
@@ -48,7 +49,7 @@ impl Parts {
                 match topic {
                     JOINT_STATES => self
                         .joint_states
-                        .push(serde_json::from_slice(&data).map_err(parse_err)?),
+                        .push(parse_joint_state(&data).map_err(parse_err)?),
                     PROBE_CONTACT => self
                         .contacts
                         .push(serde_json::from_slice(&data).map_err(parse_err)?),

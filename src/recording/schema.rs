@@ -75,7 +75,7 @@ impl From<Vec3> for nalgebra::Vector3<f64> {
     }
 }
 
-/// `/joint_states`: encoder readings on the joint-state clock.
+/// `/joint_states` as recordings before issue 12 wrote it (still read).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct JointState {
@@ -83,6 +83,76 @@ pub struct JointState {
     pub name: Vec<String>,
     /// rad (revolute) or m (prismatic).
     pub position: Vec<f64>,
+}
+
+/// ROS 2's builtin_interfaces/msg/Time (nanoseconds as `nanosec`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RosTime {
+    pub sec: u32,
+    pub nanosec: u32,
+}
+
+/// std_msgs/msg/Header.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Header {
+    pub stamp: RosTime,
+    pub frame_id: String,
+}
+
+/// `/joint_states`: encoder readings on the joint-state clock, shaped as
+/// ROS 2's sensor_msgs/msg/JointState (no velocity or effort: empty lists).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RosJointState {
+    pub header: Header,
+    pub name: Vec<String>,
+    /// rad (revolute) or m (prismatic).
+    pub position: Vec<f64>,
+    pub velocity: Vec<f64>,
+    pub effort: Vec<f64>,
+}
+
+impl RosJointState {
+    pub fn new(time_ns: u64, name: Vec<String>, position: Vec<f64>) -> RosJointState {
+        let t = Time::from_ns(time_ns);
+        RosJointState {
+            header: Header {
+                stamp: RosTime {
+                    sec: t.sec,
+                    nanosec: t.nsec,
+                },
+                frame_id: String::new(),
+            },
+            name,
+            position,
+            velocity: vec![],
+            effort: vec![],
+        }
+    }
+
+    pub fn time_ns(&self) -> u64 {
+        Time {
+            sec: self.header.stamp.sec,
+            nsec: self.header.stamp.nanosec,
+        }
+        .ns()
+    }
+}
+
+/// Either shape of a `/joint_states` message, as (time ns, positions).
+pub fn parse_joint_state(data: &[u8]) -> Result<(u64, Vec<f64>), serde_json::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Either {
+        Ros(RosJointState),
+        Old(JointState),
+    }
+    Ok(match serde_json::from_slice(data)? {
+        Either::Ros(m) => (m.time_ns(), m.position),
+        Either::Old(m) => (m.timestamp.ns(), m.position),
+    })
 }
 
 /// `/probe/contact`: one latched touch, as a real cell would log it.
@@ -131,10 +201,8 @@ fn vec3(description: &str) -> String {
 /// (schema name, JSON Schema) of each channel.
 pub fn joint_state_schema() -> (&'static str, String) {
     (
-        "planecal.JointState",
-        format!(
-            r#"{{"title":"planecal.JointState","description":"Encoder readings of the movable joints","type":"object","properties":{{"timestamp":{TIME},"name":{{"type":"array","items":{{"type":"string"}}}},"position":{{"type":"array","items":{{"type":"number"}},"description":"rad (revolute) or m (prismatic)"}}}},"required":["timestamp","name","position"],"additionalProperties":false}}"#
-        ),
+        "sensor_msgs/msg/JointState",
+        r#"{"title":"sensor_msgs/msg/JointState","description":"Encoder readings of the movable joints (ROS 2 sensor_msgs/msg/JointState; velocity and effort empty)","type":"object","properties":{"header":{"type":"object","properties":{"stamp":{"type":"object","description":"Simulated time since the start of the run","properties":{"sec":{"type":"integer","minimum":0},"nanosec":{"type":"integer","minimum":0,"maximum":999999999}},"required":["sec","nanosec"]},"frame_id":{"type":"string"}},"required":["stamp","frame_id"]},"name":{"type":"array","items":{"type":"string"}},"position":{"type":"array","items":{"type":"number"},"description":"rad (revolute) or m (prismatic)"},"velocity":{"type":"array","items":{"type":"number"}},"effort":{"type":"array","items":{"type":"number"}}},"required":["header","name","position","velocity","effort"],"additionalProperties":false}"#.to_string(),
     )
 }
 
@@ -223,5 +291,25 @@ mod tests {
         let t = Time::from_ns(3_000_000_123);
         assert_eq!((t.sec, t.nsec), (3, 123));
         assert_eq!(t.ns(), 3_000_000_123);
+    }
+
+    #[test]
+    fn joint_states_read_in_the_ros_shape_and_the_old_one() {
+        let ros = serde_json::to_vec(&RosJointState::new(
+            1_500_000_000,
+            vec!["a".into()],
+            vec![0.25],
+        ))
+        .unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&ros).unwrap();
+        assert_eq!(v["header"]["stamp"]["nanosec"], 500_000_000);
+        assert_eq!(v["velocity"], serde_json::json!([]));
+        assert_eq!(
+            parse_joint_state(&ros).unwrap(),
+            (1_500_000_000, vec![0.25])
+        );
+        let old = br#"{"timestamp":{"sec":1,"nsec":500000000},"name":["a"],"position":[0.25]}"#;
+        assert_eq!(parse_joint_state(old).unwrap(), (1_500_000_000, vec![0.25]));
+        assert!(parse_joint_state(br#"{"position":[0.25]}"#).is_err());
     }
 }

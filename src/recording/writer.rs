@@ -312,11 +312,7 @@ impl RecordingWriter {
 
 impl Sink for RecordingWriter {
     fn joint_state(&mut self, time_ns: u64, readings: &[f64]) -> Result<(), SinkError> {
-        let msg = JointState {
-            timestamp: Time::from_ns(time_ns),
-            name: self.joint_names.clone(),
-            position: readings.to_vec(),
-        };
+        let msg = RosJointState::new(time_ns, self.joint_names.clone(), readings.to_vec());
         self.write(JS, time_ns, &msg)
     }
 
