@@ -9,7 +9,8 @@
   and 2, z up along axis 1. Units: metres and radians.
 
   Collision geometry: simple boxes and cylinders in each link's frame; the
-  pedestal is the base link's column below the shoulder. The probe is a
+  pedestal is the base link's column below the shoulder. The visuals are the
+  same shapes (so RViz and Foxglove's URDF layer draw the arm). The probe is a
   housing and a 1 mm stylus shaft on link 6, ending in a 3 mm ruby ball whose
   centre is the probe_tip frame (0.200 m along the flange z axis).
   Checks: q = 0 puts the ball centre at (0.41148, 0.14909, 0.63307);
@@ -18,6 +19,11 @@
 <robot name="puma560">
   <link name="base_link">
     <!-- pedestal column, floor (z = -0.75) to just below the trunk -->
+    <visual>
+      <origin xyz="0 0 -0.465" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.1" length="0.57"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0 0 -0.465" rpy="0 0 0"/>
       <geometry><cylinder radius="0.1" length="0.57"/></geometry>
@@ -33,6 +39,11 @@
   </joint>
   <link name="link1">
     <!-- trunk and shoulder housing, turning about axis 1 -->
+    <visual>
+      <origin xyz="0 0 -0.045" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.1" length="0.25"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0 0 -0.045" rpy="0 0 0"/>
       <geometry><cylinder radius="0.1" length="0.25"/></geometry>
@@ -48,6 +59,11 @@
   </joint>
   <link name="link2">
     <!-- upper arm, shoulder to elbow along x, offset along axis 2 -->
+    <visual>
+      <origin xyz="0.2159 0 0.115" rpy="0 0 0"/>
+      <geometry><box size="0.57 0.12 0.08"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0.2159 0 0.115" rpy="0 0 0"/>
       <geometry><box size="0.57 0.12 0.08"/></geometry>
@@ -63,6 +79,11 @@
   </joint>
   <link name="link3">
     <!-- elbow housing -->
+    <visual>
+      <origin xyz="0 0 -0.03" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.1"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0 0 -0.03" rpy="0 0 0"/>
       <geometry><cylinder radius="0.06" length="0.1"/></geometry>
@@ -78,6 +99,11 @@
   </joint>
   <link name="link4">
     <!-- forearm along axis 4 -->
+    <visual>
+      <origin xyz="0 0 0.215" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.33"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0 0 0.215" rpy="0 0 0"/>
       <geometry><cylinder radius="0.045" length="0.33"/></geometry>
@@ -93,6 +119,11 @@
   </joint>
   <link name="link5">
     <!-- wrist housing around axis 5 -->
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.1"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.04" length="0.1"/></geometry>
@@ -108,6 +139,11 @@
   </joint>
   <link name="link6">
     <!-- flange -->
+    <visual>
+      <origin xyz="0 0 0.06" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.035" length="0.03"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0 0 0.06" rpy="0 0 0"/>
       <geometry><cylinder radius="0.035" length="0.03"/></geometry>
@@ -121,11 +157,21 @@
   </joint>
   <link name="probe">
     <!-- probe housing -->
+    <visual>
+      <origin xyz="0 0 0.1075" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.065"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0 0 0.1075" rpy="0 0 0"/>
       <geometry><cylinder radius="0.02" length="0.065"/></geometry>
     </collision>
     <!-- stylus shaft, thinner than the ball so the ball always touches first -->
+    <visual>
+      <origin xyz="0 0 0.16975" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.001" length="0.0595"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0 0 0.16975" rpy="0 0 0"/>
       <geometry><cylinder radius="0.001" length="0.0595"/></geometry>
@@ -139,6 +185,11 @@
   </joint>
   <link name="probe_tip">
     <!-- ruby ball, 3 mm diameter, centred on the probe_tip frame -->
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.0015"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.0015"/></geometry>

@@ -8,10 +8,16 @@
   0.30 m; joint 3 is a vertical quill moving down (axis -z), 0 to 0.15 m. The
   probe is a 1 mm stylus hanging 0.15 m below the quill, ending in a 3 mm ball
   whose centre is probe_tip. At q = 0 the ball centre is at (0.65, 0, -0.25).
+  The visuals are the collision shapes.
 -->
 <robot name="scara_rrp">
   <link name="base_link">
     <!-- pedestal column -->
+    <visual>
+      <origin xyz="0 0 -0.33" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.08" length="0.54"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0 0 -0.33" rpy="0 0 0"/>
       <geometry><cylinder radius="0.08" length="0.54"/></geometry>
@@ -26,6 +32,11 @@
     <limit lower="-2.6179938779914944" upper="2.6179938779914944" effort="100" velocity="3.0"/>
   </joint>
   <link name="link1">
+    <visual>
+      <origin xyz="0.175 0 0.02" rpy="0 0 0"/>
+      <geometry><box size="0.43 0.08 0.04"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0.175 0 0.02" rpy="0 0 0"/>
       <geometry><box size="0.43 0.08 0.04"/></geometry>
@@ -40,6 +51,11 @@
     <limit lower="-2.530727415391778" upper="2.530727415391778" effort="100" velocity="3.0"/>
   </joint>
   <link name="link2">
+    <visual>
+      <origin xyz="0.15 0 -0.03" rpy="0 0 0"/>
+      <geometry><box size="0.38 0.07 0.04"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0.15 0 -0.03" rpy="0 0 0"/>
       <geometry><box size="0.38 0.07 0.04"/></geometry>
@@ -55,6 +71,11 @@
   </joint>
   <link name="link3">
     <!-- quill, sticking up through the arm -->
+    <visual>
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.015" length="0.3"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0 0 0.1" rpy="0 0 0"/>
       <geometry><cylinder radius="0.015" length="0.3"/></geometry>
@@ -68,6 +89,11 @@
   </joint>
   <link name="probe">
     <!-- stylus shaft, thinner than the ball -->
+    <visual>
+      <origin xyz="0 0 -0.07425" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.001" length="0.1485"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0 0 -0.07425" rpy="0 0 0"/>
       <geometry><cylinder radius="0.001" length="0.1485"/></geometry>
@@ -80,6 +106,11 @@
     <child link="probe_tip"/>
   </joint>
   <link name="probe_tip">
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.0015"/></geometry>
+      <material name="grey"><color rgba="0.6 0.6 0.62 1"/></material>
+    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.0015"/></geometry>
