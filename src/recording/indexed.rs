@@ -11,10 +11,8 @@ use mcap::read::{Summary, footer};
 use mcap::records::Record;
 
 use super::parts::Parts;
-use super::records::{Records, limit};
+use super::records::{Keep, Records, limit};
 
-const CHANNEL: u8 = 0x04;
-const MESSAGE: u8 = 0x05;
 const CHUNK: u8 = 0x06;
 
 /// Data-end record: opcode, record length 4 (u64), data-section CRC (u32).
@@ -58,6 +56,7 @@ pub fn read(bytes: &[u8], topics: &'static [&'static str]) -> Option<Parts> {
             ids.insert(*id);
         }
     }
+    let mut keep = Keep::new(topics, ids);
     let mut chunks: Vec<_> = summary.chunk_indexes.iter().collect();
     chunks.sort_unstable_by_key(|c| c.chunk_start_offset);
     // One decompression context for every chunk (mcap makes one a chunk,
@@ -67,7 +66,7 @@ pub fn read(bytes: &[u8], topics: &'static [&'static str]) -> Option<Parts> {
     for c in chunks {
         // A chunk without a message index may hold anything: read it.
         let indexed = !c.message_index_offsets.is_empty();
-        if indexed && !c.message_index_offsets.keys().any(|k| ids.contains(k)) {
+        if indexed && !c.message_index_offsets.keys().any(|&k| keep.channel(k)) {
             continue;
         }
         let record = slice(c.chunk_start_offset, c.chunk_length)?;
@@ -96,39 +95,22 @@ pub fn read(bytes: &[u8], topics: &'static [&'static str]) -> Option<Parts> {
         {
             return None;
         }
-        take_chunk(body, topics, &mut ids, &mut parts)?;
+        take_chunk(body, &mut keep, &mut parts)?;
     }
     Some(parts)
 }
 
-/// The records of a decompressed chunk: channels kept, messages on `ids`
-/// decoded, the rest skipped unread.
-fn take_chunk(
-    mut body: &[u8],
-    topics: &[&str],
-    ids: &mut HashSet<u16>,
-    parts: &mut Parts,
-) -> Option<()> {
+/// The records of a decompressed chunk: those `keep` wants decoded, the
+/// rest skipped unread.
+fn take_chunk(mut body: &[u8], keep: &mut Keep, parts: &mut Parts) -> Option<()> {
     while !body.is_empty() {
         let opcode = *body.first()?;
         let n = usize::try_from(u64::from_le_bytes(body.get(1..9)?.try_into().ok()?)).ok()?;
         let data = body.get(9..9usize.checked_add(n)?)?;
         body = &body[9 + n..];
-        let wanted = match opcode {
-            MESSAGE => data.len() >= 2 && ids.contains(&u16::from_le_bytes([data[0], data[1]])),
-            CHANNEL => true,
-            _ => false,
-        };
-        if !wanted {
-            continue;
+        if keep.wants(opcode, data) {
+            parts.take(mcap::parse_record(opcode, data).ok()?).ok()?;
         }
-        let rec = mcap::parse_record(opcode, data).ok()?;
-        if let Record::Channel(c) = &rec
-            && topics.contains(&c.topic.as_str())
-        {
-            ids.insert(c.id);
-        }
-        parts.take(rec).ok()?;
     }
     Some(())
 }

@@ -35,10 +35,39 @@ pub struct Records<'a> {
     keep: Option<Keep>,
 }
 
-/// The channels whose messages are decoded (the rest are skipped unread).
-struct Keep {
+/// The channels whose messages are decoded (the rest are skipped unread):
+/// those on `topics`, learnt from the channel records as they pass (or known
+/// beforehand, from a summary).
+pub struct Keep {
     topics: &'static [&'static str],
     ids: HashSet<u16>,
+}
+
+impl Keep {
+    pub fn new(topics: &'static [&'static str], ids: HashSet<u16>) -> Keep {
+        Keep { topics, ids }
+    }
+
+    pub fn channel(&self, id: u16) -> bool {
+        self.ids.contains(&id)
+    }
+
+    /// Whether a record is decoded: messages of unkept channels are not (a
+    /// message record starts with its channel id, u16 little-endian).
+    pub fn wants(&mut self, opcode: u8, data: &[u8]) -> bool {
+        match opcode {
+            MESSAGE => data.len() >= 2 && self.channel(u16::from_le_bytes([data[0], data[1]])),
+            CHANNEL => {
+                if let Ok(Record::Channel(c)) = mcap::parse_record(opcode, data)
+                    && self.topics.contains(&c.topic.as_str())
+                {
+                    self.ids.insert(c.id);
+                }
+                true
+            }
+            _ => true,
+        }
+    }
 }
 
 const MESSAGE: u8 = 0x05;
@@ -76,31 +105,8 @@ impl<'a> Records<'a> {
     /// Only messages on `topics` are decoded (their channels are known from
     /// the channel records, which come before a channel's first message).
     pub fn keeping(mut self, topics: &'static [&'static str]) -> Self {
-        self.keep = Some(Keep {
-            topics,
-            ids: HashSet::new(),
-        });
+        self.keep = Some(Keep::new(topics, HashSet::new()));
         self
-    }
-}
-
-/// Whether a record is passed on: messages of unkept channels are not (a
-/// message record starts with its channel id, u16 little-endian).
-fn wanted(keep: &mut Option<Keep>, opcode: u8, data: &[u8]) -> bool {
-    let Some(keep) = keep else {
-        return true;
-    };
-    match opcode {
-        MESSAGE if data.len() >= 2 => keep.ids.contains(&u16::from_le_bytes([data[0], data[1]])),
-        CHANNEL => {
-            if let Ok(Record::Channel(c)) = mcap::parse_record(opcode, data)
-                && keep.topics.contains(&c.topic.as_str())
-            {
-                keep.ids.insert(c.id);
-            }
-            true
-        }
-        _ => true,
     }
 }
 
@@ -117,7 +123,7 @@ impl Iterator for Records<'_> {
                     self.buf = &self.buf[len..];
                 }
                 Ok(LinearReadEvent::Record { data, opcode }) => {
-                    if !wanted(&mut self.keep, opcode, data) {
+                    if !self.keep.as_mut().is_none_or(|k| k.wants(opcode, data)) {
                         continue;
                     }
                     return Some(mcap::parse_record(opcode, data).map(|r| r.into_owned()));

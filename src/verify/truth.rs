@@ -39,8 +39,12 @@ impl TruthSet {
     /// The truth of `recs`, the recordings `data` was made of (the same
     /// order: one touch a contact, plates merged by name).
     pub fn from_recordings(recs: &[(String, Recording)], data: &Dataset) -> TruthSet {
-        let mut truth = TruthSet::none(data);
-        truth.tips.clear();
+        let mut truth = TruthSet {
+            tips: Vec::with_capacity(data.touches.len()),
+            actual: None,
+            planes: vec![None; data.plates.len()],
+            problems: vec![],
+        };
         let index: HashMap<&str, usize> = data
             .plates
             .iter()
