@@ -28,6 +28,10 @@ pub enum Command {
     /// Write a recording's observed data as contacts.csv, plates.toml and
     /// robot.urdf, the plain files `calibrate --contacts` reads.
     Export(ExportArgs),
+    /// A PNG of the cell at one moment of a recording (the arm, the plates
+    /// in the cell, the contacts so far), from two viewpoints: for people
+    /// without Foxglove.
+    View(ViewArgs),
     /// Robot description tools.
     Urdf(UrdfArgs),
     /// Computed ball-centre positions of contacts (to compare with a laser
@@ -82,6 +86,26 @@ pub struct ExportArgs {
     /// Output folder (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ViewArgs {
+    /// A recording made by `sim`.
+    #[arg(value_name = "RECORDING")]
+    pub recording: PathBuf,
+    /// The moment, s of simulated time since the start of the run [default: its end].
+    #[arg(long, value_name = "SECONDS", value_parser = parse_moment)]
+    pub at: Option<f64>,
+    /// The picture to write.
+    #[arg(long, value_name = "PATH")]
+    pub png: PathBuf,
+}
+
+fn parse_moment(s: &str) -> Result<f64, String> {
+    s.parse::<f64>()
+        .ok()
+        .filter(|t| t.is_finite() && *t >= 0.0)
+        .ok_or_else(|| format!("`{s}`: expected seconds since the start of the run, 0 or more"))
 }
 
 #[derive(Debug, clap::Args)]
@@ -251,6 +275,12 @@ pub struct SimArgs {
     /// scene's `[robot] package_paths` and ROS_PACKAGE_PATH.
     #[arg(long = "package-path", value_name = "NAME=DIR", value_parser = parse_package)]
     pub package_path: Vec<(String, PathBuf)>,
+    /// When the run starts on the recording's clock: RFC 3339 with an offset
+    /// (e.g. 2026-12-15T09:30:00+01:00), or `now`. Every time stamp is this
+    /// plus simulated time; the fixed default keeps files byte-identical.
+    #[arg(long, value_name = "RFC3339", default_value = planecal::recording::clock::DEFAULT_START,
+          value_parser = planecal::recording::StartTime::parse)]
+    pub start_time: planecal::recording::StartTime,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,

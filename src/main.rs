@@ -88,6 +88,10 @@ fn main() -> ExitCode {
             eprintln!("{n} contacts; wrote {}", wrote.display());
             0
         }),
+        Command::View(args) => commands::view::run(args).map(|note| {
+            eprintln!("{note}");
+            0
+        }),
         Command::Export(args) => commands::export::run(args).map(|wrote| {
             let wrote: Vec<String> = wrote.iter().map(|p| p.display().to_string()).collect();
             eprintln!("wrote {}", wrote.join(", "));

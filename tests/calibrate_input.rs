@@ -156,6 +156,7 @@ fn handmade(dir: &Path, contacts: &[(usize, Vec<f64>)]) -> String {
         actual_urdf: &actual,
         mode: sim::Mode::Kinematic,
         actual: &setup.actual,
+        start: Default::default(),
     };
     let mut w = RecordingWriter::create(&out, &header).unwrap();
     for (i, (plate, q)) in contacts.iter().enumerate() {

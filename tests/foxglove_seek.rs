@@ -58,9 +58,10 @@ fn check(bytes: &[u8], at_most: usize) {
         .filter(|id| id.starts_with("link/"))
         .collect();
     assert!(!links.is_empty());
+    let start = all.values().flatten().map(|(t, _)| *t).min().unwrap();
     let end = all.values().flatten().map(|(t, _)| *t).max().unwrap();
     for k in 0..=20 {
-        let t = end / 20 * k;
+        let t = start + (end - start) / 20 * k;
         let shown = ids(last(&all, "/scene/static", t));
         assert!(
             links.is_subset(&shown),

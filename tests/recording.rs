@@ -222,3 +222,77 @@ fn the_committed_recording_is_what_the_readme_command_makes() {
         "recordings/three_plates.mcap is stale: regenerate it with `cargo run sim --scene three_plates`"
     );
 }
+
+/// Every stamp (log time, publish time and the message's own) of `bytes`,
+/// as (topic, log time, stamp in the message or None).
+fn stamps(bytes: &[u8]) -> Vec<(String, u64, u64, Option<u64>)> {
+    let ns = |t: &serde_json::Value| {
+        t["sec"].as_u64().unwrap() * 1_000_000_000
+            + t["nsec"].as_u64().or(t["nanosec"].as_u64()).unwrap()
+    };
+    mcap::MessageStream::new(bytes)
+        .unwrap()
+        .map(|m| {
+            let m = m.unwrap();
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            let own = [
+                &v["timestamp"],
+                &v["header"]["stamp"],
+                &v["transforms"][0]["timestamp"],
+                &v["entities"][0]["timestamp"],
+            ]
+            .into_iter()
+            .find(|t| t.is_object())
+            .map(ns);
+            (m.channel.topic.clone(), m.log_time, m.publish_time, own)
+        })
+        .collect()
+}
+
+#[test]
+fn start_time_offsets_every_stamp_and_nothing_else() {
+    let dir = tmp();
+    let (a, b) = (dir.path().join("a.mcap"), dir.path().join("b.mcap"));
+    assert!(sim(&a, &[]).status.success());
+    let o = sim(&b, &["--start-time", "2026-12-15T09:30:00+01:00"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (ba, bb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    // The default start is the fixed 2000-01-01T00:00:00Z.
+    let (d, s) = (946_684_800_000_000_000u64, 1_797_323_400_000_000_000u64);
+    let (sa, sb) = (stamps(&ba), stamps(&bb));
+    assert_eq!(sa.len(), sb.len());
+    assert!(sa.len() > 100);
+    for (x, y) in sa.iter().zip(&sb) {
+        assert_eq!(x.0, y.0);
+        assert_eq!((x.1 - d, x.2 - d), (y.1 - s, y.2 - s), "{}", x.0);
+        assert_eq!(x.1, x.2);
+        if x.0 != "/robot_description" {
+            assert_eq!(x.3, Some(x.1), "{}: message stamp is not its log time", x.0);
+            assert_eq!(y.3, Some(y.1), "{}", y.0);
+        }
+    }
+    assert_eq!(sa.iter().map(|x| x.1).min(), Some(d));
+    // Read back, times count from the start again: only the start differs.
+    let (ra, rb) = (Recording::read(&a).unwrap(), Recording::read(&b).unwrap());
+    assert_eq!(rb.info.start.rfc3339(), "2026-12-15T08:30:00Z");
+    assert_eq!(ra.observed, rb.observed);
+    assert_eq!(ra.truth, rb.truth);
+    assert_eq!(
+        ra.observed.contacts[0].time_ns,
+        ra.truth.contacts[0].time_ns
+    );
+    assert!(ra.observed.contacts[0].time_ns < 100_000_000_000);
+}
+
+#[test]
+fn a_bad_start_time_is_one_line_naming_it() {
+    let dir = tmp();
+    let out = dir.path().join("x.mcap");
+    for bad in ["2026-12-15", "1969-07-20T20:17:00Z", "soon"] {
+        let o = sim(&out, &["--start-time", bad]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(bad) && err.contains("--start-time"), "{err}");
+        assert!(!out.exists() && !partial_path(&out).exists());
+    }
+}

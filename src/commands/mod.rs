@@ -8,6 +8,7 @@ mod model;
 pub mod sim;
 pub mod study;
 pub mod urdf;
+pub mod view;
 
 /// Why a command failed, which decides the exit code (see the README).
 #[derive(Debug)]

@@ -57,6 +57,7 @@ pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> 
         actual_urdf: &actual_urdf,
         mode,
         actual: &setup.actual,
+        start: args.start_time,
     };
     let mut writer = RecordingWriter::create(&out, &header).map_err(|e| Failure::Run(e.into()))?;
 

@@ -7,6 +7,7 @@ use std::collections::{BTreeMap, HashMap};
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 use super::RecordingError;
+use super::clock::StartTime;
 use super::parts::Parts;
 use super::recorded::{Observed, RecordedPlate, Recording, RecordingInfo, RunStatus, Truth};
 use super::schema::*;
@@ -85,6 +86,30 @@ impl Source<'_> {
             .ok()
             .filter(|v| v.is_finite())
             .ok_or_else(|| self.bad(format!("`{rec}.{key}` = `{s}` is not a finite number")))
+    }
+
+    /// The run's start (`run.start_time`; 1970 when the file predates it).
+    fn start(&self) -> Result<StartTime, RecordingError> {
+        match self.meta("run")?.get("start_time") {
+            None => Ok(StartTime::UNIX_EPOCH),
+            Some(s) => StartTime::parse(s).map_err(|e| self.bad(format!("`run.start_time`: {e}"))),
+        }
+    }
+
+    /// Time since the start of the run of the `n`th message on `topic`.
+    fn since_start(
+        &self,
+        start: StartTime,
+        topic: &str,
+        n: usize,
+        stamp: u64,
+    ) -> Result<u64, RecordingError> {
+        stamp.checked_sub(start.ns()).ok_or_else(|| {
+            self.bad(format!(
+                "{topic} {n}: stamped {stamp} ns, before the run's start_time {}",
+                start.rfc3339()
+            ))
+        })
     }
 
     fn text(&self, name: &str) -> Result<Option<String>, RecordingError> {
@@ -212,6 +237,7 @@ impl Source<'_> {
 
     fn contacts(
         &self,
+        start: StartTime,
         index: &HashMap<String, usize>,
         joint_names: &[String],
     ) -> Result<Vec<Contact>, RecordingError> {
@@ -226,7 +252,7 @@ impl Source<'_> {
                 )));
             }
             contacts.push(Contact {
-                time_ns: c.timestamp.ns(),
+                time_ns: self.since_start(start, PROBE_CONTACT, n, c.timestamp.ns())?,
                 plate: self.find_plate(index, PROBE_CONTACT, n, &c.plate)?,
                 index: c.index as usize,
                 readings,
@@ -238,6 +264,7 @@ impl Source<'_> {
 
     fn truth_contacts(
         &self,
+        start: StartTime,
         index: &HashMap<String, usize>,
         dof: usize,
     ) -> Result<Vec<TruthContact>, RecordingError> {
@@ -245,7 +272,7 @@ impl Source<'_> {
         for (n, t) in self.parts.truth.iter().enumerate() {
             self.check_joints(GROUND_TRUTH_CONTACT, n, &t.joint_positions, dof)?;
             truth.push(TruthContact {
-                time_ns: t.timestamp.ns(),
+                time_ns: self.since_start(start, GROUND_TRUTH_CONTACT, n, t.timestamp.ns())?,
                 plate: self.find_plate(index, GROUND_TRUTH_CONTACT, n, &t.plate)?,
                 index: t.index as usize,
                 joints: t.joint_positions.clone(),
@@ -257,8 +284,9 @@ impl Source<'_> {
         Ok(truth)
     }
 
-    fn info(&self) -> Result<RecordingInfo, RecordingError> {
+    fn info(&self, start: StartTime) -> Result<RecordingInfo, RecordingError> {
         Ok(RecordingInfo {
+            start,
             scene_name: self.field("scene", "name")?,
             scene_path: self.field("scene", "path")?,
             scene_text: self.field("scene", "text")?,
@@ -289,13 +317,17 @@ impl Source<'_> {
 }
 
 pub(super) fn assemble(mut parts: Parts, src: &str) -> Result<Recording, RecordingError> {
-    let joint_states = std::mem::take(&mut parts.joint_states);
+    let mut joint_states = std::mem::take(&mut parts.joint_states);
     let f = Source { parts: &parts, src };
+    let start = f.start()?;
+    for (n, (t, _)) in joint_states.iter_mut().enumerate() {
+        *t = f.since_start(start, JOINT_STATES, n, *t)?;
+    }
     let joint_names: Vec<String> = serde_json::from_str(&f.field("run", "joint_names")?)
         .map_err(|e| f.bad(format!("`run.joint_names`: {e}")))?;
     let (nominal, actual, index) = f.plates()?;
-    let contacts = f.contacts(&index, &joint_names)?;
-    let truth = f.truth_contacts(&index, joint_names.len())?;
+    let contacts = f.contacts(start, &index, &joint_names)?;
+    let truth = f.truth_contacts(start, &index, joint_names.len())?;
     let observed = Observed {
         base_link: f.field("run", "base_link")?,
         tip_link: f.field("run", "tip_link")?,
@@ -310,7 +342,7 @@ pub(super) fn assemble(mut parts: Parts, src: &str) -> Result<Recording, Recordi
         contacts,
         joint_states,
     };
-    let info = f.info()?;
+    let info = f.info(start)?;
     let truth = Truth {
         actual_urdf: f.text("actual.urdf")?,
         plates: actual,

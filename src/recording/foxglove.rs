@@ -2,23 +2,24 @@
 //! on /tf and `foxglove.SceneUpdate` on /scene, JSON encoded, with JSON
 //! Schemas written from Foxglove's published message definitions (field
 //! names and types as documented; schema name = message name). Units: m, s.
+//! They read back too, for `planecal view`.
 
 use nalgebra::{Isometry3, UnitQuaternion, Vector3 as NVector3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 /// Foxglove's `time`, as on the other topics.
 pub use super::foxglove_schema::{frame_transforms_schema, scene_update_schema};
 pub use super::schema::Time;
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Vector3 {
     pub x: f64,
     pub y: f64,
     pub z: f64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Quaternion {
     pub x: f64,
     pub y: f64,
@@ -26,13 +27,13 @@ pub struct Quaternion {
     pub w: f64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Pose {
     pub position: Vector3,
     pub orientation: Quaternion,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Color {
     pub r: f64,
     pub g: f64,
@@ -64,7 +65,7 @@ pub fn pose(p: &Isometry3<f64>) -> Pose {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FrameTransform {
     pub timestamp: Time,
     pub parent_frame_id: String,
@@ -73,12 +74,12 @@ pub struct FrameTransform {
     pub rotation: Quaternion,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FrameTransforms {
     pub transforms: Vec<FrameTransform>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ArrowPrimitive {
     pub pose: Pose,
     pub shaft_length: f64,
@@ -89,14 +90,14 @@ pub struct ArrowPrimitive {
 }
 
 /// Cubes and spheres: pose, size (full extents, or diameters), colour.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SizedPrimitive {
     pub pose: Pose,
     pub size: Vector3,
     pub color: Color,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CylinderPrimitive {
     pub pose: Pose,
     pub size: Vector3,
@@ -105,7 +106,7 @@ pub struct CylinderPrimitive {
     pub color: Color,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Duration {
     pub sec: i32,
     pub nsec: u32,
@@ -113,7 +114,7 @@ pub struct Duration {
 
 /// A scene entity; the primitive lists this project never fills are sent
 /// empty, so every documented field is present.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SceneEntity {
     pub timestamp: Time,
     pub frame_id: String,
@@ -152,13 +153,13 @@ impl SceneEntity {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct KeyValuePair {
     pub key: String,
     pub value: String,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SceneEntityDeletion {
     pub timestamp: Time,
     /// 0 = MATCHING_ID, 1 = ALL.
@@ -167,7 +168,7 @@ pub struct SceneEntityDeletion {
     pub id: String,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SceneUpdate {
     pub deletions: Vec<SceneEntityDeletion>,
     pub entities: Vec<SceneEntity>,

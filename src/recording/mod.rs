@@ -1,7 +1,9 @@
 //! The `recording` stage: MCAP files with JSON messages and JSON Schemas,
-//! readable by the official mcap tools and Foxglove. Times are simulated time.
+//! readable by the official mcap tools and Foxglove. Times are simulated
+//! time, put on the calendar at the run's start time ([`clock`]).
 
 mod assemble;
+pub mod clock;
 pub mod contacts_csv;
 pub mod export;
 pub mod foxglove;
@@ -12,12 +14,16 @@ mod reader;
 mod recorded;
 mod records;
 pub mod rosbag;
+mod scene_at;
 pub mod schema;
 mod view;
 mod writer;
 
+pub use clock::StartTime;
 pub use reader::Scope;
 pub use recorded::{Observed, RecordedPlate, Recording, RecordingInfo, RunStatus, Truth};
+pub use scene_at::{CellAt, Group, PlateShown, Shape, Solid, scene_at};
+pub use view::plate_colour;
 pub use writer::{Header, RecordingWriter, partial_path};
 
 /// Problems reading or writing a recording; each names the file.

@@ -4,6 +4,7 @@
 
 use nalgebra::Isometry3;
 
+use super::clock::StartTime;
 use crate::contact::{Contact, TruthContact};
 use crate::scene::{Plane, Role};
 use crate::sim::Mode;
@@ -83,6 +84,9 @@ pub struct RecordingInfo {
     pub scene_text: String,
     pub seed: u64,
     pub mode: Mode,
+    /// Where the run's clock starts (1970 for recordings made before there
+    /// was `run.start_time`); the times in the structs count from it.
+    pub start: StartTime,
     /// None when the run never finished.
     pub status: Option<RunStatus>,
     /// Why reading stopped early (a truncated file), if it did.

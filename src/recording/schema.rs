@@ -32,7 +32,8 @@ pub fn robot_description_schema() -> (&'static str, String) {
     )
 }
 
-/// Time as Foxglove's `time` (s + ns since the start of the run).
+/// Time as Foxglove's `time`: s + ns since 1970 (the run's start time
+/// plus simulated time since the start).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Time {
     pub sec: u32,
@@ -190,7 +191,7 @@ pub struct GroundTruthContact {
     pub false_trigger_m: Option<f64>,
 }
 
-const TIME: &str = r#"{"type":"object","description":"Simulated time since the start of the run","properties":{"sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}},"required":["sec","nsec"]}"#;
+const TIME: &str = r#"{"type":"object","description":"The run's start_time (run metadata) plus simulated time since the start","properties":{"sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}},"required":["sec","nsec"]}"#;
 
 fn vec3(description: &str) -> String {
     format!(
@@ -202,7 +203,7 @@ fn vec3(description: &str) -> String {
 pub fn joint_state_schema() -> (&'static str, String) {
     (
         "sensor_msgs/msg/JointState",
-        r#"{"title":"sensor_msgs/msg/JointState","description":"Encoder readings of the movable joints (ROS 2 sensor_msgs/msg/JointState; velocity and effort empty)","type":"object","properties":{"header":{"type":"object","properties":{"stamp":{"type":"object","description":"Simulated time since the start of the run","properties":{"sec":{"type":"integer","minimum":0},"nanosec":{"type":"integer","minimum":0,"maximum":999999999}},"required":["sec","nanosec"]},"frame_id":{"type":"string"}},"required":["stamp","frame_id"]},"name":{"type":"array","items":{"type":"string"}},"position":{"type":"array","items":{"type":"number"},"description":"rad (revolute) or m (prismatic)"},"velocity":{"type":"array","items":{"type":"number"}},"effort":{"type":"array","items":{"type":"number"}}},"required":["header","name","position","velocity","effort"],"additionalProperties":false}"#.to_string(),
+        r#"{"title":"sensor_msgs/msg/JointState","description":"Encoder readings of the movable joints (ROS 2 sensor_msgs/msg/JointState; velocity and effort empty)","type":"object","properties":{"header":{"type":"object","properties":{"stamp":{"type":"object","description":"The run's start_time (run metadata) plus simulated time since the start","properties":{"sec":{"type":"integer","minimum":0},"nanosec":{"type":"integer","minimum":0,"maximum":999999999}},"required":["sec","nanosec"]},"frame_id":{"type":"string"}},"required":["stamp","frame_id"]},"name":{"type":"array","items":{"type":"string"}},"position":{"type":"array","items":{"type":"number"},"description":"rad (revolute) or m (prismatic)"},"velocity":{"type":"array","items":{"type":"number"}},"effort":{"type":"array","items":{"type":"number"}}},"required":["header","name","position","velocity","effort"],"additionalProperties":false}"#.to_string(),
     )
 }
 

@@ -22,6 +22,12 @@ const PALETTE: [(f64, f64, f64); 6] = [
     (0.55, 0.34, 0.29),
 ];
 
+/// Plate `k`'s colour, RGBA (its contacts' too).
+pub fn plate_colour(k: usize) -> [f64; 4] {
+    let (r, g, b) = PALETTE[k % PALETTE.len()];
+    [r, g, b, 1.0]
+}
+
 fn colour(k: usize, a: f64) -> Color {
     let (r, g, b) = PALETTE[k % PALETTE.len()];
     Color { r, g, b, a }

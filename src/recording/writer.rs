@@ -12,6 +12,7 @@ use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, WriteOptions, Writer};
 
 use super::RecordingError;
+use super::clock::StartTime;
 use super::foxglove;
 use super::recorded::RunStatus;
 use super::schema::*;
@@ -32,6 +33,8 @@ pub struct Header<'a> {
     pub mode: Mode,
     /// The actual robot, for the /tf and /scene views.
     pub actual: &'a crate::robot::Chain,
+    /// Where the run's clock starts on the calendar (every stamp is offset).
+    pub start: StartTime,
 }
 
 pub struct RecordingWriter {
@@ -43,6 +46,7 @@ pub struct RecordingWriter {
     channels: [u16; 8],
     sequence: [u32; 8],
     view: View,
+    start: StartTime,
 }
 
 /// Channel indices.
@@ -135,6 +139,7 @@ impl RecordingWriter {
                     ),
                     ("mode", h.mode.to_string()),
                     ("seed", scene.seed.to_string()),
+                    ("start_time", h.start.rfc3339()),
                     ("joint_noise_rad", format!("{:e}", scene.noise.stated().0)),
                     ("roughness_m", format!("{:e}", scene.noise.stated().1)),
                     ("ball_radius_m", format!("{:e}", h.robot.ball_radius)),
@@ -176,8 +181,8 @@ impl RecordingWriter {
             ("actual.urdf", h.actual_urdf),
         ] {
             let a = Attachment {
-                log_time: 0,
-                create_time: 0,
+                log_time: h.start.ns(),
+                create_time: h.start.ns(),
                 name: name.into(),
                 media_type: "application/xml".into(),
                 data: text.as_bytes().into(),
@@ -204,6 +209,7 @@ impl RecordingWriter {
                 h.plates,
                 h.scene.surface.thickness,
             ),
+            start: h.start,
         };
         let shown = w.partial.display().to_string();
         let fail = |e: SinkError| RecordingError::Write {
@@ -213,19 +219,22 @@ impl RecordingWriter {
         let description = RobotDescription {
             data: h.robot.urdf_text.clone(),
         };
-        w.write(DESCRIPTION, 0, &description).map_err(fail)?;
+        let t0 = h.start.ns();
+        w.write(DESCRIPTION, t0, &description).map_err(fail)?;
         // Plates that come one at a time enter with their placement (Sink::plates).
         let present: Vec<usize> = match h.scene.layout {
             Layout::Simultaneous => (0..h.plates.len()).collect(),
             Layout::Sequential => vec![],
         };
-        let scene = w.view.static_scene(0, &present);
-        w.write(STATIC_CH, 0, &scene).map_err(fail)?;
-        let home = w.view.transforms(0, &h.robot.home);
-        w.write(TF_CH, 0, &home).map_err(fail)?;
+        let scene = w.view.static_scene(t0, &present);
+        w.write(STATIC_CH, t0, &scene).map_err(fail)?;
+        let home = w.view.transforms(t0, &h.robot.home);
+        w.write(TF_CH, t0, &home).map_err(fail)?;
         Ok(w)
     }
 
+    /// Writes `msg` on channel `k` at stamp `time_ns` (ns since 1970: the
+    /// run's start plus time since start).
     fn write<T: serde::Serialize>(
         &mut self,
         k: usize,
@@ -312,11 +321,13 @@ impl RecordingWriter {
 
 impl Sink for RecordingWriter {
     fn joint_state(&mut self, time_ns: u64, readings: &[f64]) -> Result<(), SinkError> {
+        let time_ns = self.start.at(time_ns);
         let msg = RosJointState::new(time_ns, self.joint_names.clone(), readings.to_vec());
         self.write(JS, time_ns, &msg)
     }
 
     fn pose(&mut self, time_ns: u64, q: &[f64]) -> Result<(), SinkError> {
+        let time_ns = self.start.at(time_ns);
         let msg = self.view.transforms(time_ns, q);
         self.write(TF_CH, time_ns, &msg)
     }
@@ -328,14 +339,16 @@ impl Sink for RecordingWriter {
         contact: &nalgebra::Point3<f64>,
         approach: &nalgebra::Vector3<f64>,
     ) -> Result<(), SinkError> {
+        let time_ns = self.start.at(time_ns);
         let msg = self.view.target(time_ns, plate, contact, approach);
         self.write(TARGET_CH, time_ns, &msg)
     }
 
     fn contact(&mut self, c: &Contact, t: &TruthContact) -> Result<(), SinkError> {
         let (plate, role) = self.plates[c.plate].clone();
+        let (c_ns, t_ns) = (self.start.at(c.time_ns), self.start.at(t.time_ns));
         let msg = ProbeContact {
-            timestamp: Time::from_ns(c.time_ns),
+            timestamp: Time::from_ns(c_ns),
             plate: plate.clone(),
             role,
             index: c.index as u32,
@@ -343,9 +356,9 @@ impl Sink for RecordingWriter {
             joint_positions: c.readings.clone(),
             approach_direction: c.approach.into(),
         };
-        self.write(CONTACT, c.time_ns, &msg)?;
+        self.write(CONTACT, c_ns, &msg)?;
         let truth = GroundTruthContact {
-            timestamp: Time::from_ns(t.time_ns),
+            timestamp: Time::from_ns(t_ns),
             plate,
             index: t.index as u32,
             joint_positions: t.joints.clone(),
@@ -353,12 +366,13 @@ impl Sink for RecordingWriter {
             contact_point: t.contact_point.coords.into(),
             false_trigger_m: t.false_trigger,
         };
-        self.write(TRUTH, t.time_ns, &truth)?;
-        let msg = self.view.contact(t.time_ns, c.plate, &t.tip_center);
-        self.write(CONTACTS_CH, t.time_ns, &msg)
+        self.write(TRUTH, t_ns, &truth)?;
+        let msg = self.view.contact(t_ns, c.plate, &t.tip_center);
+        self.write(CONTACTS_CH, t_ns, &msg)
     }
 
     fn plates(&mut self, time_ns: u64, present: &[usize]) -> Result<(), SinkError> {
+        let time_ns = self.start.at(time_ns);
         let msg = self.view.static_scene(time_ns, present);
         self.write(STATIC_CH, time_ns, &msg)
     }

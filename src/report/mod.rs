@@ -3,10 +3,13 @@
 
 mod calibrate;
 pub mod figures;
+mod picture;
 pub mod plot;
+mod projection;
 mod sim;
 mod text;
 
 pub use calibrate::{CalibrationReport, ParameterValue, PlaneUse, PlateUse, StatedNoise, Unit};
+pub use picture::write_cell_png;
 pub use sim::{SimReport, render_sim_summary};
 pub use text::{render_calibration, render_warnings};

@@ -160,14 +160,14 @@ fn tick(v: f64) -> String {
     }
 }
 
-type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+pub(super) type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
-fn err(e: &dyn std::fmt::Display) -> String {
+pub(super) fn err(e: &dyn std::fmt::Display) -> String {
     e.to_string()
 }
 
 /// Title and small print across the top of `root`; returns the rest.
-fn header<'a>(root: &Area<'a>, title: &str, note: &str) -> Result<Area<'a>, String> {
+pub(super) fn header<'a>(root: &Area<'a>, title: &str, note: &str) -> Result<Area<'a>, String> {
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let (head, body) = root.split_vertically(62);
     head.draw(&Text::new(
@@ -294,7 +294,7 @@ pub fn write_page_png(page: &Page, path: &Path) -> Result<(), PlotError> {
     })
 }
 
-fn render(
+pub(super) fn render(
     path: &Path,
     size: (u32, u32),
     draw: &dyn Fn(&Area<'_>) -> Result<(), String>,

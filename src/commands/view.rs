@@ -1,0 +1,23 @@
+//! `planecal view`: a recording's cell at one moment, as a PNG.
+
+use super::Failure;
+use crate::cli::ViewArgs;
+use planecal::recording::scene_at;
+use planecal::report::write_cell_png;
+
+/// Returns the line to print: what was written (and a cut file's warning).
+pub fn run(args: &ViewArgs) -> Result<String, Failure> {
+    let cell = scene_at(&args.recording, args.at).map_err(|e| Failure::Input(e.into()))?;
+    write_cell_png(&cell, &args.png).map_err(|e| Failure::Run(e.into()))?;
+    let mut note = format!(
+        "wrote {} ({} at {:.1} s of {:.1} s)",
+        args.png.display(),
+        cell.scene,
+        cell.at_s,
+        cell.end_s
+    );
+    for why in &cell.notes {
+        note = format!("warning: {}: {why}\n{note}", args.recording.display());
+    }
+    Ok(note)
+}

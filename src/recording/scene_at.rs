@@ -1,0 +1,374 @@
+//! The cell as a recording shows it at one moment, for `planecal view`: what
+//! a Foxglove seek to that time keeps (the last /tf, /scene/static,
+//! /scene/contacts and /scene/target message at or before it), resolved to
+//! plain geometry in the base frame. The recording's view topics are the
+//! simulator's truth (actual arm, actual plates), as in Foxglove.
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path;
+
+use mcap::records::Record;
+use nalgebra::{Isometry3, Point3, Quaternion as NQuaternion, Translation3, UnitQuaternion};
+
+use super::RecordingError;
+use super::clock::StartTime;
+use super::foxglove::{Color, FrameTransforms, Pose, SceneEntity, SceneUpdate};
+use super::records::{Records, is_truncation};
+use super::schema::*;
+
+/// One solid of the scene, in the base frame; colour RGBA in 0..1.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solid {
+    pub shape: Shape,
+    pub rgba: [f64; 4],
+    pub group: Group,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shape {
+    /// Full extents along the pose's axes, m.
+    Box {
+        pose: Isometry3<f64>,
+        size: [f64; 3],
+    },
+    Sphere {
+        centre: Point3<f64>,
+        radius: f64,
+    },
+    /// Along the pose's z, centred on it.
+    Cylinder {
+        pose: Isometry3<f64>,
+        radius: f64,
+        length: f64,
+    },
+    Arrow {
+        tail: Point3<f64>,
+        head: Point3<f64>,
+    },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Group {
+    Plate,
+    Link,
+    Contact,
+    Target,
+}
+
+/// A plate of the run, whether in the cell at that moment or not.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlateShown {
+    pub name: String,
+    pub role: String,
+    /// In the cell at that moment (drawn).
+    pub present: bool,
+    /// Contacts on it so far.
+    pub contacts: usize,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellAt {
+    pub scene: String,
+    pub start: StartTime,
+    /// The moment shown and the recording's last, s since the start.
+    pub at_s: f64,
+    pub end_s: f64,
+    pub solids: Vec<Solid>,
+    /// The arm's skeleton: each joint's parent and child link origins.
+    pub bones: Vec<(Point3<f64>, Point3<f64>)>,
+    /// In index order.
+    pub plates: Vec<PlateShown>,
+    /// What the picture lacks and why: a file cut short, or one from
+    /// before the view topics it needs.
+    pub notes: Vec<String>,
+}
+
+const TOPICS: &[&str] = &[
+    TF,
+    SCENE_STATIC,
+    SCENE_CONTACTS,
+    SCENE_TARGET,
+    PROBE_CONTACT,
+];
+
+/// The last message of each view topic at or before the moment, as read.
+#[derive(Default)]
+struct Latest {
+    meta: HashMap<String, BTreeMap<String, String>>,
+    topics: HashMap<u16, String>,
+    start: Option<StartTime>,
+    last: HashMap<String, Vec<u8>>,
+    contacts: Vec<String>,
+    end_ns: u64,
+    notes: Vec<String>,
+}
+
+impl Latest {
+    /// Takes one record; `at` is s since the start (None: the end).
+    fn take(&mut self, rec: Record<'_>, at: Option<f64>) -> Result<(), String> {
+        match rec {
+            Record::Metadata(m) => {
+                if m.name == "run" {
+                    self.start = Some(match m.metadata.get("start_time") {
+                        None => StartTime::UNIX_EPOCH,
+                        Some(s) => {
+                            StartTime::parse(s).map_err(|e| format!("`run.start_time`: {e}"))?
+                        }
+                    });
+                }
+                self.meta.insert(m.name.clone(), m.metadata);
+            }
+            Record::Channel(c) => {
+                self.topics.insert(c.id, c.topic.clone());
+            }
+            Record::Message { header, data } => {
+                let start = self
+                    .start
+                    .ok_or("a message before the `run` metadata (not a planecal recording)")?;
+                let t = header.log_time.saturating_sub(start.ns());
+                self.end_ns = self.end_ns.max(t);
+                if at.is_some_and(|a| t as f64 > a * 1e9) {
+                    return Ok(());
+                }
+                let topic = self
+                    .topics
+                    .get(&header.channel_id)
+                    .cloned()
+                    .unwrap_or_default();
+                if topic == PROBE_CONTACT {
+                    let c: ProbeContact = serde_json::from_slice(&data)
+                        .map_err(|e| format!("{topic} message {}: {e}", header.sequence))?;
+                    self.contacts.push(c.plate);
+                } else {
+                    self.last.insert(topic, data.into_owned());
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+/// The cell at `at` s since the start of the run (None: at its end).
+pub fn scene_at(path: &Path, at: Option<f64>) -> Result<CellAt, RecordingError> {
+    let src = path.display().to_string();
+    let bad = |message: String| RecordingError::Format {
+        path: src.clone(),
+        message,
+    };
+    let bytes = std::fs::read(path).map_err(|e| RecordingError::Read {
+        path: src.clone(),
+        message: e.to_string(),
+    })?;
+    if !bytes.starts_with(mcap::MAGIC) {
+        return Err(bad("not an MCAP file (no MCAP magic at its start)".into()));
+    }
+    let mut l = Latest::default();
+    for rec in Records::new(&bytes).keeping(TOPICS) {
+        match rec {
+            Ok(r) => l.take(r, at).map_err(&bad)?,
+            Err(e) if is_truncation(&bytes) => {
+                l.notes.push(format!(
+                    "cut short ({e}): shown up to its last complete chunk"
+                ));
+                break;
+            }
+            Err(e) => {
+                return Err(bad(format!(
+                    "corrupt ({e}): the file is damaged, not cut short"
+                )));
+            }
+        }
+    }
+    if !l.topics.values().any(|t| t == SCENE_STATIC) {
+        l.notes.push(format!(
+            "no {SCENE_STATIC} topic (a recording from before it, whose /scene is not read here): only the arm's joint chain and the contact counts are shown"
+        ));
+    }
+    let end_s = l.end_ns as f64 * 1e-9;
+    let at_s = at.unwrap_or(end_s);
+    if at_s > end_s {
+        return Err(bad(format!(
+            "--at {at_s} s is after the recording's end, {end_s:.3} s"
+        )));
+    }
+    resolve(&l, at_s, end_s).map_err(bad)
+}
+
+fn parse<T: serde::de::DeserializeOwned>(l: &Latest, topic: &str) -> Result<Option<T>, String> {
+    l.last
+        .get(topic)
+        .map(|d| serde_json::from_slice(d).map_err(|e| format!("{topic}: {e}")))
+        .transpose()
+}
+
+fn iso(p: &Pose) -> Isometry3<f64> {
+    let (t, q) = (&p.position, &p.orientation);
+    Isometry3::from_parts(
+        Translation3::new(t.x, t.y, t.z),
+        UnitQuaternion::from_quaternion(NQuaternion::new(q.w, q.x, q.y, q.z)),
+    )
+}
+
+fn rgba(c: &Color) -> [f64; 4] {
+    [c.r, c.g, c.b, c.a]
+}
+
+/// Link frames in the base frame, from one /tf message (parents first or not).
+fn frames(base: &str, tf: &FrameTransforms) -> HashMap<String, Isometry3<f64>> {
+    let mut out = HashMap::from([(base.to_string(), Isometry3::identity())]);
+    loop {
+        let before = out.len();
+        for t in &tf.transforms {
+            if let (Some(p), false) = (
+                out.get(&t.parent_frame_id),
+                out.contains_key(&t.child_frame_id),
+            ) {
+                let (v, q) = (&t.translation, &t.rotation);
+                let local = Pose {
+                    position: *v,
+                    orientation: *q,
+                };
+                let child = p * iso(&local);
+                out.insert(t.child_frame_id.clone(), child);
+            }
+        }
+        if out.len() == before {
+            return out;
+        }
+    }
+}
+
+/// The primitives of one entity, in the base frame (`frame`: its frame's pose).
+fn entity_solids(e: &SceneEntity, frame: &Isometry3<f64>, group: Group) -> Vec<Solid> {
+    let mut solids = Vec::new();
+    let mut add = |shape, c: &Color| {
+        solids.push(Solid {
+            shape,
+            rgba: rgba(c),
+            group,
+        })
+    };
+    for c in &e.cubes {
+        let size = [c.size.x, c.size.y, c.size.z];
+        add(
+            Shape::Box {
+                pose: frame * iso(&c.pose),
+                size,
+            },
+            &c.color,
+        );
+    }
+    for s in &e.spheres {
+        let centre = Point3::from((frame * iso(&s.pose)).translation.vector);
+        add(
+            Shape::Sphere {
+                centre,
+                radius: s.size.x / 2.0,
+            },
+            &s.color,
+        );
+    }
+    for c in &e.cylinders {
+        let (radius, length) = (c.size.x / 2.0, c.size.z);
+        add(
+            Shape::Cylinder {
+                pose: frame * iso(&c.pose),
+                radius,
+                length,
+            },
+            &c.color,
+        );
+    }
+    for a in &e.arrows {
+        let p = frame * iso(&a.pose);
+        let head = p * Point3::new(a.shaft_length + a.head_length, 0.0, 0.0);
+        add(
+            Shape::Arrow {
+                tail: p * Point3::origin(),
+                head,
+            },
+            &a.color,
+        );
+    }
+    solids
+}
+
+fn resolve(l: &Latest, at_s: f64, end_s: f64) -> Result<CellAt, String> {
+    let field = |rec: &str, key: &str| {
+        l.meta
+            .get(rec)
+            .and_then(|m| m.get(key))
+            .cloned()
+            .ok_or_else(|| format!("`{rec}` metadata has no `{key}`"))
+    };
+    let base = field("run", "base_link")?;
+    let tf: FrameTransforms = parse(l, TF)?.ok_or("no /tf message at or before that time")?;
+    let frames = frames(&base, &tf);
+    let bones = tf
+        .transforms
+        .iter()
+        .filter_map(|t| {
+            Some((
+                frames.get(&t.parent_frame_id)?,
+                frames.get(&t.child_frame_id)?,
+            ))
+        })
+        .map(|(a, b)| {
+            (
+                Point3::from(a.translation.vector),
+                Point3::from(b.translation.vector),
+            )
+        })
+        .collect();
+    let mut solids = Vec::new();
+    let mut present = Vec::new();
+    for topic in [SCENE_STATIC, SCENE_CONTACTS, SCENE_TARGET] {
+        let Some(update) = parse::<SceneUpdate>(l, topic)? else {
+            continue;
+        };
+        for e in &update.entities {
+            let frame = frames.get(&e.frame_id).ok_or_else(|| {
+                format!(
+                    "{topic}: entity `{}` in frame `{}`, which /tf does not reach",
+                    e.id, e.frame_id
+                )
+            })?;
+            let group = match e.id.split('/').next() {
+                Some("plate") => Group::Plate,
+                Some("link") => Group::Link,
+                Some("target") => Group::Target,
+                _ => Group::Contact,
+            };
+            if let Some(name) = e.id.strip_prefix("plate/") {
+                present.push(name.to_string());
+            }
+            solids.extend(entity_solids(e, frame, group));
+        }
+    }
+    let mut plates: Vec<(usize, PlateShown)> = Vec::new();
+    for (name, json) in l.meta.get("plates").ok_or("no `plates` metadata")? {
+        let rec: PlateRecord =
+            serde_json::from_str(json).map_err(|e| format!("`plates.{name}`: {e}"))?;
+        plates.push((
+            rec.index,
+            PlateShown {
+                name: name.clone(),
+                role: rec.role,
+                present: present.contains(name),
+                contacts: l.contacts.iter().filter(|c| *c == name).count(),
+            },
+        ));
+    }
+    plates.sort_by_key(|p| p.0);
+    Ok(CellAt {
+        scene: field("scene", "name")?,
+        start: l.start.unwrap_or(StartTime::UNIX_EPOCH),
+        at_s,
+        end_s,
+        solids,
+        bones,
+        plates: plates.into_iter().map(|p| p.1).collect(),
+        notes: l.notes.clone(),
+    })
+}
