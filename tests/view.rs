@@ -226,3 +226,26 @@ fn the_start_time_dates_the_picture_but_does_not_move_the_moment() {
             .any(|p| p.contacts > 0)
     );
 }
+
+#[test]
+fn at_each_contact_the_arm_drawn_touches_it() {
+    // The arm is composed from /tf (published at the joint-state rate), so
+    // at a contact's stamp its tip is where that contact's ball centre was,
+    // to within one joint-state period of the slow approach (the scene's
+    // 20 Hz and 5 mm/s: 0.25 mm). Contacts used to be stamped after the
+    // retract, 50-59 mm away.
+    let rec = Recording::read(Path::new(COMMITTED)).unwrap();
+    let mut worst: f64 = 0.0;
+    for (c, t) in rec
+        .observed
+        .contacts
+        .iter()
+        .zip(&rec.truth.contacts)
+        .step_by(7)
+    {
+        let cell = scene_at(Path::new(COMMITTED), Some(c.time_ns as f64 * 1e-9)).unwrap();
+        let tip = cell.tip.expect("the tip link is on /tf");
+        worst = worst.max((tip - t.tip_center).norm());
+    }
+    assert!(worst < 0.5e-3, "tip {:.3} mm from a contact", worst * 1e3);
+}

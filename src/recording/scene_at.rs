@@ -76,6 +76,8 @@ pub struct CellAt {
     pub solids: Vec<Solid>,
     /// The arm's skeleton: each joint's parent and child link origins.
     pub bones: Vec<(Point3<f64>, Point3<f64>)>,
+    /// The tip link's origin (the probe ball's centre), if /tf reaches it.
+    pub tip: Option<Point3<f64>>,
     /// In index order.
     pub plates: Vec<PlateShown>,
     /// What the picture lacks and why: a file cut short, or one from
@@ -294,6 +296,27 @@ fn entity_solids(e: &SceneEntity, frame: &Isometry3<f64>, group: Group) -> Vec<S
     solids
 }
 
+/// Every plate of the run in index order: in the cell (`present`) or not,
+/// and its contacts so far.
+fn plates_shown(l: &Latest, present: &[String]) -> Result<Vec<PlateShown>, String> {
+    let mut plates: Vec<(usize, PlateShown)> = Vec::new();
+    for (name, json) in l.meta.get("plates").ok_or("no `plates` metadata")? {
+        let rec: PlateRecord =
+            serde_json::from_str(json).map_err(|e| format!("`plates.{name}`: {e}"))?;
+        plates.push((
+            rec.index,
+            PlateShown {
+                name: name.clone(),
+                role: rec.role,
+                present: present.contains(name),
+                contacts: l.contacts.iter().filter(|c| *c == name).count(),
+            },
+        ));
+    }
+    plates.sort_by_key(|p| p.0);
+    Ok(plates.into_iter().map(|p| p.1).collect())
+}
+
 fn resolve(l: &Latest, at_s: f64, end_s: f64) -> Result<CellAt, String> {
     let field = |rec: &str, key: &str| {
         l.meta
@@ -346,21 +369,7 @@ fn resolve(l: &Latest, at_s: f64, end_s: f64) -> Result<CellAt, String> {
             solids.extend(entity_solids(e, frame, group));
         }
     }
-    let mut plates: Vec<(usize, PlateShown)> = Vec::new();
-    for (name, json) in l.meta.get("plates").ok_or("no `plates` metadata")? {
-        let rec: PlateRecord =
-            serde_json::from_str(json).map_err(|e| format!("`plates.{name}`: {e}"))?;
-        plates.push((
-            rec.index,
-            PlateShown {
-                name: name.clone(),
-                role: rec.role,
-                present: present.contains(name),
-                contacts: l.contacts.iter().filter(|c| *c == name).count(),
-            },
-        ));
-    }
-    plates.sort_by_key(|p| p.0);
+    let plates = plates_shown(l, &present)?;
     Ok(CellAt {
         scene: field("scene", "name")?,
         start: l.start.unwrap_or(StartTime::UNIX_EPOCH),
@@ -368,7 +377,10 @@ fn resolve(l: &Latest, at_s: f64, end_s: f64) -> Result<CellAt, String> {
         end_s,
         solids,
         bones,
-        plates: plates.into_iter().map(|p| p.1).collect(),
+        tip: frames
+            .get(&field("run", "tip_link")?)
+            .map(|f| Point3::from(f.translation.vector)),
+        plates,
         notes: l.notes.clone(),
     })
 }

@@ -183,6 +183,7 @@ impl<'a> Cell<'a> {
                     return Ok(Some(Touch {
                         q: qt,
                         point: hit.point,
+                        time_ns: self.time_ns(),
                     }));
                 }
             }

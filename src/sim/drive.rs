@@ -189,7 +189,7 @@ impl Run<'_> {
     ) -> Result<(), SimError> {
         let (touch, false_trigger) =
             false_trigger(self.scene, self.robot, target, touch, &mut self.triggers);
-        let time_ns = prober.time_ns();
+        let time_ns = touch.time_ns;
         let readings = read_encoders(&mut self.contact_noise, &touch.q, self.scene.noise.joint);
         let contact = Contact {
             time_ns,
@@ -245,6 +245,7 @@ fn false_trigger(
             Touch {
                 q,
                 point: touch.point,
+                time_ns: touch.time_ns,
             },
             Some(shift),
         ),

@@ -158,7 +158,11 @@ impl Prober for Exact<'_> {
         let point = self.world.surface_point(plate, &centre);
         let retract = self.reach(&standoff, &down, sa - p.transit, t.axis, &qa)?;
         self.q = retract;
-        Ok(Touch { q: qa, point })
+        Ok(Touch {
+            q: qa,
+            point,
+            time_ns: self.time_ns(),
+        })
     }
 
     fn leave(&mut self, _plate: usize) -> Result<(), Abort> {

@@ -34,6 +34,9 @@ pub struct Touch {
     pub q: Vec<f64>,
     /// Contact point on the actual surface, world m.
     pub point: Point3<f64>,
+    /// When the trigger latched, ns since the start (the contact's stamp:
+    /// the arm retracts before the contact is logged).
+    pub time_ns: u64,
 }
 
 /// What carries out probing attempts: the physics cell or exact kinematics.
