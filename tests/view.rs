@@ -236,14 +236,11 @@ fn at_each_contact_the_arm_drawn_touches_it() {
     // retract, 50-59 mm away.
     let rec = Recording::read(Path::new(COMMITTED)).unwrap();
     let mut worst: f64 = 0.0;
-    for (c, t) in rec
-        .observed
-        .contacts
-        .iter()
-        .zip(&rec.truth.contacts)
-        .step_by(7)
-    {
+    let pairs = rec.observed.contacts.iter().zip(&rec.truth.contacts);
+    for (n, (c, t)) in pairs.enumerate().step_by(7) {
         let cell = scene_at(Path::new(COMMITTED), Some(c.time_ns as f64 * 1e-9)).unwrap();
+        // The moment of a contact includes it.
+        assert_eq!(cell.plates.iter().map(|p| p.contacts).sum::<usize>(), n + 1);
         let tip = cell.tip.expect("the tip link is on /tf");
         worst = worst.max((tip - t.tip_center).norm());
     }

@@ -106,8 +106,8 @@ struct Latest {
 }
 
 impl Latest {
-    /// Takes one record; `at` is s since the start (None: the end).
-    fn take(&mut self, rec: Record<'_>, at: Option<f64>) -> Result<(), String> {
+    /// Takes one record; `at` is ns since the start (None: the end).
+    fn take(&mut self, rec: Record<'_>, at: Option<u64>) -> Result<(), String> {
         match rec {
             Record::Metadata(m) => {
                 if m.name == "run" {
@@ -129,7 +129,7 @@ impl Latest {
                     .ok_or("a message before the `run` metadata (not a planecal recording)")?;
                 let t = header.log_time.saturating_sub(start.ns());
                 self.end_ns = self.end_ns.max(t);
-                if at.is_some_and(|a| t as f64 > a * 1e9) {
+                if at.is_some_and(|a| t > a) {
                     return Ok(());
                 }
                 let topic = self
@@ -166,9 +166,11 @@ pub fn scene_at(path: &Path, at: Option<f64>) -> Result<CellAt, RecordingError> 
         return Err(bad("not an MCAP file (no MCAP magic at its start)".into()));
     }
     let mut l = Latest::default();
+    // Rounded once to the clock's ns, so a contact's own stamp includes it.
+    let at_ns = at.map(|a| (a * 1e9).round() as u64);
     for rec in Records::new(&bytes).keeping(TOPICS) {
         match rec {
-            Ok(r) => l.take(r, at).map_err(&bad)?,
+            Ok(r) => l.take(r, at_ns).map_err(&bad)?,
             Err(e) if is_truncation(&bytes) => {
                 l.notes.push(format!(
                     "cut short ({e}): shown up to its last complete chunk"
