@@ -166,3 +166,88 @@ fn a_message_missing_a_field_fails_the_embedded_schema() {
     let official = jsonschema::validator_for(&official("FrameTransforms")).unwrap();
     assert!(official.validate(&msg).is_err());
 }
+
+/// The head of a UR5 recording, its meshes read as for a physics run: the
+/// static scene carries the links' convex hulls as triangle lists.
+fn mesh_arm_recording(dir: &std::path::Path) -> std::path::PathBuf {
+    use planecal::recording::{Header, RecordingWriter};
+    use planecal::scene::Scene;
+    use planecal::sim;
+    let scene = Scene::load(std::path::Path::new("scenes/ur5_four_plates.toml")).unwrap();
+    let mut robot = scene.load_robot().unwrap();
+    scene.load_meshes(&mut robot, &Default::default()).unwrap();
+    let setup = sim::Setup::new(&scene, &robot);
+    let out = dir.join("ur5.mcap");
+    let header = Header {
+        scene: &scene,
+        robot: &robot,
+        plates: &setup.plates,
+        actual_urdf: &robot.urdf_text,
+        mode: sim::Mode::Physics,
+        actual: &setup.actual,
+        start: Default::default(),
+    };
+    let w = RecordingWriter::create(&out, &header).unwrap();
+    w.finish(&sim::SimSummary {
+        plates: vec![],
+        sim_time: 0.0,
+        ticks: 0,
+        interrupted: false,
+        warnings: vec![],
+    })
+    .unwrap();
+    out
+}
+
+#[test]
+fn a_mesh_arms_hulls_are_official_triangle_lists_and_view_draws_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = mesh_arm_recording(dir.path());
+    let bytes = std::fs::read(&path).unwrap();
+    check(&bytes);
+    let scene = jsonschema::validator_for(&official("SceneUpdate")).unwrap();
+    let m = MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .find(|m| m.channel.topic == "/scene/static")
+        .unwrap();
+    let msg: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+    scene.validate(&msg).unwrap();
+    let mut lists = 0;
+    for e in msg["entities"].as_array().unwrap() {
+        for t in e["triangles"].as_array().unwrap() {
+            let n = t["points"].as_array().unwrap().len();
+            let idx = t["indices"].as_array().unwrap();
+            assert!(n >= 4 && idx.len() >= 12 && idx.len() % 3 == 0);
+            assert!(idx.iter().all(|i| (i.as_u64().unwrap() as usize) < n));
+            lists += 1;
+        }
+    }
+    assert!(lists >= 6, "{lists} hulls");
+    // view reads them back as hulls, each a closed convex surface: by the
+    // divergence theorem its faces' area vectors sum to zero.
+    let cell = planecal::recording::scene_at(&path, None).unwrap();
+    let mut hulls = 0;
+    for s in &cell.solids {
+        if let planecal::recording::Shape::Hull { points, faces } = &s.shape {
+            let sum: nalgebra::Vector3<f64> = faces
+                .iter()
+                .map(|f| (points[f[1]] - points[f[0]]).cross(&(points[f[2]] - points[f[0]])))
+                .sum();
+            let area: f64 = faces
+                .iter()
+                .map(|f| {
+                    (points[f[1]] - points[f[0]])
+                        .cross(&(points[f[2]] - points[f[0]]))
+                        .norm()
+                })
+                .sum();
+            assert!(
+                sum.norm() < 1e-9 * area.max(1e-12),
+                "an open or mis-wound hull"
+            );
+            hulls += 1;
+        }
+    }
+    assert_eq!(hulls, lists);
+}

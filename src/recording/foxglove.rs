@@ -106,6 +106,17 @@ pub struct CylinderPrimitive {
     pub color: Color,
 }
 
+/// A triangle list: `points` indexed by `indices` in triples (a mesh
+/// link's convex hull).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TriangleListPrimitive {
+    pub pose: Pose,
+    pub points: Vec<Vector3>,
+    pub color: Color,
+    pub colors: Vec<Color>,
+    pub indices: Vec<u32>,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Duration {
     pub sec: i32,
@@ -127,7 +138,7 @@ pub struct SceneEntity {
     pub spheres: Vec<SizedPrimitive>,
     pub cylinders: Vec<CylinderPrimitive>,
     pub lines: Vec<Value>,
-    pub triangles: Vec<Value>,
+    pub triangles: Vec<TriangleListPrimitive>,
     pub texts: Vec<Value>,
     pub models: Vec<Value>,
 }

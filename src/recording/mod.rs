@@ -3,6 +3,7 @@
 //! time, put on the calendar at the run's start time ([`clock`]).
 
 mod assemble;
+mod cell_at;
 pub mod clock;
 pub mod contacts_csv;
 pub mod export;
@@ -19,10 +20,11 @@ pub mod schema;
 mod view;
 mod writer;
 
+pub use cell_at::{CellAt, Group, PlateShown, Shape, Solid};
 pub use clock::StartTime;
 pub use reader::Scope;
 pub use recorded::{Observed, RecordedPlate, Recording, RecordingInfo, RunStatus, Truth};
-pub use scene_at::{CellAt, Group, PlateShown, Shape, Solid, scene_at};
+pub use scene_at::scene_at;
 pub use view::plate_colour;
 pub use writer::{Header, RecordingWriter, partial_path};
 

@@ -11,79 +11,11 @@ use mcap::records::Record;
 use nalgebra::{Isometry3, Point3, Quaternion as NQuaternion, Translation3, UnitQuaternion};
 
 use super::RecordingError;
+use super::cell_at::{CellAt, Group, PlateShown, Shape, Solid};
 use super::clock::StartTime;
 use super::foxglove::{Color, FrameTransforms, Pose, SceneEntity, SceneUpdate};
 use super::records::{Records, is_truncation};
 use super::schema::*;
-
-/// One solid of the scene, in the base frame; colour RGBA in 0..1.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Solid {
-    pub shape: Shape,
-    pub rgba: [f64; 4],
-    pub group: Group,
-}
-
-#[derive(Debug, Clone, PartialEq)]
-pub enum Shape {
-    /// Full extents along the pose's axes, m.
-    Box {
-        pose: Isometry3<f64>,
-        size: [f64; 3],
-    },
-    Sphere {
-        centre: Point3<f64>,
-        radius: f64,
-    },
-    /// Along the pose's z, centred on it.
-    Cylinder {
-        pose: Isometry3<f64>,
-        radius: f64,
-        length: f64,
-    },
-    Arrow {
-        tail: Point3<f64>,
-        head: Point3<f64>,
-    },
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Group {
-    Plate,
-    Link,
-    Contact,
-    Target,
-}
-
-/// A plate of the run, whether in the cell at that moment or not.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlateShown {
-    pub name: String,
-    pub role: String,
-    /// In the cell at that moment (drawn).
-    pub present: bool,
-    /// Contacts on it so far.
-    pub contacts: usize,
-}
-
-#[derive(Debug, Clone, PartialEq)]
-pub struct CellAt {
-    pub scene: String,
-    pub start: StartTime,
-    /// The moment shown and the recording's last, s since the start.
-    pub at_s: f64,
-    pub end_s: f64,
-    pub solids: Vec<Solid>,
-    /// The arm's skeleton: each joint's parent and child link origins.
-    pub bones: Vec<(Point3<f64>, Point3<f64>)>,
-    /// The tip link's origin (the probe ball's centre), if /tf reaches it.
-    pub tip: Option<Point3<f64>>,
-    /// In index order.
-    pub plates: Vec<PlateShown>,
-    /// What the picture lacks and why: a file cut short, or one from
-    /// before the view topics it needs.
-    pub notes: Vec<String>,
-}
 
 const TOPICS: &[&str] = &[
     TF,
@@ -283,6 +215,22 @@ fn entity_solids(e: &SceneEntity, frame: &Isometry3<f64>, group: Group) -> Vec<S
             },
             &c.color,
         );
+    }
+    for t in &e.triangles {
+        let p = frame * iso(&t.pose);
+        let points: Vec<Point3<f64>> = t
+            .points
+            .iter()
+            .map(|v| p * Point3::new(v.x, v.y, v.z))
+            .collect();
+        // Triples of indices, each within the points (else not drawn).
+        let faces = t
+            .indices
+            .chunks_exact(3)
+            .map(|f| [f[0] as usize, f[1] as usize, f[2] as usize])
+            .filter(|f| f.iter().all(|&i| i < points.len()))
+            .collect();
+        add(Shape::Hull { points, faces }, &t.color);
     }
     for a in &e.arrows {
         let p = frame * iso(&a.pose);

@@ -123,8 +123,18 @@ impl View {
             for c in &link.collisions {
                 let p = pose(&c.origin);
                 match c.shape {
-                    // Hulls are not drawn yet (the panel gets primitives only).
-                    Shape::Mesh { .. } => {}
+                    // A mesh as the sim has it: its convex hull, if read.
+                    Shape::Mesh { ref hull, .. } => {
+                        if let Some(h) = hull {
+                            e.triangles.push(TriangleListPrimitive {
+                                pose: p,
+                                points: h.points.iter().map(|q| vector(&q.coords)).collect(),
+                                color: grey,
+                                colors: vec![],
+                                indices: h.faces.iter().flatten().copied().collect(),
+                            })
+                        }
+                    }
                     Shape::Box { size } => e.cubes.push(SizedPrimitive {
                         pose: p,
                         size: vector(&size),

@@ -137,11 +137,15 @@ fn view(area: &Area<'_>, cam: &Camera, cell: &CellAt, caption: &str) -> Result<(
                 let pts: Vec<_> = v.iter().map(|&q| px(q)).collect();
                 area.draw(&Polygon::new(pts.clone(), c.filled()))
                     .map_err(|e| err(&e))?;
-                let edge = RGBAColor(40, 40, 40, 0.25 * p.rgba[3]);
-                let mut ring = pts;
-                ring.push(ring[0]);
-                area.draw(&PathElement::new(ring, edge))
-                    .map_err(|e| err(&e))?;
+                // Outlines for boxes and cylinders; a hull's many triangles
+                // would read as a wireframe.
+                if pts.len() > 3 {
+                    let edge = RGBAColor(40, 40, 40, 0.25 * p.rgba[3]);
+                    let mut ring = pts;
+                    ring.push(ring[0]);
+                    area.draw(&PathElement::new(ring, edge))
+                        .map_err(|e| err(&e))?;
+                }
             }
             Flat::Disc { centre, radius } => {
                 let r = ((radius * scale).round() as i32).max(2);

@@ -133,6 +133,28 @@ fn cylinder_faces(pose: &nalgebra::Isometry3<f64>, radius: f64, length: f64) -> 
     faces
 }
 
+/// A convex hull's triangles, each normal turned away from the centroid
+/// (whatever the winding).
+fn hull_faces(points: &[Point3<f64>], faces: &[[usize; 3]]) -> Faces {
+    if points.is_empty() {
+        return vec![];
+    }
+    let centroid = points.iter().map(|p| p.coords).sum::<Vector3<f64>>() / points.len() as f64;
+    faces
+        .iter()
+        .filter_map(|f| {
+            let [a, b, c] = f.map(|i| points[i]);
+            let n = (b - a).cross(&(c - a)).try_normalize(1e-15)?;
+            let out = if n.dot(&(a.coords - centroid)) < 0.0 {
+                -n
+            } else {
+                n
+            };
+            Some((vec![a, b, c], out))
+        })
+        .collect()
+}
+
 /// Lit by a light at the camera: faces turned away darken to 55 %.
 fn shade(rgba: [f64; 4], facing: f64) -> [f64; 4] {
     let k = 0.55 + 0.45 * facing.clamp(0.0, 1.0);
@@ -148,6 +170,7 @@ fn paint(cam: &Camera, s: &Solid) -> Vec<(f64, Painted)> {
             radius,
             length,
         } => cylinder_faces(pose, *radius, *length),
+        Shape::Hull { points, faces } => hull_faces(points, faces),
         Shape::Sphere { centre, radius } => {
             let flat = Flat::Disc {
                 centre: cam.project(centre),
@@ -192,8 +215,8 @@ fn paint(cam: &Camera, s: &Solid) -> Vec<(f64, Painted)> {
 }
 
 /// Everything in `cell` as the camera sees it, in drawing order; the
-/// skeleton last, over the shapes (vendor arms draw only it: their links
-/// are meshes, which the recording does not carry).
+/// skeleton last, over the shapes (a kinematic run of a mesh arm has only
+/// it: that mode reads no meshes).
 pub fn flatten(cam: &Camera, cell: &CellAt) -> Vec<Painted> {
     let mut items: Vec<(u8, f64, Painted)> = cell
         .solids

@@ -114,6 +114,8 @@ pub enum Shape {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hull {
     pub points: Vec<Point3<f64>>,
+    /// Its triangles, indices into `points` (for drawing it).
+    pub faces: Vec<[u32; 3]>,
     pub fill: Option<f64>,
 }
 

@@ -123,7 +123,11 @@ pub fn hull_of_file(path: &Path, scale: &Vector3<f64>) -> Result<Hull, String> {
     );
     let fill = (hull_volume > 0.0 && mesh_volume > 0.0 && mesh_volume <= hull_volume * 1.001)
         .then(|| mesh_volume / hull_volume);
-    Ok(Hull { points, fill })
+    Ok(Hull {
+        points,
+        faces,
+        fill,
+    })
 }
 
 /// Signed volume of a closed triangle mesh (divergence theorem), m³; its
