@@ -10,7 +10,7 @@ use planecal::contact::{Contact, TruthContact};
 use planecal::recording::{Header, RecordingWriter};
 use planecal::robot::write_with_origins;
 use planecal::scene::Scene;
-use planecal::sim::{self, SimSummary, Sink};
+use planecal::sim::{self, Sink};
 
 fn one_line_error(args: &[&str], code: i32, needle: &str) {
     let o = run(args);
@@ -178,14 +178,7 @@ fn handmade(dir: &Path, contacts: &[(usize, Vec<f64>)]) -> String {
         };
         w.contact(&c, &t).unwrap();
     }
-    w.finish(&SimSummary {
-        plates: vec![],
-        sim_time: 0.0,
-        ticks: 0,
-        interrupted: false,
-        warnings: vec![],
-    })
-    .unwrap();
+    w.finish(&common::no_run()).unwrap();
     out.to_str().unwrap().to_string()
 }
 

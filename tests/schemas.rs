@@ -1,6 +1,8 @@
 //! Every message of a recording validates against the JSON Schema its own
 //! channel declares; the Foxglove topics carry Foxglove's message names.
 
+mod common;
+
 use std::collections::HashMap;
 
 use mcap::MessageStream;
@@ -188,14 +190,7 @@ fn mesh_arm_recording(dir: &std::path::Path) -> std::path::PathBuf {
         start: Default::default(),
     };
     let w = RecordingWriter::create(&out, &header).unwrap();
-    w.finish(&sim::SimSummary {
-        plates: vec![],
-        sim_time: 0.0,
-        ticks: 0,
-        interrupted: false,
-        warnings: vec![],
-    })
-    .unwrap();
+    w.finish(&common::no_run()).unwrap();
     out
 }
 

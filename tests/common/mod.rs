@@ -190,3 +190,14 @@ pub fn run_within(args: &[&str], limit: std::time::Duration) -> Option<Output> {
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
 }
+
+/// The summary of a run that probed nothing (for recordings written by hand).
+pub fn no_run() -> planecal::sim::SimSummary {
+    planecal::sim::SimSummary {
+        plates: vec![],
+        sim_time: 0.0,
+        ticks: 0,
+        interrupted: false,
+        warnings: vec![],
+    }
+}
