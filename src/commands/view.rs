@@ -9,15 +9,18 @@ use planecal::report::write_cell_png;
 pub fn run(args: &ViewArgs) -> Result<String, Failure> {
     let cell = scene_at(&args.recording, args.at).map_err(|e| Failure::Input(e.into()))?;
     write_cell_png(&cell, &args.png).map_err(|e| Failure::Run(e.into()))?;
-    let mut note = format!(
+    let src = args.recording.display();
+    let mut lines: Vec<String> = cell
+        .notes
+        .iter()
+        .map(|why| format!("warning: {src}: {why}"))
+        .collect();
+    lines.push(format!(
         "wrote {} ({} at {:.1} s of {:.1} s)",
         args.png.display(),
         cell.scene,
         cell.at_s,
         cell.end_s
-    );
-    for why in &cell.notes {
-        note = format!("warning: {}: {why}\n{note}", args.recording.display());
-    }
-    Ok(note)
+    ));
+    Ok(lines.join("\n"))
 }

@@ -90,10 +90,7 @@ impl Source<'_> {
 
     /// The run's start (`run.start_time`; 1970 when the file predates it).
     fn start(&self) -> Result<StartTime, RecordingError> {
-        match self.meta("run")?.get("start_time") {
-            None => Ok(StartTime::UNIX_EPOCH),
-            Some(s) => StartTime::parse(s).map_err(|e| self.bad(format!("`run.start_time`: {e}"))),
-        }
+        StartTime::of_run(self.meta("run")?).map_err(|e| self.bad(e))
     }
 
     /// Time since the start of the run of the `n`th message on `topic`.

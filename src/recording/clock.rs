@@ -44,6 +44,15 @@ impl StartTime {
         })
     }
 
+    /// The start a recording's `run` metadata states (`start_time`), 1970
+    /// for files from before it.
+    pub fn of_run(run: &std::collections::BTreeMap<String, String>) -> Result<StartTime, String> {
+        run.get("start_time")
+            .map_or(Ok(StartTime::UNIX_EPOCH), |s| {
+                StartTime::parse(s).map_err(|e| format!("`run.start_time`: {e}"))
+            })
+    }
+
     pub fn from_ns(ns: u64) -> StartTime {
         StartTime { ns }
     }

@@ -65,6 +65,18 @@ pub fn pose(p: &Isometry3<f64>) -> Pose {
     }
 }
 
+/// The inverse of [`pose`]: a translation and a rotation as an isometry.
+pub fn isometry(t: &Vector3, q: &Quaternion) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        nalgebra::Translation3::new(t.x, t.y, t.z),
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z)),
+    )
+}
+
+pub fn isometry_of(p: &Pose) -> Isometry3<f64> {
+    isometry(&p.position, &p.orientation)
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FrameTransform {
     pub timestamp: Time,

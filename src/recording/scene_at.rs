@@ -8,12 +8,12 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
 use mcap::records::Record;
-use nalgebra::{Isometry3, Point3, Quaternion as NQuaternion, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Point3};
 
 use super::RecordingError;
 use super::cell_at::{CellAt, Group, PlateShown, Shape, Solid};
 use super::clock::StartTime;
-use super::foxglove::{Color, FrameTransforms, Pose, SceneEntity, SceneUpdate};
+use super::foxglove::{Color, FrameTransforms, SceneEntity, SceneUpdate, isometry, isometry_of};
 use super::records::{Records, is_truncation};
 use super::schema::*;
 
@@ -43,12 +43,7 @@ impl Latest {
         match rec {
             Record::Metadata(m) => {
                 if m.name == "run" {
-                    self.start = Some(match m.metadata.get("start_time") {
-                        None => StartTime::UNIX_EPOCH,
-                        Some(s) => {
-                            StartTime::parse(s).map_err(|e| format!("`run.start_time`: {e}"))?
-                        }
-                    });
+                    self.start = Some(StartTime::of_run(&m.metadata)?);
                 }
                 self.meta.insert(m.name.clone(), m.metadata);
             }
@@ -138,14 +133,6 @@ fn parse<T: serde::de::DeserializeOwned>(l: &Latest, topic: &str) -> Result<Opti
         .transpose()
 }
 
-fn iso(p: &Pose) -> Isometry3<f64> {
-    let (t, q) = (&p.position, &p.orientation);
-    Isometry3::from_parts(
-        Translation3::new(t.x, t.y, t.z),
-        UnitQuaternion::from_quaternion(NQuaternion::new(q.w, q.x, q.y, q.z)),
-    )
-}
-
 fn rgba(c: &Color) -> [f64; 4] {
     [c.r, c.g, c.b, c.a]
 }
@@ -160,12 +147,7 @@ fn frames(base: &str, tf: &FrameTransforms) -> HashMap<String, Isometry3<f64>> {
                 out.get(&t.parent_frame_id),
                 out.contains_key(&t.child_frame_id),
             ) {
-                let (v, q) = (&t.translation, &t.rotation);
-                let local = Pose {
-                    position: *v,
-                    orientation: *q,
-                };
-                let child = p * iso(&local);
+                let child = p * isometry(&t.translation, &t.rotation);
                 out.insert(t.child_frame_id.clone(), child);
             }
         }
@@ -189,14 +171,14 @@ fn entity_solids(e: &SceneEntity, frame: &Isometry3<f64>, group: Group) -> Vec<S
         let size = [c.size.x, c.size.y, c.size.z];
         add(
             Shape::Box {
-                pose: frame * iso(&c.pose),
+                pose: frame * isometry_of(&c.pose),
                 size,
             },
             &c.color,
         );
     }
     for s in &e.spheres {
-        let centre = Point3::from((frame * iso(&s.pose)).translation.vector);
+        let centre = Point3::from((frame * isometry_of(&s.pose)).translation.vector);
         add(
             Shape::Sphere {
                 centre,
@@ -209,7 +191,7 @@ fn entity_solids(e: &SceneEntity, frame: &Isometry3<f64>, group: Group) -> Vec<S
         let (radius, length) = (c.size.x / 2.0, c.size.z);
         add(
             Shape::Cylinder {
-                pose: frame * iso(&c.pose),
+                pose: frame * isometry_of(&c.pose),
                 radius,
                 length,
             },
@@ -217,7 +199,7 @@ fn entity_solids(e: &SceneEntity, frame: &Isometry3<f64>, group: Group) -> Vec<S
         );
     }
     for t in &e.triangles {
-        let p = frame * iso(&t.pose);
+        let p = frame * isometry_of(&t.pose);
         let points: Vec<Point3<f64>> = t
             .points
             .iter()
@@ -233,7 +215,7 @@ fn entity_solids(e: &SceneEntity, frame: &Isometry3<f64>, group: Group) -> Vec<S
         add(Shape::Hull { points, faces }, &t.color);
     }
     for a in &e.arrows {
-        let p = frame * iso(&a.pose);
+        let p = frame * isometry_of(&a.pose);
         let head = p * Point3::new(a.shaft_length + a.head_length, 0.0, 0.0);
         add(
             Shape::Arrow {

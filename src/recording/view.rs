@@ -29,7 +29,7 @@ pub fn plate_colour(k: usize) -> [f64; 4] {
 }
 
 fn colour(k: usize, a: f64) -> Color {
-    let (r, g, b) = PALETTE[k % PALETTE.len()];
+    let [r, g, b, _] = plate_colour(k);
     Color { r, g, b, a }
 }
 

@@ -52,36 +52,47 @@ fn work_azimuth(cell: &CellAt) -> f64 {
     }
 }
 
-/// Grid lines on the floor (the lowest point drawn, or z = 0 if higher)
-/// covering everything's extent in x and y.
-fn grid(cam: &Camera, cell: &CellAt) -> Vec<Painted> {
-    let top = flatten(&Camera::top(), cell);
-    // Seen from +x, picture y is z.
-    let z = bounds(&flatten(&Camera::orbit(0.0, 0.0), cell))
-        .0
-        .1
-        .min(0.0);
-    let ((x0, y0), (x1, y1)) = bounds(&top);
-    let (x0, y0) = (
-        (x0.min(0.0) / GRID).floor() * GRID,
-        (y0.min(0.0) / GRID).floor() * GRID,
-    );
-    let (x1, y1) = (
-        (x1.max(0.0) / GRID).ceil() * GRID,
-        (y1.max(0.0) / GRID).ceil() * GRID,
-    );
-    let line = |a: Point3<f64>, b: Point3<f64>| Painted {
-        flat: Flat::Line(vec![cam.project(&a), cam.project(&b)], 1),
-        rgba: [0.8, 0.8, 0.82, 1.0],
-    };
-    let steps = |lo: f64, hi: f64| {
-        (0..=((hi - lo) / GRID).round() as usize).map(move |i| lo + i as f64 * GRID)
-    };
-    let mut out: Vec<Painted> = steps(x0, x1)
-        .map(|x| line(Point3::new(x, y0, z), Point3::new(x, y1, z)))
-        .collect();
-    out.extend(steps(y0, y1).map(|y| line(Point3::new(x0, y, z), Point3::new(x1, y, z))));
-    out
+/// The floor grid's extent: x and y from everything seen from above (and
+/// the base), z the lowest point drawn (or z = 0 if higher), m.
+struct Floor {
+    lo: (f64, f64),
+    hi: (f64, f64),
+    z: f64,
+}
+
+impl Floor {
+    fn of(cell: &CellAt) -> Floor {
+        let ((x0, y0), (x1, y1)) = bounds(&flatten(&Camera::top(), cell));
+        // Seen from +x, picture y is z.
+        let z = bounds(&flatten(&Camera::orbit(0.0, 0.0), cell))
+            .0
+            .1
+            .min(0.0);
+        let down = |v: f64| (v.min(0.0) / GRID).floor() * GRID;
+        let up = |v: f64| (v.max(0.0) / GRID).ceil() * GRID;
+        Floor {
+            lo: (down(x0), down(y0)),
+            hi: (up(x1), up(y1)),
+            z,
+        }
+    }
+
+    /// Its grid lines as `cam` sees them.
+    fn grid(&self, cam: &Camera) -> Vec<Painted> {
+        let ((x0, y0), (x1, y1), z) = (self.lo, self.hi, self.z);
+        let line = |a: Point3<f64>, b: Point3<f64>| Painted {
+            flat: Flat::Line(vec![cam.project(&a), cam.project(&b)], 1),
+            rgba: [0.8, 0.8, 0.82, 1.0],
+        };
+        let steps = |lo: f64, hi: f64| {
+            (0..=((hi - lo) / GRID).round() as usize).map(move |i| lo + i as f64 * GRID)
+        };
+        let mut out: Vec<Painted> = steps(x0, x1)
+            .map(|x| line(Point3::new(x, y0, z), Point3::new(x, y1, z)))
+            .collect();
+        out.extend(steps(y0, y1).map(|y| line(Point3::new(x0, y, z), Point3::new(x1, y, z))));
+        out
+    }
 }
 
 /// The base frame's axes, 0.15 m: x red, y green, z blue.
@@ -109,7 +120,13 @@ fn axes(cam: &Camera) -> Vec<(Painted, &'static str)> {
 
 /// Draws one view into `area`: everything fitted with a margin, one scale
 /// for both axes.
-fn view(area: &Area<'_>, cam: &Camera, cell: &CellAt, caption: &str) -> Result<(), String> {
+fn view(
+    area: &Area<'_>,
+    cam: &Camera,
+    cell: &CellAt,
+    floor: &Floor,
+    caption: &str,
+) -> Result<(), String> {
     let (w, h) = area.dim_in_pixel();
     area.draw(&Text::new(
         caption.to_string(),
@@ -117,7 +134,7 @@ fn view(area: &Area<'_>, cam: &Camera, cell: &CellAt, caption: &str) -> Result<(
         ("sans-serif", 17).into_font(),
     ))
     .map_err(|e| err(&e))?;
-    let mut items = grid(cam, cell);
+    let mut items = floor.grid(cam);
     items.extend(flatten(cam, cell));
     let axes = axes(cam);
     let ((x0, y0), (x1, y1)) = bounds(&items);
@@ -213,6 +230,7 @@ pub fn write_cell_png(cell: &CellAt, path: &Path) -> Result<(), PlotError> {
     let note = "The actual arm (grey shapes; dark line: its joint chain) and plates as recorded, contacts so far \
                 in their plate's colour, the current target as an arrow. Grid 0.25 m on the floor.";
     let az = work_azimuth(cell) + BESIDE;
+    let floor = Floor::of(cell);
     render(path, SIZE, &|root| {
         let body = header(root, &title, note)?;
         let (views, foot) = body.split_vertically(SIZE.1 as i32 - 62 - FOOT);
@@ -222,11 +240,18 @@ pub fn write_cell_png(cell: &CellAt, path: &Path) -> Result<(), PlotError> {
             az.to_degrees().rem_euclid(360.0),
             ELEVATION.to_degrees()
         );
-        view(&halves[0], &Camera::orbit(az, ELEVATION), cell, &caption)?;
+        view(
+            &halves[0],
+            &Camera::orbit(az, ELEVATION),
+            cell,
+            &floor,
+            &caption,
+        )?;
         view(
             &halves[1],
             &Camera::top(),
             cell,
+            &floor,
             "from above: x to the right, y up",
         )?;
         legend(&foot, cell)
