@@ -73,7 +73,7 @@ fn load_recordings(args: &CalibrateArgs) -> Result<Loaded, Failure> {
         Some(p) => Some((read_urdf(p)?, p.display().to_string())),
         None => None,
     };
-    let data = from_recordings(&recs, urdf.as_ref().map(|(t, s)| (t.as_str(), s.as_str())))
+    let mut data = from_recordings(&recs, urdf.as_ref().map(|(t, s)| (t.as_str(), s.as_str())))
         .map_err(|e| Failure::Input(e.into()))?;
     let truth = TruthSet::from_recordings(&recs, &data);
     warnings.extend(
@@ -84,6 +84,10 @@ fn load_recordings(args: &CalibrateArgs) -> Result<Loaded, Failure> {
     );
     let info = &recs[0].1.info;
     let scene = Scene::from_str(&info.scene_text, Path::new(&info.scene_path)).ok();
+    // The regions where accuracy matters, as the first recording's scene declares them.
+    if let Some(s) = &scene {
+        data.regions = s.regions.clone();
+    }
     Ok(Loaded {
         data,
         truth,

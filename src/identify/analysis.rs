@@ -114,6 +114,10 @@ pub struct Identifiability {
     /// plate-constrained Jacobian above the rank tolerance.
     #[serde(skip)]
     pub identifiable_basis: DMatrix<f64>,
+    /// Predicted covariance of the selected parameters (scaled by their
+    /// bounds, order of `selected`) at the analysed noise (weighted runs).
+    #[serde(skip)]
+    pub covariance: Option<DMatrix<f64>>,
 }
 
 /// What the analysis and the solver's re-selection share: the scaled,
@@ -262,10 +266,10 @@ pub fn analyse(
         Some(v) => lost::lost_directions(problem, verification, v, &candidates, &scale, lost),
         None => vec![],
     };
-    let (standard_errors, predicted) = if problem.weighted {
+    let (standard_errors, predicted, covariance) = if problem.weighted {
         predictions(problem, verification, &js_sel, &selected, &scale)
     } else {
-        (vec![], None)
+        (vec![], None, None)
     };
     // What the lost directions can leave within the bounds adds to it: the
     // calibration cannot remove it.
@@ -300,6 +304,7 @@ pub fn analyse(
         predicted_verification_rms_mm,
         selected,
         identifiable_basis: row_space(&js, rank_plane),
+        covariance,
     }
 }
 
@@ -312,9 +317,9 @@ fn predictions(
     js_sel: &DMatrix<f64>,
     selected: &[usize],
     scale: &[f64],
-) -> (Vec<StandardError>, Option<f64>) {
+) -> (Vec<StandardError>, Option<f64>, Option<DMatrix<f64>>) {
     let Some(cov) = (js_sel.transpose() * js_sel).try_inverse() else {
-        return (vec![], None);
+        return (vec![], None, None);
     };
     let model = &problem.model;
     let se = selected
@@ -326,19 +331,17 @@ fn predictions(
         })
         .collect();
     let Some(noise) = problem.noise else {
-        return (se, None);
+        return (se, None, Some(cov));
     };
-    (
-        se,
-        predicted_rms_mm(
-            problem,
-            verification,
-            &cov,
-            selected,
-            scale,
-            noise.joint * problem.noise_scale,
-        ),
-    )
+    let p = predicted_rms_mm(
+        problem,
+        verification,
+        &cov,
+        selected,
+        scale,
+        noise.joint * problem.noise_scale,
+    );
+    (se, p, Some(cov))
 }
 
 /// Predicted RMS 3-D error (mm) at `verification` of a model whose selected

@@ -169,6 +169,7 @@ pub fn from_recordings(
         ball_radius: obs0.ball_radius,
         noise,
         touches,
+        regions: vec![],
     })
 }
 
@@ -202,6 +203,7 @@ pub fn from_scene(
             NoiseModel::stated(joint, roughness)
         },
         touches,
+        regions: scene.regions.clone(),
     }
 }
 
@@ -236,5 +238,6 @@ pub fn from_cell(
         ball_radius,
         noise: NoiseModel::stated(cell.noise.joint, cell.noise.roughness),
         touches,
+        regions: cell.regions.clone(),
     })
 }

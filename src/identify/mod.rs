@@ -17,10 +17,11 @@ pub mod model;
 pub mod point;
 pub mod problem;
 pub mod quality;
+pub mod region;
 pub mod robust;
 pub mod solve;
 
-pub use analysis::{Identifiability, Scaling, Thresholds, Verdict};
+pub use analysis::{Identifiability, LostDirection, Scaling, Thresholds, Verdict};
 pub use model::{ErrorModel, Selection};
 pub use problem::{NoiseModel, Problem, Touch};
 pub use solve::{Calibration, Prior, SolverReport, solve};
@@ -46,6 +47,9 @@ pub struct Dataset {
     pub ball_radius: f64,
     pub noise: Option<NoiseModel>,
     pub touches: Vec<Touch>,
+    /// Where accuracy matters, as declared (empty: the default box, see
+    /// [`region::regions`]).
+    pub regions: Vec<crate::scene::Region>,
 }
 
 impl Dataset {

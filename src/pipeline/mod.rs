@@ -10,9 +10,11 @@ mod decision;
 mod notice;
 mod passes;
 mod predict;
+mod regions;
 
 pub use decision::{Decision, Reason, Rules, Status};
 pub use notice::{Warning, WarningCode};
+pub use regions::RegionReport;
 
 use crate::identify::lm::LmOptions;
 use crate::identify::quality::FitQuality;
@@ -24,7 +26,7 @@ use crate::identify::{
 };
 use crate::scene::Role;
 use crate::verify::TruthSet;
-use crate::verify::{self, CrossValidation, Verification};
+use crate::verify::{self, CrossValidation, RegionTruth, Verification};
 
 /// What to run; the defaults are documented in the README.
 #[derive(Debug, Clone)]
@@ -105,6 +107,10 @@ pub struct Outcome {
     /// The prior's standard deviation, in units of the bounds (1/√3, or
     /// narrower when the data show the arm far better than its bounds).
     pub prior_sigma: f64,
+    /// The regions where accuracy matters, with their predicted errors.
+    pub regions: Vec<RegionReport>,
+    /// The same regions scored by the ground truth (empty without it).
+    pub region_truth: Vec<RegionTruth>,
 }
 
 impl Outcome {
@@ -116,8 +122,11 @@ impl Outcome {
         verification: Option<Verification>,
         opt: &Options,
         prior: Prior,
+        (regions, region_truth): (Vec<RegionReport>, Vec<RegionTruth>),
     ) -> Outcome {
         Outcome {
+            regions,
+            region_truth,
             problem,
             estimated,
             predicted_rms_mm: analysis.predicted_verification_rms_mm,
@@ -227,7 +236,21 @@ pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
     };
     let unobservable = analysis.verdict == Verdict::Unobservable;
     let refit_planes = !estimated.is_empty();
+    let poses = identify::region::plan(data);
     if !opt.solve || (unobservable && !opt.allow_partial) {
+        let spread = analysis.covariance.as_ref().map(|cov| regions::Spread {
+            cov,
+            selected: &analysis.selected,
+        });
+        let regions = regions::report(
+            &problem,
+            &poses,
+            &analysis,
+            spread.as_ref(),
+            crate::identify::solve::PRIOR_SIGMA,
+            &opt.scaling,
+        );
+        let truth_regions = verify::regions(&poses, &data.nominal, None, truth);
         let verification = verify::verify(
             data,
             &problem,
@@ -244,6 +267,7 @@ pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
             verification,
             opt,
             prior,
+            (regions, truth_regions),
         ));
     }
     let verification_touches = data.touches_with(Role::Verification);
@@ -314,6 +338,18 @@ pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         opt,
     };
     let predicted_rms_mm = at.rms_mm(&fit.calibration, &analysis, &mut warnings);
+    let regions = regions::report(
+        &kept,
+        &poses,
+        &analysis,
+        Some(&regions::Spread {
+            cov: &fit.calibration.covariance,
+            selected: &fit.calibration.selected,
+        }),
+        how.prior_sigma,
+        &opt.scaling,
+    );
+    let region_truth = verify::regions(&poses, &data.nominal, Some(&fit.calibration.chain), truth);
     let decision = decision::decide(
         &problem.subset(&fit.kept),
         &fit.calibration,
@@ -342,5 +378,7 @@ pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         scaling: opt.scaling,
         prior,
         prior_sigma: how.prior_sigma,
+        regions,
+        region_truth,
     })
 }

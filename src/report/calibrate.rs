@@ -6,9 +6,9 @@ use serde::Serialize;
 use crate::identify::quality::FitQuality;
 use crate::identify::robust::{Loss, Outlier};
 use crate::identify::{Dataset, Identifiability, Prior, SolverReport};
-use crate::pipeline::{Decision, Outcome, Warning};
+use crate::pipeline::{Decision, Outcome, RegionReport, Warning};
 use crate::scene::Role;
-use crate::verify::{CrossValidation, Verification};
+use crate::verify::{CrossValidation, RegionTruth, Verification};
 
 /// How a plate was used.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -89,7 +89,17 @@ pub struct CalibrationReport {
     /// contacts (at the noise used), mm.
     pub predicted_rms_mm: Option<f64>,
     pub verification: Option<Verification>,
+    /// The regions where accuracy matters, with their predicted errors.
+    pub regions: Vec<RegionReport>,
+    /// What only the simulator knows (absent for a real cell's data).
+    pub truth: Option<TruthReport>,
     pub decision: Decision,
+}
+
+/// The ground truth's judgement of the regions (JSON `truth.regions`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TruthReport {
+    pub regions: Vec<RegionTruth>,
 }
 
 impl CalibrationReport {
@@ -175,6 +185,10 @@ impl CalibrationReport {
             cross_validation: o.cross_validation.clone(),
             predicted_rms_mm: o.predicted_rms_mm,
             verification: o.verification.clone(),
+            regions: o.regions.clone(),
+            truth: (!o.region_truth.is_empty()).then(|| TruthReport {
+                regions: o.region_truth.clone(),
+            }),
             decision: o.decision.clone(),
         }
     }

@@ -180,6 +180,44 @@ fn quality(r: &CalibrationReport, o: &mut String) {
     }
 }
 
+/// The regions where accuracy matters: predicted, and scored by the truth.
+fn regions(r: &CalibrationReport, o: &mut String) {
+    let truth = r.truth.as_ref().map_or(&[][..], |t| &t.regions[..]);
+    for g in &r.regions {
+        *o += &format!(
+            "\nregion {}{} ({} of {} poses reached)\n",
+            g.name,
+            if g.declared {
+                ""
+            } else {
+                " (default: no [[regions]] declared)"
+            },
+            g.reached,
+            g.requested
+        );
+        let mm = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
+        if g.predicted_nominal_rms_mm.is_some() || g.predicted_calibrated_rms_mm.is_some() {
+            *o += &format!(
+                "  predicted RMS 3-D error: nominal {} mm, calibrated {} mm\n",
+                mm(g.predicted_nominal_rms_mm),
+                mm(g.predicted_calibrated_rms_mm)
+            );
+        }
+        if let Some(t) = truth.iter().find(|t| t.name == g.name) {
+            let line = |s: &crate::verify::TrackerScore| {
+                format!(
+                    "rms {:.4} / max {:.4} mm; registered (rigid + tool point) rms {:.4} / max {:.4} mm",
+                    s.rms_mm, s.max_mm, s.registered_rms_mm, s.registered_max_mm
+                )
+            };
+            *o += &format!("  true error, nominal:    {}\n", line(&t.nominal));
+            if let Some(c) = &t.calibrated {
+                *o += &format!("  true error, calibrated: {}\n", line(c));
+            }
+        }
+    }
+}
+
 /// The human-readable report.
 /// Long: the report's sections in reading order, a few lines of text each.
 pub fn render_calibration(r: &CalibrationReport) -> String {
@@ -263,6 +301,7 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
     } else {
         o += "\nverification: no verification plate\n";
     }
+    regions(r, &mut o);
     let partial_model = r
         .warnings
         .iter()

@@ -25,6 +25,8 @@ struct RawCell {
     #[serde(default)]
     plates: Vec<RawCellPlate>,
     probe: Option<RawProbe>,
+    #[serde(default)]
+    regions: Vec<super::raw::RawRegion>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -53,6 +55,8 @@ pub struct CellPlates {
     pub plates: Vec<PlateSpec>,
     /// `[probe]`: attached to the `--urdf` before the chain is built.
     pub probe: Option<ProbeSpec>,
+    /// `[[regions]]`, as in a scene.
+    pub regions: Vec<super::Region>,
 }
 
 impl CellPlates {
@@ -103,6 +107,7 @@ impl CellPlates {
             noise: v.noise(&raw.noise)?,
             plates: v.plates(&plates)?,
             probe,
+            regions: v.regions(&raw.regions)?,
         })
     }
 

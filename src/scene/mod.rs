@@ -4,6 +4,8 @@
 mod cell;
 mod plate;
 mod raw;
+mod region;
+mod session;
 mod validate;
 mod validate_plates;
 
@@ -12,6 +14,8 @@ use std::path::{Path, PathBuf};
 pub use cell::CellPlates;
 pub use plate::{Plane, PlateSpec, Role, relative_pose};
 use raw::RawScene;
+pub use region::{DEFAULT_GRID, Region, RegionShape};
+pub use session::{Compliance, Payload, PlateMove, Session};
 use validate::{Validator, syntax_error};
 
 use crate::robot::{Chain, JointKind, PackagePaths, PerturbationBounds, ProbeSpec, RobotError};
@@ -232,6 +236,14 @@ pub struct Scene {
     pub plates: Vec<PlateSpec>,
     /// `[probe]`, attached to the URDF when the robot is loaded.
     pub probe: Option<ProbeSpec>,
+    /// `[[regions]]`: where accuracy matters (empty: the default box).
+    pub regions: Vec<Region>,
+    /// `[[sessions]]`: recordings of the same cell (empty: one, unnamed).
+    pub sessions: Vec<Session>,
+    /// The session this scene runs (an index into `sessions`; 0 when none).
+    pub session: usize,
+    /// `[compliance]`: the actual arm's joints give under gravity.
+    pub compliance: Option<Compliance>,
 }
 
 /// The nominal robot a scene names, loaded and checked against the scene.
@@ -326,6 +338,28 @@ impl Scene {
                 })
                 .collect(),
         };
+        if let Some(c) = &self.compliance {
+            if c.stiffness.len() != kinds.len() {
+                return Err(SceneError::Invalid {
+                    src,
+                    key: "compliance.stiffness_knm_rad".into(),
+                    message: format!(
+                        "{} values for a robot with {} joints",
+                        c.stiffness.len(),
+                        kinds.len()
+                    ),
+                });
+            }
+            if let Some(i) = (0..kinds.len())
+                .find(|&i| kinds[i] == JointKind::Prismatic && c.stiffness[i] != 0.0)
+            {
+                return Err(SceneError::Invalid {
+                    src,
+                    key: format!("compliance.stiffness_knm_rad[{i}]"),
+                    message: "a prismatic joint is rigid here: give 0".into(),
+                });
+            }
+        }
         if !chain.within_limits(&home) {
             return Err(SceneError::Invalid {
                 src,
@@ -366,6 +400,47 @@ impl Scene {
                 })?;
         robot.chain = chain;
         Ok(notes)
+    }
+
+    /// The session this scene runs, if it declares any.
+    pub fn active_session(&self) -> Option<&Session> {
+        self.sessions.get(self.session)
+    }
+
+    /// Runs session `name` from now on; an error names the sessions there are.
+    pub fn select_session(&mut self, name: &str) -> Result<(), SceneError> {
+        match self.sessions.iter().position(|s| s.name == name) {
+            Some(k) => {
+                self.session = k;
+                Ok(())
+            }
+            None => Err(SceneError::Invalid {
+                src: self.path.display().to_string(),
+                key: "sessions".into(),
+                message: if self.sessions.is_empty() {
+                    format!("no session `{name}`: the scene declares no [[sessions]]")
+                } else {
+                    format!(
+                        "no session `{name}` (the scene has {})",
+                        self.sessions
+                            .iter()
+                            .map(|s| format!("`{}`", s.name))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                },
+            }),
+        }
+    }
+
+    /// The payload the tool carries in the active session (with `[compliance]`).
+    pub fn payload(&self) -> Option<Payload> {
+        let c = self.compliance.as_ref()?;
+        Some(
+            self.active_session()
+                .and_then(|s| s.payload)
+                .unwrap_or(c.payload),
+        )
     }
 
     pub fn calibration_plates(&self) -> impl Iterator<Item = &PlateSpec> {

@@ -27,6 +27,11 @@ pub struct RawScene {
     #[serde(default)]
     pub plates: Vec<RawPlate>,
     pub probe: Option<RawProbe>,
+    #[serde(default)]
+    pub regions: Vec<RawRegion>,
+    #[serde(default)]
+    pub sessions: Vec<RawSession>,
+    pub compliance: Option<RawCompliance>,
 }
 
 /// `[probe]`: a touch probe on a link of the URDF (see `robot::ProbeSpec`).
@@ -119,4 +124,66 @@ pub struct RawPlate {
     #[serde(default, deserialize_with = "exactly")]
     pub translation_mm: [f64; 3],
     pub relative_to: Option<String>,
+}
+
+/// `[[regions]]` as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRegion {
+    pub name: String,
+    #[serde(default, deserialize_with = "exactly_opt")]
+    pub min_mm: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "exactly_opt")]
+    pub max_mm: Option<[f64; 3]>,
+    /// Grid points along each axis of a box.
+    pub grid: Option<u32>,
+    /// The probe axis at every grid point (base frame; normalised).
+    #[serde(default, deserialize_with = "exactly_opt")]
+    pub tool_axis: Option<[f64; 3]>,
+    pub poses: Option<Vec<RawPose>>,
+}
+
+/// A tool (tip frame) pose.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPose {
+    #[serde(deserialize_with = "exactly")]
+    pub xyz_mm: [f64; 3],
+    #[serde(default, deserialize_with = "exactly")]
+    pub rpy_deg: [f64; 3],
+}
+
+/// `[[sessions]]`: one recording session of the cell (see `scene::Session`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSession {
+    pub name: String,
+    #[serde(default)]
+    pub moves: Vec<RawMove>,
+    /// Replaces `[compliance] payload_kg` in this session.
+    pub payload_kg: Option<f64>,
+    #[serde(default, deserialize_with = "exactly_opt")]
+    pub payload_com_mm: Option<[f64; 3]>,
+}
+
+/// A plate moved in one session: where it really is, in its own frame.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMove {
+    pub plate: String,
+    #[serde(default, deserialize_with = "exactly")]
+    pub shift_mm: [f64; 3],
+    #[serde(default, deserialize_with = "exactly")]
+    pub tilt_mrad: [f64; 2],
+}
+
+/// `[compliance]`: the actual arm's joints give under gravity.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCompliance {
+    /// Per movable joint, kN·m/rad (a prismatic joint's entry must be 0: rigid).
+    pub stiffness_knm_rad: Option<Vec<f64>>,
+    pub payload_kg: Option<f64>,
+    #[serde(default, deserialize_with = "exactly_opt")]
+    pub payload_com_mm: Option<[f64; 3]>,
 }

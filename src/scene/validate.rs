@@ -184,6 +184,21 @@ impl Validator<'_> {
             return Err(self.err("probing.back_off_mm", "must exceed twice the roughness"));
         }
         let plates = self.plates(&raw.plates)?;
+        let regions = self.regions(&raw.regions)?;
+        let sessions = self.sessions(&raw.sessions, &plates)?;
+        let compliance = raw
+            .compliance
+            .as_ref()
+            .map(|c| self.compliance(c))
+            .transpose()?;
+        if compliance.is_none()
+            && let Some(i) = sessions.iter().position(|s| s.payload.is_some())
+        {
+            return Err(self.err(
+                format!("sessions[{i}].payload_kg"),
+                "a payload deflects the arm only through [compliance]: declare it",
+            ));
+        }
         Ok(Scene {
             name,
             path: path.to_path_buf(),
@@ -197,6 +212,10 @@ impl Validator<'_> {
             surface,
             plates,
             probe,
+            regions,
+            sessions,
+            session: 0,
+            compliance,
         })
     }
 

@@ -4,6 +4,7 @@
 //! and the parameter error in the identifiable subspace.
 
 mod cross;
+mod tracker;
 mod truth;
 
 pub use cross::{CrossValidation, cross_validate};
@@ -15,7 +16,49 @@ use crate::identify::model::Kind;
 use crate::identify::{Calibration, Dataset, Identifiability, Problem, Scaling};
 use crate::robot::Chain;
 use crate::scene::Role;
+pub use tracker::{TrackerScore, registered_residuals};
 pub use truth::TruthSet;
+
+/// A region scored by the ground truth as a laser tracker would (see [`tracker`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RegionTruth {
+    pub name: String,
+    /// Configurations scored (the region's reachable poses).
+    pub poses: usize,
+    pub nominal: TrackerScore,
+    /// Absent when no calibration was made.
+    pub calibrated: Option<TrackerScore>,
+}
+
+/// Scores the nominal and the calibrated model over each region against the
+/// true ball centres at its configurations; empty without a ground-truth robot.
+pub fn regions(
+    regions: &[crate::identify::region::RegionPoses],
+    nominal: &Chain,
+    calibrated: Option<&Chain>,
+    truth: &TruthSet,
+) -> Vec<RegionTruth> {
+    let Some(actual) = &truth.actual else {
+        return vec![];
+    };
+    regions
+        .iter()
+        .filter(|r| !r.q.is_empty())
+        .map(|r| {
+            let true_tips: Vec<Point3<f64>> = r.q.iter().map(|q| truth.tip(actual, q)).collect();
+            let of = |c: &Chain| {
+                let poses: Vec<_> = r.q.iter().map(|q| c.tip_pose(q)).collect();
+                tracker::score(&true_tips, &poses)
+            };
+            RegionTruth {
+                name: r.name.clone(),
+                poses: r.q.len(),
+                nominal: of(nominal),
+                calibrated: calibrated.map(of),
+            }
+        })
+        .collect()
+}
 
 /// mean / RMS / max of a set of non-negative errors, mm.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -26,6 +26,11 @@ pub struct TruthSet {
 }
 
 impl TruthSet {
+    /// The true ball centre of `actual` at the exact readings `q`, m.
+    pub fn tip(&self, actual: &Chain, q: &[f64]) -> Point3<f64> {
+        Point3::from(actual.tip_pose(q).translation.vector)
+    }
+
     /// No truth for `data` (a real cell's contacts, or planned poses).
     pub fn none(data: &Dataset) -> TruthSet {
         TruthSet {
