@@ -281,6 +281,10 @@ pub struct SimArgs {
     #[arg(long, value_name = "RFC3339", default_value = planecal::recording::clock::DEFAULT_START,
           value_parser = planecal::recording::StartTime::parse)]
     pub start_time: planecal::recording::StartTime,
+    /// Record this one of the scene's `[[sessions]]` [default: the first]
+    /// (the default output is then recordings/<scene>-<session>.mcap).
+    #[arg(long, value_name = "NAME")]
+    pub session: Option<String>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,

@@ -19,7 +19,11 @@ pub fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
     let robot = scene.load_robot().map_err(|e| Failure::Input(e.into()))?;
     let touches: Vec<Touch> = sim::planned_contacts(&scene, &robot)
         .into_iter()
-        .map(|(plate, q)| Touch { plate, q })
+        .map(|(plate, q)| Touch {
+            plate,
+            q,
+            session: 0,
+        })
         .collect();
     for (k, p) in scene.plates.iter().enumerate() {
         if !touches.iter().any(|t| t.plate == k) {

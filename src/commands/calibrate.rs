@@ -109,6 +109,34 @@ enum Source<'a> {
     Bag(&'a Path, &'a str),
 }
 
+/// The contacts of a CSV file, checked against the URDF's limits, and the
+/// sessions its `session` column names (else one, the file).
+fn csv_touches(
+    path: &Path,
+    plates: &[String],
+    chain: &Chain,
+) -> Result<(Vec<Touch>, Vec<String>), Failure> {
+    let rows = contacts_csv::read_contacts(path, plates, &chain.joint_names())
+        .map_err(|e| Failure::Input(e.into()))?;
+    let mut sessions: Vec<String> = Vec::new();
+    let mut touches = Vec::with_capacity(rows.len());
+    for c in rows {
+        check_limits(chain, &c.q, &format!("{}:{}", path.display(), c.line))
+            .map_err(|e| Failure::Input(e.into()))?;
+        let name = c.session.unwrap_or_else(|| path.display().to_string());
+        let session = sessions.iter().position(|s| *s == name).unwrap_or_else(|| {
+            sessions.push(name);
+            sessions.len() - 1
+        });
+        touches.push(Touch {
+            plate: c.plate,
+            q: c.q,
+            session,
+        });
+    }
+    Ok((touches, sessions))
+}
+
 /// `--contacts` or `--bag`, with `--plates` and `--urdf` (clap requires them).
 fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
     let (Some(plates), Some(urdf)) = (&args.plates, &args.urdf) else {
@@ -131,19 +159,11 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
     let input = match source {
         Source::Csv(p) | Source::Bag(p, _) => p,
     };
+    let sessions: Vec<String>;
     let touches: Vec<Touch> = match source {
         Source::Csv(path) => {
-            let rows = contacts_csv::read_contacts(path, &names, &joints)
-                .map_err(|e| Failure::Input(e.into()))?;
-            let mut touches = Vec::with_capacity(rows.len());
-            for c in rows {
-                check_limits(&chain, &c.q, &format!("{}:{}", path.display(), c.line))
-                    .map_err(|e| Failure::Input(e.into()))?;
-                touches.push(Touch {
-                    plate: c.plate,
-                    q: c.q,
-                });
-            }
+            let (touches, names) = csv_touches(path, &names, &chain)?;
+            sessions = names;
             touches
         }
         Source::Bag(path, topic) => {
@@ -169,12 +189,18 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
                     &format!("{bag_src}: trigger at {} ns", c.time_ns),
                 )
                 .map_err(|e| Failure::Input(e.into()))?;
-                touches.push(Touch { plate, q: c.q });
+                touches.push(Touch {
+                    plate,
+                    q: c.q,
+                    session: 0,
+                });
             }
+            sessions = vec![bag_src];
             touches
         }
     };
-    let data = from_cell((&text, &src), &cell, touches).map_err(|e| Failure::Input(e.into()))?;
+    let data =
+        from_cell((&text, &src), &cell, touches, sessions).map_err(|e| Failure::Input(e.into()))?;
     Ok(Loaded {
         truth: TruthSet::none(&data),
         data,

@@ -27,6 +27,11 @@ pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> 
     if let Some(t) = args.noise_type {
         scene.noise.joint = t.joint_rad();
     }
+    if let Some(s) = &args.session {
+        scene
+            .select_session(s)
+            .map_err(|e| Failure::Input(e.into()))?;
+    }
     let mut robot = scene.load_robot().map_err(|e| Failure::Input(e.into()))?;
     if args.mode == sim::Mode::Physics {
         let extra = args.package_path.iter().cloned().collect();
@@ -45,10 +50,13 @@ pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> 
         &setup.actual,
     )
     .map_err(|e| Failure::Input(e.into()))?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("recordings").join(format!("{}.mcap", scene.name)));
+    let out = args.out.clone().unwrap_or_else(|| {
+        let file = match scene.active_session() {
+            Some(s) => format!("{}-{}.mcap", scene.name, s.name),
+            None => format!("{}.mcap", scene.name),
+        };
+        PathBuf::from("recordings").join(file)
+    });
     let mode = args.mode;
     let header = Header {
         scene: &scene,

@@ -91,8 +91,15 @@ pub fn from_recordings(
     let mut plates: Vec<DataPlate> = Vec::new();
     let mut index: HashMap<String, usize> = HashMap::new();
     let mut touches = Vec::new();
+    let mut sessions: Vec<String> = Vec::new();
     for (src, rec) in recs {
         let obs = &rec.observed;
+        // A recording is a session: the one its scene names, else the file.
+        let name = rec.info.session.clone().unwrap_or_else(|| src.clone());
+        let session = sessions.iter().position(|s| *s == name).unwrap_or_else(|| {
+            sessions.push(name);
+            sessions.len() - 1
+        });
         // The recorded joints, by name, in the URDF's order.
         let urdf_names = nominal.joint_names();
         let order: Option<Vec<usize>> = urdf_names
@@ -158,6 +165,7 @@ pub fn from_recordings(
             touches.push(Touch {
                 plate: local[c.plate],
                 q,
+                session,
             });
         }
     }
@@ -170,6 +178,7 @@ pub fn from_recordings(
         noise,
         touches,
         regions: vec![],
+        sessions,
     })
 }
 
@@ -204,6 +213,11 @@ pub fn from_scene(
         },
         touches,
         regions: scene.regions.clone(),
+        sessions: vec![
+            scene
+                .active_session()
+                .map_or_else(|| scene.name.clone(), |s| s.name.clone()),
+        ],
     }
 }
 
@@ -213,6 +227,7 @@ pub fn from_cell(
     urdf: (&str, &str),
     cell: &crate::scene::CellPlates,
     touches: Vec<Touch>,
+    sessions: Vec<String>,
 ) -> Result<Dataset, DataError> {
     let (text, src) = urdf;
     let nominal = Chain::from_urdf_str(text, src, &cell.base_link, &cell.tip_link)?;
@@ -239,5 +254,6 @@ pub fn from_cell(
         noise: NoiseModel::stated(cell.noise.joint, cell.noise.roughness),
         touches,
         regions: cell.regions.clone(),
+        sessions,
     })
 }

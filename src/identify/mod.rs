@@ -50,6 +50,9 @@ pub struct Dataset {
     /// Where accuracy matters, as declared (empty: the default box, see
     /// [`region::regions`]).
     pub regions: Vec<crate::scene::Region>,
+    /// The sessions the contacts were recorded in (`Touch::session`
+    /// indexes this): one a recording, or a contacts file's `session` column.
+    pub sessions: Vec<String>,
 }
 
 impl Dataset {

@@ -204,6 +204,7 @@ mod tests {
         let actual = model.apply(&chain, x_true);
         let touches: Vec<Touch> = (0..60)
             .map(|k| Touch {
+                session: 0,
                 plate: 0,
                 q: (0..6)
                     .map(|i| ((k * 7 + i * 3 + k * i) % 17) as f64 * 0.11 - 0.9)

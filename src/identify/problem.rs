@@ -14,6 +14,8 @@ use crate::scene::Plane;
 pub struct Touch {
     pub plate: usize,
     pub q: Vec<f64>,
+    /// The session it was recorded in (index into `Dataset::sessions`).
+    pub session: usize,
 }
 
 /// Stated measurement noise, used to weight residuals.
@@ -265,6 +267,7 @@ mod tests {
         let model = ErrorModel::new(&chain, &Selection::All, &est).unwrap();
         let touches: Vec<Touch> = (0..12)
             .map(|k| Touch {
+                session: 0,
                 plate: k % 3,
                 q: (0..6)
                     .map(|i| ((k * 7 + i * 3) % 13) as f64 * 0.15 - 0.9)

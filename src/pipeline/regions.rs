@@ -41,6 +41,7 @@ fn touches(r: &RegionPoses) -> Vec<Touch> {
         .map(|q| Touch {
             plate: 0,
             q: q.clone(),
+            session: 0,
         })
         .collect()
 }

@@ -284,6 +284,7 @@ impl Source<'_> {
     fn info(&self, start: StartTime) -> Result<RecordingInfo, RecordingError> {
         Ok(RecordingInfo {
             start,
+            session: self.meta("run")?.get("session").cloned(),
             scene_name: self.field("scene", "name")?,
             scene_path: self.field("scene", "path")?,
             scene_text: self.field("scene", "text")?,

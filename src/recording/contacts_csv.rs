@@ -2,6 +2,8 @@
 //! contact, the plate's name and the joint readings latched at the trigger.
 //! The header names the columns: `plate`, then every movable joint of the
 //! URDF by name (any order), in radians (revolute) or metres (prismatic).
+//! An optional `session` column names the session each contact was
+//! recorded in (one word; absent: every contact in one session).
 //! Lines starting with `#` are comments.
 
 use std::path::Path;
@@ -15,6 +17,8 @@ pub struct CsvContact {
     pub plate: usize,
     /// Readings in the order of `joints` as given to [`read_contacts`].
     pub q: Vec<f64>,
+    /// The `session` column, when there is one.
+    pub session: Option<String>,
     /// Line of the file, from 1.
     pub line: u64,
 }
@@ -63,6 +67,7 @@ pub fn plate_names(text: &str, src: &str) -> Result<Vec<String>, RecordingError>
 }
 
 /// [`read_contacts`] on text already read; `src` names it in errors.
+/// Long: the header's columns, then each row's plate, readings and session, every check with its line.
 pub fn parse_contacts(
     text: &str,
     src: &str,
@@ -87,6 +92,7 @@ pub fn parse_contacts(
         .clone();
     let column = |name: &str| header.iter().position(|h| h == name);
     let plate_col = column("plate").ok_or_else(|| fail(1, "no `plate` column".into()))?;
+    let session_col = column("session");
     let joint_cols = joints
         .iter()
         .map(|j| {
@@ -100,7 +106,7 @@ pub fn parse_contacts(
         .collect::<Result<Vec<usize>, _>>()?;
     if let Some(extra) = header
         .iter()
-        .find(|h| *h != "plate" && !joints.iter().any(|j| j == h))
+        .find(|h| *h != "plate" && *h != "session" && !joints.iter().any(|j| j == h))
     {
         return Err(fail(1, format!("unknown column `{extra}`")));
     }
@@ -130,7 +136,21 @@ pub fn parse_contacts(
                 }
             })
             .collect::<Result<Vec<f64>, _>>()?;
-        out.push(CsvContact { plate, q, line });
+        let session = match session_col.map(|c| &record[c]) {
+            Some(s) if s.is_empty() || s.contains(char::is_whitespace) || s.contains('@') => {
+                return Err(fail(
+                    line,
+                    format!("session `{s}`: expected one word without `@`"),
+                ));
+            }
+            s => s.map(str::to_string),
+        };
+        out.push(CsvContact {
+            plate,
+            q,
+            line,
+            session,
+        });
     }
     if out.is_empty() {
         return Err(fail(0, "no contacts".into()));
@@ -163,14 +183,24 @@ mod tests {
                     plate: 0,
                     q: vec![-0.25, 0.5],
                     line: 3,
+                    session: None,
                 },
                 CsvContact {
                     plate: 1,
                     q: vec![2.0, 1e-3],
                     line: 4,
+                    session: None,
                 },
             ]
         );
+    }
+
+    #[test]
+    fn a_session_column_names_each_contacts_session() {
+        let text = "plate,session,j1\nfloor,monday,0.5\nfloor,tuesday,0.25\n";
+        let c = parse_contacts(text, "c.csv", &names(&["floor"]), &names(&["j1"])).unwrap();
+        let s: Vec<Option<&str>> = c.iter().map(|c| c.session.as_deref()).collect();
+        assert_eq!(s, vec![Some("monday"), Some("tuesday")]);
     }
 
     #[test]
@@ -189,6 +219,11 @@ mod tests {
             ("plate,j1\nfloor,1\n", "c.csv:1", "`j2`"),
             ("plate,j1,j2,j3\nfloor,1,2,3\n", "c.csv:1", "`j3`"),
             ("plate,j1,j2\n", "c.csv", "no contacts"),
+            (
+                "plate,j1,j2,session\nfloor,1,2,a b\n",
+                "c.csv:2",
+                "session `a b`",
+            ),
         ];
         for (text, at, what) in cases {
             let e = parse_contacts(text, "c.csv", &plates, &joints)

@@ -84,6 +84,9 @@ pub struct RecordingInfo {
     pub scene_text: String,
     pub seed: u64,
     pub mode: Mode,
+    /// The scene's `[[sessions]]` entry this run recorded (`run.session`;
+    /// None when the scene declares no sessions).
+    pub session: Option<String>,
     /// Where the run's clock starts (1970 for recordings made before there
     /// was `run.start_time`); the times in the structs count from it.
     pub start: StartTime,

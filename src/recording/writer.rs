@@ -121,6 +121,13 @@ impl RecordingWriter {
             metadata: pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
         };
         let joint_names = h.robot.chain.joint_names();
+        // The session only when the scene declares sessions: older scenes'
+        // recordings stay byte for byte what they were.
+        let session: Vec<(&str, String)> = scene
+            .active_session()
+            .map(|s| ("session", s.name.clone()))
+            .into_iter()
+            .collect();
         let records = [
             meta(
                 "scene",
@@ -150,7 +157,10 @@ impl RecordingWriter {
                         serde_json::to_string(&joint_names).expect("strings"),
                     ),
                     ("rate_hz", scene.probing.rate.to_string()),
-                ],
+                ]
+                .into_iter()
+                .chain(session)
+                .collect(),
             ),
             meta(
                 "plates",

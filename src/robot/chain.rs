@@ -131,6 +131,10 @@ pub struct Collision {
 pub struct Link {
     pub name: String,
     pub collisions: Vec<Collision>,
+    /// The URDF inertial's mass, kg (0 without one): for gravity only.
+    pub mass: f64,
+    /// Its centre of mass in the link frame, m.
+    pub com: Point3<f64>,
 }
 
 /// A serial chain from `links[0]` (the base) to the tip link.

@@ -2,7 +2,7 @@
 
 use std::collections::HashMap;
 
-use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::RobotError;
 use super::chain::{Chain, Collision, Joint, JointKind, Limit, Link, Shape};
@@ -87,9 +87,24 @@ fn convert_link(src: &str, link: &urdf_rs::Link) -> Result<Link, RobotError> {
             shape,
         });
     }
+    let inertial = &link.inertial;
+    let element = format!("link `{}` inertial", link.name);
+    finite(
+        src,
+        element.clone(),
+        &[&inertial.origin.xyz[..], &[inertial.mass.value][..]].concat(),
+    )?;
+    if inertial.mass.value < 0.0 {
+        return Err(RobotError::BadGeometry {
+            src: src.into(),
+            element,
+        });
+    }
     Ok(Link {
         name: link.name.clone(),
         collisions,
+        mass: inertial.mass.value,
+        com: Point3::from(Vector3::from(*inertial.origin.xyz)),
     })
 }
 

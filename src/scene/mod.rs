@@ -2,6 +2,7 @@
 //! Errors name the file and the key. The format is documented in the README.
 
 mod cell;
+mod load;
 mod plate;
 mod raw;
 mod region;
@@ -12,13 +13,14 @@ mod validate_plates;
 use std::path::{Path, PathBuf};
 
 pub use cell::CellPlates;
+pub use load::LoadedRobot;
 pub use plate::{Plane, PlateSpec, Role, relative_pose};
 use raw::RawScene;
 pub use region::{DEFAULT_GRID, Region, RegionShape};
 pub use session::{Compliance, Payload, PlateMove, Session};
 use validate::{Validator, syntax_error};
 
-use crate::robot::{Chain, JointKind, PackagePaths, PerturbationBounds, ProbeSpec, RobotError};
+use crate::robot::{PerturbationBounds, ProbeSpec, RobotError};
 
 /// A problem with a scene file: `{file}: {key}: {message}`, on one line.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -191,6 +193,30 @@ pub struct Probing {
     /// at random. Default 0 to 5 mm.
     pub outlier_min: f64,
     pub outlier_max: f64,
+    /// Where on a plate the targets lie. Default random.
+    pub pattern: Pattern,
+    /// Whether the roll about the probe axis is drawn for every target
+    /// (every joint moves) or kept from the last pose. Default random.
+    pub roll: Roll,
+}
+
+/// Where targets lie on a plate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pattern {
+    /// Uniform over the plate's area.
+    Random,
+    /// A regular grid of about `points` cells over the area, row by row (as
+    /// a user's probing program does); a cell out of reach is skipped, and
+    /// once the grid is used up further candidates are random.
+    Grid,
+}
+
+/// The roll about the probe axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Roll {
+    Random,
+    /// Kept from the last pose: the wrist turns only as the path needs.
+    Fixed,
 }
 
 /// The physical plate surfaces.
@@ -246,18 +272,6 @@ pub struct Scene {
     pub compliance: Option<Compliance>,
 }
 
-/// The nominal robot a scene names, loaded and checked against the scene.
-#[derive(Debug, Clone)]
-pub struct LoadedRobot {
-    pub chain: Chain,
-    /// The URDF as recorded: the file's text, with the `[probe]` attached.
-    pub urdf_text: String,
-    /// Home readings, rad / m.
-    pub home: Vec<f64>,
-    /// Probe ball radius, m.
-    pub ball_radius: f64,
-}
-
 /// `name` → `scenes/<name>.toml`; anything with a slash or a `.toml` suffix is a path.
 pub fn resolve(name_or_path: &str) -> PathBuf {
     if name_or_path.contains('/') || name_or_path.ends_with(".toml") {
@@ -284,122 +298,6 @@ impl Scene {
         let raw: RawScene = toml::from_str(text).map_err(|e| syntax_error(&src, text, &e))?;
         let v = Validator { src: &src };
         v.scene(raw, text, path)
-    }
-
-    /// Loads the robot's URDF and checks it against the scene (home length, probe ball).
-    pub fn load_robot(&self) -> Result<LoadedRobot, SceneError> {
-        let src = self.path.display().to_string();
-        let robot_err = |error| SceneError::Robot {
-            src: src.clone(),
-            error,
-        };
-        let urdf_src = self.robot.urdf.display().to_string();
-        let mut urdf_text = std::fs::read_to_string(&self.robot.urdf).map_err(|e| {
-            robot_err(RobotError::Io {
-                src: urdf_src.clone(),
-                message: e.to_string(),
-            })
-        })?;
-        if let Some(p) = &self.probe {
-            urdf_text = p.attach(&urdf_text, &urdf_src).map_err(robot_err)?;
-        }
-        let chain = Chain::from_urdf_str(
-            &urdf_text,
-            &urdf_src,
-            &self.robot.base_link,
-            &self.robot.tip_link,
-        )
-        .map_err(robot_err)?;
-        let ball_radius = chain.tip_ball_radius().ok_or_else(|| {
-            robot_err(RobotError::NoProbeBall {
-                src: self.robot.urdf.display().to_string(),
-                tip: self.robot.tip_link.clone(),
-            })
-        })?;
-        let kinds: Vec<JointKind> = chain.movable_joints().map(|j| j.kind).collect();
-        let home = match &self.robot.home {
-            None => vec![0.0; kinds.len()],
-            Some(h) if h.len() != kinds.len() => {
-                return Err(SceneError::Invalid {
-                    src,
-                    key: "robot.home".into(),
-                    message: format!("{} values for a robot with {} joints", h.len(), kinds.len()),
-                });
-            }
-            Some(h) => h
-                .iter()
-                .zip(&kinds)
-                .map(|(v, k)| {
-                    if *k == JointKind::Prismatic {
-                        v / 1e3
-                    } else {
-                        v.to_radians()
-                    }
-                })
-                .collect(),
-        };
-        if let Some(c) = &self.compliance {
-            if c.stiffness.len() != kinds.len() {
-                return Err(SceneError::Invalid {
-                    src,
-                    key: "compliance.stiffness_knm_rad".into(),
-                    message: format!(
-                        "{} values for a robot with {} joints",
-                        c.stiffness.len(),
-                        kinds.len()
-                    ),
-                });
-            }
-            if let Some(i) = (0..kinds.len())
-                .find(|&i| kinds[i] == JointKind::Prismatic && c.stiffness[i] != 0.0)
-            {
-                return Err(SceneError::Invalid {
-                    src,
-                    key: format!("compliance.stiffness_knm_rad[{i}]"),
-                    message: "a prismatic joint is rigid here: give 0".into(),
-                });
-            }
-        }
-        if !chain.within_limits(&home) {
-            return Err(SceneError::Invalid {
-                src,
-                key: "robot.home".into(),
-                message: "outside the URDF joint limits".into(),
-            });
-        }
-        Ok(LoadedRobot {
-            chain,
-            urdf_text,
-            home,
-            ball_radius,
-        })
-    }
-
-    /// `robot` with every mesh collision read as its convex hull (the physics
-    /// sim needs them; nothing else does); returns notes on coarse hulls. `extra` (`--package-path`) wins over
-    /// the scene's `package_paths`; `ROS_PACKAGE_PATH` comes after both.
-    pub fn load_meshes(
-        &self,
-        robot: &mut LoadedRobot,
-        extra: &std::collections::BTreeMap<String, PathBuf>,
-    ) -> Result<Vec<String>, SceneError> {
-        let mut packages = PackagePaths::default().with_environment();
-        packages.explicit = self.robot.packages.clone();
-        packages.explicit.extend(extra.clone());
-        let dir = self.robot.urdf.parent().unwrap_or(Path::new("."));
-        let (chain, notes) =
-            robot
-                .chain
-                .with_mesh_hulls_noted(dir, &packages)
-                .map_err(|problems| SceneError::Robot {
-                    src: self.path.display().to_string(),
-                    error: RobotError::Meshes {
-                        src: self.robot.urdf.display().to_string(),
-                        problems,
-                    },
-                })?;
-        robot.chain = chain;
-        Ok(notes)
     }
 
     /// The session this scene runs, if it declares any.

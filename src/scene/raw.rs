@@ -101,6 +101,8 @@ pub struct RawProbing {
     pub outlier_fraction: Option<f64>,
     pub outlier_mm: Option<f64>,
     pub outlier_min_mm: Option<f64>,
+    pub pattern: Option<String>,
+    pub roll: Option<String>,
 }
 
 #[derive(Debug, Default, Deserialize)]

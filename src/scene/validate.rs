@@ -345,6 +345,26 @@ impl Validator<'_> {
             )?,
             outlier_min,
             outlier_max,
+            pattern: match p.pattern.as_deref() {
+                None | Some("random") => Pattern::Random,
+                Some("grid") => Pattern::Grid,
+                Some(o) => {
+                    return Err(self.err(
+                        "probing.pattern",
+                        format!("`{o}`: expected `random` or `grid`"),
+                    ));
+                }
+            },
+            roll: match p.roll.as_deref() {
+                None | Some("random") => Roll::Random,
+                Some("fixed") => Roll::Fixed,
+                Some(o) => {
+                    return Err(self.err(
+                        "probing.roll",
+                        format!("`{o}`: expected `random` or `fixed`"),
+                    ));
+                }
+            },
         })
     }
 }

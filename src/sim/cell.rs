@@ -9,6 +9,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use nalgebra::{Point3, Unit, Vector3};
 use rand_chacha::ChaCha8Rng;
 
+use super::Arm;
 use super::Sink;
 use super::motion::JointMove;
 use super::plan::Target;
@@ -20,7 +21,7 @@ use crate::scene::Probing;
 
 pub struct Cell<'a> {
     pub nominal: &'a Chain,
-    pub actual: &'a Chain,
+    pub actual: Arm<'a>,
     pub probing: &'a Probing,
     pub world: World,
     /// True joint angles now (position control tracks the command exactly).
@@ -42,7 +43,7 @@ impl<'a> Cell<'a> {
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         nominal: &'a Chain,
-        actual: &'a Chain,
+        actual: Arm<'a>,
         probing: &'a Probing,
         world: World,
         home: Vec<f64>,
@@ -308,6 +309,10 @@ impl Prober for Cell<'_> {
 
     fn ball_centre(&self, q: &[f64]) -> Point3<f64> {
         Cell::ball_centre(self, q)
+    }
+
+    fn link_side(&self, q: &[f64]) -> Vec<f64> {
+        self.actual.link_side(q)
     }
 
     fn sink(&mut self) -> &mut dyn Sink {

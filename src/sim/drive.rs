@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::plan::{self, Target};
 use super::prober::{Abort, Prober, Touch, read_encoders, track};
-use super::{PlateStats, Progress, Setup, SimError, SimSummary, Stream, describe, rng};
+use super::{PlateStats, Progress, Setup, SimError, SimSummary, Stream, describe, session_rng};
 use crate::contact::{Contact, TruthContact};
 use crate::robot::ik::Goal;
 use crate::scene::{Layout, LoadedRobot, PlateSpec, Scene};
@@ -41,9 +41,9 @@ pub fn drive(
     let mut run = Run {
         scene,
         robot,
-        targets: rng(scene.seed, Stream::Targets),
-        contact_noise: rng(scene.seed, Stream::ContactNoise),
-        triggers: rng(scene.seed, Stream::FalseTrigger),
+        targets: session_rng(scene, Stream::Targets),
+        contact_noise: session_rng(scene, Stream::ContactNoise),
+        triggers: session_rng(scene, Stream::FalseTrigger),
         done: 0,
         total: scene.plates.iter().map(|p| p.points).sum(),
     };
@@ -141,7 +141,7 @@ impl Run<'_> {
             let Some(target) = plan::plan(
                 &robot.chain,
                 plate,
-                prober.q(),
+                (prober.q(), st.candidates()),
                 robot.ball_radius,
                 &scene.probing,
                 &mut self.targets,
@@ -203,7 +203,7 @@ impl Run<'_> {
             plate: k,
             index,
             tip_center: prober.ball_centre(&touch.q),
-            joints: touch.q,
+            joints: prober.link_side(&touch.q),
             contact_point: touch.point,
             false_trigger,
         };

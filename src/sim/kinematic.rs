@@ -25,7 +25,7 @@ const SOLVED: f64 = 1e-10;
 
 pub struct Exact<'a> {
     nominal: &'a Chain,
-    actual: &'a Chain,
+    actual: super::Arm<'a>,
     probing: &'a Probing,
     world: World,
     ball_radius: f64,
@@ -39,7 +39,7 @@ pub struct Exact<'a> {
 impl<'a> Exact<'a> {
     pub fn new(
         robot: &'a LoadedRobot,
-        actual: &'a Chain,
+        actual: super::Arm<'a>,
         probing: &'a Probing,
         world: World,
         sink: &'a mut dyn Sink,
@@ -185,6 +185,10 @@ impl Prober for Exact<'_> {
 
     fn ball_centre(&self, q: &[f64]) -> Point3<f64> {
         Point3::from(self.actual.tip_pose(q).translation.vector)
+    }
+
+    fn link_side(&self, q: &[f64]) -> Vec<f64> {
+        self.actual.link_side(q)
     }
 
     fn sink(&mut self) -> &mut dyn Sink {

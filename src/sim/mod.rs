@@ -3,6 +3,7 @@
 //! drives the probe into the plates, latches the noisy joint readings at each
 //! trigger and hands them, with the ground truth kept apart, to a [`Sink`].
 
+pub mod arm;
 mod cell;
 mod convert;
 mod drive;
@@ -23,6 +24,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::contact::{Contact, TruthContact};
 use crate::robot::Chain;
 use crate::scene::{Layout, LoadedRobot, Scene};
+pub use arm::{Arm, Deflection};
 use cell::Cell;
 pub use plan::EDGE_MARGIN;
 pub use prober::Abort;
@@ -51,6 +53,17 @@ pub enum Stream {
 pub fn rng(seed: u64, stream: Stream) -> ChaCha8Rng {
     let mut r = ChaCha8Rng::seed_from_u64(seed);
     r.set_stream(stream as u64);
+    r
+}
+
+/// A stream of the scene's active session: a later session of the same cell
+/// draws its own targets, noise and false triggers (the robot, the plates
+/// and their relief are the cell's, the same in every session).
+pub fn session_rng(scene: &Scene, stream: Stream) -> ChaCha8Rng {
+    let mut r = rng(scene.seed, stream);
+    if scene.session > 0 {
+        r.set_stream(stream as u64 + 1000 * scene.session as u64);
+    }
     r
 }
 
@@ -213,11 +226,11 @@ pub fn precheck(scene: &Scene, robot: &LoadedRobot) -> Result<(), SimError> {
     let mut pre = rng(scene.seed, Stream::Targets);
     pre.set_stream(Stream::Targets as u64 + 100);
     for plate in &scene.plates {
-        let reachable = (0..PRECHECK_CANDIDATES).any(|_| {
+        let reachable = (0..PRECHECK_CANDIDATES).any(|c| {
             plan::plan(
                 &robot.chain,
                 plate,
-                &robot.home,
+                (&robot.home, c),
                 robot.ball_radius,
                 p,
                 &mut pre,
@@ -239,15 +252,21 @@ pub fn precheck(scene: &Scene, robot: &LoadedRobot) -> Result<(), SimError> {
 /// configurations (plate index, joint angles). For analysing a setup.
 pub fn planned_contacts(scene: &Scene, robot: &LoadedRobot) -> Vec<(usize, Vec<f64>)> {
     let p = &scene.probing;
-    let mut targets = rng(scene.seed, Stream::Targets);
+    let mut targets = session_rng(scene, Stream::Targets);
     let mut out = Vec::new();
     for (k, plate) in scene.plates.iter().enumerate() {
         let mut q = robot.home.clone();
         let (mut found, mut tried) = (0, 0);
         while found < plate.points && tried < plate.points * p.max_candidates {
             tried += 1;
-            if let Some(t) = plan::plan(&robot.chain, plate, &q, robot.ball_radius, p, &mut targets)
-            {
+            if let Some(t) = plan::plan(
+                &robot.chain,
+                plate,
+                (&q, tried - 1),
+                robot.ball_radius,
+                p,
+                &mut targets,
+            ) {
                 q = t.q_transit.clone();
                 out.push((k, t.q_contact));
                 found += 1;
@@ -343,13 +362,13 @@ pub fn run_mode(
         Mode::Physics => {
             let mut cell = Cell::new(
                 &robot.chain,
-                &setup.actual,
+                setup.arm(),
                 &scene.probing,
                 world,
                 robot.home.clone(),
                 sink,
                 stop,
-                rng(scene.seed, Stream::JointStateNoise),
+                session_rng(scene, Stream::JointStateNoise),
                 scene.noise.joint,
             );
             cell.sequential = sequential;
@@ -357,7 +376,7 @@ pub fn run_mode(
         }
         Mode::Kinematic => {
             let mut k =
-                kinematic::Exact::new(robot, &setup.actual, &scene.probing, world, sink, stop);
+                kinematic::Exact::new(robot, setup.arm(), &scene.probing, world, sink, stop);
             drive::drive(scene, robot, setup, &mut k, progress)
         }
     }

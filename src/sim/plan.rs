@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::robot::Chain;
 use crate::robot::ik::{self, Goal, IkOptions};
-use crate::scene::{PlateSpec, Probing, ToolAxis};
+use crate::scene::{Pattern, PlateSpec, Probing, Roll, ToolAxis};
 
 /// Candidates keep this far (m) from a plate's edge so the ball lands on it.
 pub const EDGE_MARGIN: f64 = 5e-3;
@@ -40,6 +40,29 @@ pub fn sample_point(plate: &PlateSpec, rng: &mut ChaCha8Rng) -> Point3<f64> {
         0.0
     };
     plate.pose * Point3::new(u, v, 0.0)
+}
+
+/// Cell `k` of a grid of about `points` cells over the plate (less the edge
+/// margin), row by row, world m; None past the last cell.
+pub fn grid_point(plate: &PlateSpec, points: usize, k: usize) -> Option<Point3<f64>> {
+    let (w, h) = (
+        (plate.size[0] - 2.0 * EDGE_MARGIN).max(0.0),
+        (plate.size[1] - 2.0 * EDGE_MARGIN).max(0.0),
+    );
+    let aspect = if h > 0.0 { w / h } else { 1.0 };
+    let nx = ((points as f64 * aspect).sqrt().round() as usize).clamp(1, points.max(1));
+    let ny = points.div_ceil(nx).max(1);
+    if k >= nx * ny {
+        return None;
+    }
+    let at = |i: usize, n: usize, len: f64| {
+        if n == 1 {
+            0.0
+        } else {
+            -len / 2.0 + len * i as f64 / (n - 1) as f64
+        }
+    };
+    Some(plate.pose * Point3::new(at(k % nx, nx, w), at(k / nx, ny, h), 0.0))
 }
 
 /// A probe axis pointing into the plate, tilted from −normal by up to `tilt`
@@ -78,15 +101,21 @@ const RANDOM_SEEDS: usize = 8;
 
 /// Plans a target with the nominal model: the transit pose must be solvable,
 /// and so must the nominal contact pose (so the path is likely reachable).
+/// `candidate` numbers the plate's attempts from 0 (for a grid pattern).
 pub fn plan(
     nominal: &Chain,
     plate: &PlateSpec,
-    q_now: &[f64],
+    (q_now, candidate): (&[f64], usize),
     ball_radius: f64,
     probing: &Probing,
     rng: &mut ChaCha8Rng,
 ) -> Option<Target> {
-    let point = sample_point(plate, rng);
+    let point = match probing.pattern {
+        Pattern::Random => sample_point(plate, rng),
+        Pattern::Grid => {
+            grid_point(plate, plate.points, candidate).unwrap_or_else(|| sample_point(plate, rng))
+        }
+    };
     let normal = plate.plane().normal;
     let axis = match probing.tool_axis {
         ToolAxis::Normal => Some(sample_axis(&normal, probing.tilt, rng)),
@@ -96,7 +125,7 @@ pub fn plan(
     // probe axis, nearly free) drawn at random, so every joint gets exercised.
     let mut warm = q_now.to_vec();
     let last_limit = nominal.movable_joints().last().and_then(|j| j.limit);
-    if let (Some(last), Some(l)) = (warm.last_mut(), last_limit) {
+    if let (Some(last), Some(l), Roll::Random) = (warm.last_mut(), last_limit, probing.roll) {
         *last = rng.random_range(l.lower..=l.upper);
     }
     // Then the pose itself: a roll the warm start cannot reach from here is

@@ -55,6 +55,8 @@ pub trait Prober {
     fn ticks(&self) -> u64;
     /// Actual ball centre at true joint angles `q`.
     fn ball_centre(&self, q: &[f64]) -> Point3<f64>;
+    /// The link-side angles at motor-side angles `q` (`[compliance]`; else `q`).
+    fn link_side(&self, q: &[f64]) -> Vec<f64>;
     fn sink(&mut self) -> &mut dyn Sink;
 }
 

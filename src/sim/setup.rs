@@ -4,7 +4,7 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::RngExt;
 
-use super::{Stream, form, rng};
+use super::{Arm, Deflection, Stream, form, rng};
 use crate::contact::PlateTruth;
 use crate::robot::{Chain, perturb};
 use crate::scene::{LoadedRobot, Scene};
@@ -16,6 +16,8 @@ pub struct Setup {
     pub plates: Vec<PlateTruth>,
     /// Each plate's form error about its plane, if the scene has a bow.
     pub forms: Vec<Option<form::Form>>,
+    /// What deflects the actual arm's joints in this session (`[compliance]`).
+    pub deflection: Option<Deflection>,
 }
 
 impl Setup {
@@ -42,16 +44,23 @@ impl Setup {
         let plates = scene
             .plates
             .iter()
-            .map(|p| {
+            .enumerate()
+            .map(|(k, p)| {
                 forms.push((scene.surface.bow > 0.0).then(|| {
                     form::Form::draw(p.size, scene.surface.grid, scene.surface.bow, &mut draws)
                 }));
                 let (x, y, z, ax, ay) = (u(dp), u(dp), u(dp), u(da), u(da));
-                let err = Isometry3::from_parts(
+                let mut err = Isometry3::from_parts(
                     Translation3::new(x, y, z),
                     UnitQuaternion::from_axis_angle(&Vector3::x_axis(), ax)
                         * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), ay),
                 );
+                // Where the plate really is in this session, if it moved.
+                if let Some(s) = scene.active_session() {
+                    for m in s.moves.iter().filter(|m| m.plate == k) {
+                        err *= m.pose;
+                    }
+                }
                 PlateTruth {
                     name: p.name.clone(),
                     role: p.role,
@@ -65,6 +74,15 @@ impl Setup {
             actual,
             plates,
             forms,
+            deflection: Deflection::of_scene(scene),
+        }
+    }
+
+    /// The actual arm as the world sees it.
+    pub fn arm(&self) -> Arm<'_> {
+        Arm {
+            chain: &self.actual,
+            deflection: self.deflection.as_ref(),
         }
     }
 }

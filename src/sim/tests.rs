@@ -268,3 +268,67 @@ fn kinematic_mode_finds_the_physics_contacts_within_2_um() {
     );
     eprintln!("largest physics/kinematic difference {worst:e} m");
 }
+
+/// The small scene with two sessions: in `b` plate1 moved, and a payload
+/// deflects the compliant shoulder.
+fn two_sessions() -> (Scene, LoadedRobot) {
+    let text = std::fs::read_to_string("tests/fixtures/small.toml").unwrap()
+        + r#"
+[compliance]
+stiffness_knm_rad = [0, 30, 30, 0, 0, 0]
+payload_kg = 1
+[[sessions]]
+name = "a"
+[[sessions]]
+name = "b"
+payload_kg = 3
+moves = [{ plate = "plate1", shift_mm = [0, 0, -0.5], tilt_mrad = [1, 0] }]
+"#;
+    let scene = Scene::from_str(&text, Path::new("tests/fixtures/small.toml")).unwrap();
+    let robot = scene.load_robot().unwrap();
+    (scene, robot)
+}
+
+#[test]
+fn a_later_session_moves_its_plate_and_keeps_the_robot() {
+    let (mut scene, robot) = two_sessions();
+    assert_eq!(scene.plates[0].name, "plate1");
+    let a = Setup::new(&scene, &robot);
+    scene.select_session("b").unwrap();
+    let b = Setup::new(&scene, &robot);
+    assert_eq!(a.actual, b.actual);
+    let moved = a.plates[0].actual_pose.inverse() * b.plates[0].actual_pose;
+    assert!((moved.translation.vector - Vector3::new(0.0, 0.0, -0.5e-3)).norm() < 1e-12);
+    assert!((moved.rotation.angle() - 1e-3).abs() < 1e-12);
+    assert_eq!(a.plates[1].actual_pose, b.plates[1].actual_pose);
+    // The session's payload deflects the arm more.
+    let q = robot.home.clone();
+    let tip = |s: &Setup| s.arm().tip_pose(&q).translation.vector;
+    assert!(
+        (tip(&a) - tip(&b)).norm() > 1e-5,
+        "{}",
+        (tip(&a) - tip(&b)).norm()
+    );
+    let e = scene.select_session("c").unwrap_err().to_string();
+    assert!(e.contains("`a`, `b`"), "{e}");
+}
+
+#[test]
+fn sessions_draw_their_own_targets_and_truth_holds_the_deflected_arm() {
+    let (mut scene, robot) = two_sessions();
+    let (_, _, a) = run_small(&scene, &robot);
+    scene.select_session("b").unwrap();
+    let (setup, _, b) = run_small(&scene, &robot);
+    assert_ne!(a.contacts[0].0.readings, b.contacts[0].0.readings);
+    // The truth's joints are link-side: FK of the actual chain at them is the
+    // true ball centre, which the deflected arm touched the moved plate with.
+    for (c, t) in &b.contacts {
+        let fk = setup.actual.tip_pose(&t.joints).translation.vector;
+        assert!((fk - t.tip_center.coords).norm() < 1e-12);
+        let gap = setup.plates[c.plate]
+            .actual_plane()
+            .signed_distance(&t.tip_center)
+            - robot.ball_radius;
+        assert!(gap.abs() < scene.noise.roughness + 1e-6, "{gap}");
+    }
+}

@@ -123,6 +123,10 @@ impl prober::Prober for BlockedHome<'_> {
     fn ball_centre(&self, q: &[f64]) -> Point3<f64> {
         self.inner.ball_centre(q)
     }
+
+    fn link_side(&self, q: &[f64]) -> Vec<f64> {
+        self.inner.link_side(q)
+    }
     fn sink(&mut self) -> &mut dyn Sink {
         self.inner.sink()
     }
@@ -137,14 +141,7 @@ fn a_blocked_final_move_home_keeps_every_contact_with_a_warning() {
     let world = build_world(&scene, &robot, &setup);
     let last = scene.plates.len() - 1;
     let mut p = BlockedHome {
-        inner: kinematic::Exact::new(
-            &robot,
-            &setup.actual,
-            &scene.probing,
-            world,
-            &mut sink,
-            &stop,
-        ),
+        inner: kinematic::Exact::new(&robot, setup.arm(), &scene.probing, world, &mut sink, &stop),
         last,
     };
     let summary = drive::drive(&scene, &robot, &setup, &mut p, &mut |_| {}).unwrap();
@@ -156,14 +153,7 @@ fn a_blocked_final_move_home_keeps_every_contact_with_a_warning() {
     let mut sink = VecSink::default();
     let world = build_world(&scene, &robot, &setup);
     let mut p = BlockedHome {
-        inner: kinematic::Exact::new(
-            &robot,
-            &setup.actual,
-            &scene.probing,
-            world,
-            &mut sink,
-            &stop,
-        ),
+        inner: kinematic::Exact::new(&robot, setup.arm(), &scene.probing, world, &mut sink, &stop),
         last: 0,
     };
     let e = drive::drive(&scene, &robot, &setup, &mut p, &mut |_| {}).unwrap_err();

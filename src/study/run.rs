@@ -43,6 +43,7 @@ fn dataset(
     let touches = contacts
         .iter()
         .map(|(c, _)| Touch {
+            session: 0,
             plate: c.plate,
             q: c.readings.clone(),
         })
@@ -57,6 +58,7 @@ fn dataset(
             .map(|p| Some(p.actual_plane()))
             .collect(),
         problems: vec![],
+        deflection: setup.deflection.clone(),
     };
     (data, truth)
 }

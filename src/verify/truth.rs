@@ -23,12 +23,19 @@ pub struct TruthSet {
     /// Truth a recording carries but that could not be used (one sentence
     /// each, naming the file): the verification has less to compare with.
     pub problems: Vec<String>,
+    /// What deflects the actual arm (`[compliance]`), in the first
+    /// session's payload: the true tip at a region's configurations.
+    pub deflection: Option<crate::sim::Deflection>,
 }
 
 impl TruthSet {
     /// The true ball centre of `actual` at the exact readings `q`, m.
     pub fn tip(&self, actual: &Chain, q: &[f64]) -> Point3<f64> {
-        Point3::from(actual.tip_pose(q).translation.vector)
+        let arm = crate::sim::Arm {
+            chain: actual,
+            deflection: self.deflection.as_ref(),
+        };
+        Point3::from(arm.tip_pose(q).translation.vector)
     }
 
     /// No truth for `data` (a real cell's contacts, or planned poses).
@@ -38,6 +45,7 @@ impl TruthSet {
             actual: None,
             planes: vec![None; data.plates.len()],
             problems: vec![],
+            deflection: None,
         }
     }
 
@@ -49,6 +57,7 @@ impl TruthSet {
             actual: None,
             planes: vec![None; data.plates.len()],
             problems: vec![],
+            deflection: None,
         };
         let index: HashMap<&str, usize> = data
             .plates
@@ -76,6 +85,9 @@ impl TruthSet {
                     .iter()
                     .map(|c| tip.get(&(c.plate, c.index)).copied()),
             );
+            if truth.actual.is_none() {
+                truth.deflection = deflection(rec);
+            }
             if let (None, Some(a)) = (&truth.actual, &rec.truth.actual_urdf) {
                 let name = format!("{src}: actual.urdf");
                 match Chain::from_urdf_str(a, &name, &obs.base_link, &obs.tip_link) {
@@ -88,6 +100,18 @@ impl TruthSet {
         }
         truth
     }
+}
+
+/// The compliance of the recording's scene in its session, if any.
+fn deflection(rec: &Recording) -> Option<crate::sim::Deflection> {
+    let info = &rec.info;
+    let mut scene =
+        crate::scene::Scene::from_str(&info.scene_text, std::path::Path::new(&info.scene_path))
+            .ok()?;
+    if let Some(s) = &info.session {
+        scene.select_session(s).ok()?;
+    }
+    crate::sim::Deflection::of_scene(&scene)
 }
 
 #[cfg(test)]
