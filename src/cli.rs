@@ -101,6 +101,16 @@ pub struct ViewArgs {
     pub png: PathBuf,
 }
 
+fn parse_folds(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(1) => Err("1 fold holds nothing out: give 0 (off) or at least 2".into()),
+        Ok(n) => Ok(n),
+        Err(_) => Err(format!(
+            "`{s}`: expected 0 (off) or a number of folds, at least 2"
+        )),
+    }
+}
+
 fn parse_moment(s: &str) -> Result<f64, String> {
     s.parse::<f64>()
         .ok()
@@ -180,9 +190,14 @@ pub struct ModelArgs {
     /// (with `none`, nothing is left out).
     #[arg(long, value_enum, default_value_t = LossArg::Huber)]
     pub loss: LossArg,
-    /// Cross-validation folds over the calibration contacts (0: none).
-    #[arg(long, default_value_t = 5, value_name = "N")]
+    /// Cross-validation folds over the calibration contacts: 0 turns it off
+    /// (the decision then rests on the verification plate), else at least 2.
+    #[arg(long, default_value_t = 5, value_name = "N", value_parser = parse_folds)]
     pub folds: usize,
+    /// The stated noise is not known: its level comes from the residuals,
+    /// and a fit far beyond it is not rejected for that.
+    #[arg(long)]
+    pub noise_unknown: bool,
     /// Error bound on lengths for column scaling and the practical rank, mm
     /// [default: the scene's perturbation, else 1].
     #[arg(long, value_name = "MM")]
@@ -241,6 +256,10 @@ pub struct CalibrateArgs {
     /// Calibrate the identifiable subspace even when the setup is unobservable.
     #[arg(long)]
     pub allow_partial: bool,
+    /// Use inputs that repeat each other (the same file twice, or contacts
+    /// with identical readings), which otherwise are an error.
+    #[arg(long)]
+    pub allow_duplicate: bool,
 }
 
 #[derive(Debug, clap::Args)]

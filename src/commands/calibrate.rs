@@ -43,8 +43,16 @@ fn read_urdf(path: &Path) -> Result<String, Failure> {
 fn load_recordings(args: &CalibrateArgs) -> Result<Loaded, Failure> {
     let mut recs = Vec::new();
     let mut warnings = Vec::new();
+    let mut seen: Vec<(String, u32, u64)> = Vec::new();
     for path in &args.recordings {
         let src = path.display().to_string();
+        if let Some(first) = same_file(path, &mut seen)?
+            && !args.allow_duplicate
+        {
+            return Err(Failure::Input(anyhow!(
+                "{src}: the same file as {first} (identical bytes): its contacts would count twice (--allow-duplicate to use it anyway)"
+            )));
+        }
         let rec =
             Recording::read_scope(path, Scope::Contacts).map_err(|e| Failure::Input(e.into()))?;
         if let Some(why) = &rec.info.truncated {
@@ -101,6 +109,77 @@ fn load_recordings(args: &CalibrateArgs) -> Result<Loaded, Failure> {
         inputs: recs.iter().map(|(s, _)| s.clone()).collect(),
         warnings,
     })
+}
+
+/// The earlier input with the same bytes as `path`, if any; records it.
+fn same_file(path: &Path, seen: &mut Vec<(String, u32, u64)>) -> Result<Option<String>, Failure> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| Failure::Input(anyhow!("{}: cannot read: {e}", path.display())))?;
+    let (crc, len) = (crc32fast::hash(&bytes), bytes.len() as u64);
+    for (src, c, l) in seen.iter() {
+        if (*c, *l) == (crc, len) && std::fs::read(src).is_ok_and(|b| b == bytes) {
+            return Ok(Some(src.clone()));
+        }
+    }
+    seen.push((path.display().to_string(), crc, len));
+    Ok(None)
+}
+
+/// Contacts read twice are an error (unless allowed: then a warning), and
+/// contacts nearly alike (every joint within 1 µrad) a warning.
+fn check_duplicates(
+    data: &Dataset,
+    allow: bool,
+    warnings: &mut Vec<Warning>,
+) -> Result<(), Failure> {
+    let (same, close) = planecal::identify::data::duplicates(&data.touches, 1e-6);
+    let name = |i: usize| {
+        let t = &data.touches[i];
+        let index = data.touches[..i]
+            .iter()
+            .filter(|u| u.plate == t.plate && u.session == t.session)
+            .count();
+        format!(
+            "{} #{index} of {}",
+            data.plates[t.plate].name, data.sessions[t.session]
+        )
+    };
+    let list = |pairs: &[(usize, usize)]| {
+        let shown: Vec<String> = pairs
+            .iter()
+            .take(3)
+            .map(|&(i, j)| format!("{} and {}", name(i), name(j)))
+            .collect();
+        format!(
+            "{}{}",
+            shown.join("; "),
+            if pairs.len() > 3 { "; ..." } else { "" }
+        )
+    };
+    if !same.is_empty() {
+        let message = format!(
+            "{} pair(s) of contacts with identical readings ({}): the same data read twice?",
+            same.len(),
+            list(&same)
+        );
+        if !allow {
+            return Err(Failure::Input(anyhow!(
+                "{message} (--allow-duplicate to use them anyway)"
+            )));
+        }
+        warnings.push(Warning::new(WarningCode::DuplicateContacts, message));
+    }
+    if !close.is_empty() {
+        warnings.push(Warning::new(
+            WarningCode::DuplicateContacts,
+            format!(
+                "{} pair(s) of contacts whose readings agree within 1 µrad on every joint ({}): real readings carry noise; repeated rows?",
+                close.len(),
+                list(&close)
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Where a real cell's contacts come from.
@@ -229,6 +308,8 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
         (None, Some(b), Some(t)) => load_cell(args, Source::Bag(b, t))?,
         _ => load_recordings(args)?,
     };
+    let mut warnings = warnings;
+    check_duplicates(&data, args.allow_duplicate, &mut warnings)?;
     let mut options = model::options(&args.model, scene.as_ref())?;
     options.allow_partial = args.allow_partial;
     let (outcome, report) = model::run(&data, &truth, &options, inputs, warnings, &name)?;

@@ -51,6 +51,7 @@ pub fn options(args: &ModelArgs, scene: Option<&Scene>) -> Result<Options, Failu
     o.prior = args.prior.into();
     o.robust.loss = args.loss.into();
     o.folds = args.folds;
+    o.noise_unknown = args.noise_unknown;
     Ok(o)
 }
 

@@ -257,3 +257,63 @@ pub fn from_cell(
         sessions,
     })
 }
+
+/// Pairs (i, j), i < j, of `touches` on the same plate whose readings are
+/// identical bit for bit, and those within `near` (rad, or m) on every joint
+/// but not identical: the same data read twice, and contacts suspiciously
+/// alike (real readings carry noise).
+pub fn duplicates(touches: &[Touch], near: f64) -> (Vec<(usize, usize)>, Vec<(usize, usize)>) {
+    // Sorted by the first reading, a pair can only be near within a window.
+    let mut order: Vec<usize> = (0..touches.len()).collect();
+    let first = |i: usize| touches[i].q.first().copied().unwrap_or(0.0);
+    order.sort_by(|&a, &b| first(a).total_cmp(&first(b)));
+    let (mut same, mut close) = (Vec::new(), Vec::new());
+    for (k, &i) in order.iter().enumerate() {
+        for &j in &order[k + 1..] {
+            if first(j) - first(i) > near {
+                break;
+            }
+            let (a, b) = (&touches[i], &touches[j]);
+            if a.plate != b.plate {
+                continue;
+            }
+            let pair = (i.min(j), i.max(j));
+            if a.q
+                .iter()
+                .zip(&b.q)
+                .all(|(x, y)| x.to_bits() == y.to_bits())
+            {
+                same.push(pair);
+            } else if a.q.iter().zip(&b.q).all(|(x, y)| (x - y).abs() <= near) {
+                close.push(pair);
+            }
+        }
+    }
+    same.sort_unstable();
+    close.sort_unstable();
+    (same, close)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn identical_and_near_contacts_are_found_on_the_same_plate_only() {
+        let t = |plate: usize, q: [f64; 2]| Touch {
+            plate,
+            q: q.to_vec(),
+            session: 0,
+        };
+        let touches = [
+            t(0, [0.1, 0.2]),
+            t(0, [0.3, 0.2]),
+            t(0, [0.1, 0.2]),
+            t(0, [0.1 + 1e-9, 0.2]),
+            t(1, [0.1, 0.2]),
+        ];
+        let (same, close) = duplicates(&touches, 1e-6);
+        assert_eq!(same, vec![(0, 2)]);
+        assert_eq!(close, vec![(0, 3), (2, 3)]);
+    }
+}

@@ -1,7 +1,12 @@
 //! Robust fitting: iteratively reweighted least squares with a Huber or
 //! Cauchy loss on the noise-weighted residuals, scaled by a robust estimate
 //! of their spread (so a misstated noise does not turn Huber into L1), and
-//! the gross outliers (false triggers) left out and listed.
+//! the gross outliers (false triggers, mislabelled contacts) left out and
+//! listed. The fit starts from contacts outliers cannot drag: at the nominal
+//! model each plate's residuals, less a robust plane through them (offset
+//! and tilts: an unknown plane's or a robot error's first-order part), are
+//! screened at [`SCREEN`] robust σ; the outliers are judged again on every
+//! contact after each fit, until the contacts kept stop changing.
 
 use nalgebra::DVector;
 use serde::Serialize;
@@ -66,6 +71,14 @@ pub fn robust_scale(r: &DVector<f64>, floor: f64) -> f64 {
     };
     (1.4826 * median).max(floor)
 }
+
+/// The nominal screen's threshold, robust σ of each plate's detrended
+/// residuals: only what no robot error within its bounds explains (a
+/// contact on another plate than its label says) is kept out of the start.
+pub const SCREEN: f64 = 10.0;
+
+/// Rounds of judging the outliers again at most.
+const JUDGE_ROUNDS: usize = 5;
 
 /// The floor of the robust scale: 1e-6 σ for noise-weighted residuals, 1 nm
 /// for unweighted ones (in metres).
@@ -154,6 +167,92 @@ pub struct RobustFit {
     pub outliers: Vec<Outlier>,
 }
 
+/// The contacts whose nominal residuals lie within [`SCREEN`] robust σ of a
+/// robust plane through their plate's (in the plate's in-plane coordinates).
+pub fn screen(problem: &Problem) -> Vec<usize> {
+    let r = problem.weighted_residuals(&vec![0.0; problem.model.len()]);
+    let mut keep = vec![true; problem.rows()];
+    for s in problem.plates() {
+        let (u, w) = super::model::tangents(&problem.planes[s].normal);
+        let mine: Vec<usize> = (0..problem.rows())
+            .filter(|&i| problem.touches[i].plate == s)
+            .collect();
+        if mine.len() < 6 {
+            continue;
+        }
+        let xy: Vec<(f64, f64)> = mine
+            .iter()
+            .map(|&i| problem.in_plane(i, (&u, &w)))
+            .collect();
+        let y: Vec<f64> = mine.iter().map(|&i| r[i]).collect();
+        // Start from the median (no slope), then fit the plane on what is kept.
+        let med = {
+            let mut v = y.clone();
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let mut e: Vec<f64> = y.iter().map(|v| v - med).collect();
+        let mut mask = vec![true; mine.len()];
+        for _ in 0..3 {
+            let scale = robust_scale(&DVector::from_vec(e.clone()), floor(problem));
+            mask = e.iter().map(|v| v.abs() <= SCREEN * scale).collect();
+            let rows: Vec<usize> = (0..mine.len()).filter(|&k| mask[k]).collect();
+            if rows.len() < 3 {
+                break;
+            }
+            let a = nalgebra::DMatrix::from_fn(rows.len(), 3, |i, j| {
+                let (x, z) = xy[rows[i]];
+                [1.0, x, z][j]
+            });
+            let b = DVector::from_iterator(rows.len(), rows.iter().map(|&k| y[k]));
+            let Ok(c) = a.svd(true, true).solve(&b, 1e-12) else {
+                break;
+            };
+            e = (0..mine.len())
+                .map(|k| y[k] - c[0] - c[1] * xy[k].0 - c[2] * xy[k].1)
+                .collect();
+        }
+        for (k, &i) in mine.iter().enumerate() {
+            keep[i] = mask[k];
+        }
+    }
+    (0..problem.rows()).filter(|&i| keep[i]).collect()
+}
+
+/// Fits `problem` on `start`, then judges the gross outliers on every
+/// contact at the fit and fits again on those kept, until they settle.
+fn judged(
+    problem: &Problem,
+    selected: &[usize],
+    how: &Fitting,
+    opt: &RobustOptions,
+    start: Vec<usize>,
+) -> (Calibration, Vec<usize>, Option<Vec<f64>>) {
+    let mut kept = start;
+    let mut x0: Option<Vec<f64>> = None;
+    let mut round = 0;
+    loop {
+        round += 1;
+        let sub = problem.subset(&kept);
+        let f = solve_fit(&sub, selected, x0.as_deref(), None, how);
+        if !f.termination.converged() {
+            return (finish(&sub, f, how, None), kept, None);
+        }
+        let (cal, w) = reweight(&sub, f, how, opt);
+        let r = problem.weighted_residuals(&cal.x);
+        let kept_r = DVector::from_iterator(kept.len(), kept.iter().map(|&i| r[i]));
+        let s = robust_scale(&kept_r, floor(problem));
+        let next: Vec<usize> = (0..problem.rows())
+            .filter(|&i| r[i].abs() <= opt.gross * s)
+            .collect();
+        if next == kept || round == JUDGE_ROUNDS || !cal.solver.converged || next.len() < 3 {
+            return (cal, kept, Some(w));
+        }
+        x0 = Some(cal.x.clone());
+        kept = next;
+    }
+}
+
 /// Reweights until the weights settle, from `fit` (made with row weights
 /// `used`). Only the last fit is finished into a calibration.
 fn reweight(
@@ -187,10 +286,11 @@ fn reweight(
     (cal, w)
 }
 
-/// Fits `problem` with the loss of `opt`: least squares first, then
-/// reweighting; contacts beyond `gross` robust σ are left out and the fit
-/// is made again without them. With `Loss::None` nothing is left out, and
-/// the suspects are only listed. `keep` fixes the contacts left in (a later
+/// Fits `problem` with the loss of `opt`: from the contacts [`screen`]
+/// keeps, least squares and reweighting; then contacts beyond `gross`
+/// robust σ of the fit are left out (and those within taken back) and the
+/// fit is made again, until they settle. With `Loss::None` nothing is left
+/// out, and the suspects are only listed. `keep` fixes the contacts left in (a later
 /// pass of the same data keeps the first pass's judgement: whitened
 /// residuals of bowed plates are no better a judge of outliers).
 /// Long: the three cases (contacts given, all kept, gross outliers left out and fitted again) and the suspects, in the order the doc gives them.
@@ -213,29 +313,11 @@ pub fn fit(
                 (cal, keep.to_vec(), Some(w))
             }
         }
-        None => {
+        None if opt.loss == Loss::None => {
             let f = solve_fit(problem, selected, None, None, how);
-            if opt.loss == Loss::None || !f.termination.converged() {
-                (finish(problem, f, how, None), all, None)
-            } else {
-                let (cal, w) = reweight(problem, f, how, opt);
-                let r = problem.weighted_residuals(&cal.x);
-                let s = robust_scale(&r, floor(problem));
-                let kept: Vec<usize> = all
-                    .iter()
-                    .copied()
-                    .filter(|&i| r[i].abs() <= opt.gross * s)
-                    .collect();
-                if kept.len() == all.len() || !cal.solver.converged {
-                    (cal, all, Some(w))
-                } else {
-                    let sub = problem.subset(&kept);
-                    let start = solve_fit(&sub, &cal.selected, Some(&cal.x), None, how);
-                    let (cal, w) = reweight(&sub, start, how, opt);
-                    (cal, kept, Some(w))
-                }
-            }
+            (finish(problem, f, how, None), all, None)
         }
+        None => judged(problem, selected, how, opt, screen(problem)),
     };
     // Suspects, judged by the spread of the kept contacts' residuals, each
     // contact on its own (whitening would spread an outlier over its plate).

@@ -49,6 +49,9 @@ pub struct Options {
     pub solve: bool,
     pub rules: Rules,
     pub lm: LmOptions,
+    /// The stated noise is not known: its level comes from the residuals,
+    /// and the variance-factor limit does not apply. Default false.
+    pub noise_unknown: bool,
 }
 
 impl Options {
@@ -67,6 +70,7 @@ impl Options {
             solve: true,
             rules: Rules::default(),
             lm: LmOptions::default(),
+            noise_unknown: false,
         }
     }
 }
@@ -124,6 +128,8 @@ impl Outcome {
         prior: Prior,
         (regions, region_truth): (Vec<RegionReport>, Vec<RegionTruth>),
     ) -> Outcome {
+        let mut warnings = vec![];
+        notice::verdict(&analysis, &mut warnings);
         Outcome {
             regions,
             region_truth,
@@ -139,7 +145,7 @@ impl Outcome {
             outliers: vec![],
             cross_validation: None,
             verification,
-            warnings: vec![],
+            warnings,
             partial: false,
             scaling: opt.scaling,
             prior,
@@ -297,6 +303,7 @@ pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         &mut warnings,
     );
     notice::outliers(&fit, opt.robust.gross, &mut warnings);
+    notice::verdict(&analysis, &mut warnings);
     notice::bounds(spread, how.prior_sigma, &mut warnings);
     let kept = scaled.subset(&fit.kept);
     let cross_validation = verify::cross_validate(
@@ -306,16 +313,8 @@ pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         &how,
         opt.folds,
     );
-    if cross_validation.is_none() && opt.folds >= 2 {
-        warnings.push(Warning::new(
-            WarningCode::NoCrossValidation,
-            format!(
-                "a plate has fewer than {} contacts: no cross-validation",
-                opt.folds
-            ),
-        ));
-    }
-    let verification = verify::verify(
+    notice::cross_validation(cross_validation.as_ref(), opt.folds, &mut warnings);
+    let mut verification = verify::verify(
         data,
         &problem,
         &analysis,
@@ -324,6 +323,16 @@ pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         truth,
         refit_planes,
     );
+    if let Some(v) = verification.as_mut() {
+        v.consistency = verify::consistency(
+            data,
+            &kept,
+            &fit.calibration,
+            &opt.scaling,
+            (quality.variance_factor, quality.dof),
+            refit_planes,
+        );
+    }
     if verification.is_none() {
         warnings.push(Warning::new(
             WarningCode::NoVerification,
@@ -351,9 +360,14 @@ pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
     );
     let region_truth = verify::regions(&poses, &data.nominal, Some(&fit.calibration.chain), truth);
     let decision = decision::decide(
-        &problem.subset(&fit.kept),
-        &fit.calibration,
-        cross_validation.as_ref(),
+        &decision::Evidence {
+            problem: &problem.subset(&fit.kept),
+            cal: &fit.calibration,
+            cv: cross_validation.as_ref(),
+            verification: verification.as_ref(),
+            fit: problem.weighted.then_some(&quality),
+            noise_unknown: opt.noise_unknown,
+        },
         &opt.scaling,
         &opt.rules,
         &mut warnings,

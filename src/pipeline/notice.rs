@@ -34,6 +34,12 @@ pub enum WarningCode {
     PartialModel,
     /// Ground truth in the input could not be used (verification has less to compare with).
     GroundTruth,
+    /// Contacts nearly alike (or, with --allow-duplicate, the same) were read.
+    DuplicateContacts,
+    /// The setup loses directions: the calibration cannot remove what they leave.
+    Deficient,
+    /// The setup's condition number is high.
+    IllConditioned,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -50,6 +56,10 @@ impl Warning {
         }
     }
 }
+
+/// A plate's residuals count as a smooth shape when a quadratic explains
+/// more than this share of their variance (about mean and tilt).
+pub(super) const SMOOTH: f64 = 0.5;
 
 /// Warnings about the noise: inconsistent with the statement (with the
 /// likely causes), and parameters left out only because it is larger.
@@ -68,7 +78,7 @@ pub(super) fn noise(
     let smooth: Vec<String> = q
         .plates
         .iter()
-        .filter(|p| p.smooth_fraction > super::passes::SMOOTH)
+        .filter(|p| p.smooth_fraction > SMOOTH)
         .map(|p| {
             format!(
                 "`{}` ({:.0} µm p-v, {:.0}% of its residuals)",
@@ -128,16 +138,67 @@ pub(super) fn noise(
         .filter(|k| !analysis.selected.contains(k))
         .map(|&k| problem.model.params[k].name.clone())
         .collect();
-    if !dropped.is_empty() {
+    let fewer = first.len().saturating_sub(analysis.selected.len());
+    if fewer > 0 {
         warnings.push(Warning::new(
             WarningCode::BelowRealNoise,
             format!(
-                "at the noise the residuals show, {} parameter(s) are below the noise and not identifiable in practice: {}",
-                dropped.len(),
+                "at the noise the residuals show, {fewer} more direction(s) are below the noise than at the stated noise (practical rank {} instead of {}): least squares no longer estimates {}",
+                analysis.selected.len(),
+                first.len(),
                 dropped.join(", ")
             ),
         ));
     }
+}
+
+/// The verdicts that calibrate with a caveat say it.
+pub(super) fn verdict(analysis: &Identifiability, warnings: &mut Vec<Warning>) {
+    use crate::identify::Verdict;
+    match analysis.verdict {
+        Verdict::Deficient => warnings.push(Warning::new(
+            WarningCode::Deficient,
+            format!(
+                "deficient setup: the plates lose {} direction(s) that point measurement would see; the calibration cannot remove what they leave (the lost directions and their worst case are in the report; another plate placement restores them)",
+                analysis.lost_directions.len()
+            ),
+        )),
+        Verdict::IllConditioned => warnings.push(Warning::new(
+            WarningCode::IllConditioned,
+            format!(
+                "ill-conditioned setup: condition number {:.0}; small errors in the data move some parameters far",
+                analysis.condition_number
+            ),
+        )),
+        Verdict::Observable | Verdict::Unobservable => {}
+    }
+}
+
+/// A cross-validation that could not run, or ran without some plates.
+pub(super) fn cross_validation(
+    cv: Option<&crate::verify::CrossValidation>,
+    folds: usize,
+    warnings: &mut Vec<Warning>,
+) {
+    let message = match cv {
+        None if folds < 2 => format!(
+            "cross-validation is off (--folds {folds}): the decision rests on the verification plate alone, and without one nothing is accepted"
+        ),
+        None => format!(
+            "no calibration plate has {folds} contacts: no cross-validation; the decision rests on the verification plate alone, and without one nothing is accepted"
+        ),
+        Some(cv) if !cv.never_held_out.is_empty() => format!(
+            "{} ha{} fewer than {folds} contacts: in every training set of the cross-validation, never held out",
+            cv.never_held_out.join(", "),
+            if cv.never_held_out.len() == 1 {
+                "s"
+            } else {
+                "ve"
+            }
+        ),
+        Some(_) => return,
+    };
+    warnings.push(Warning::new(WarningCode::NoCrossValidation, message));
 }
 
 /// Gross outliers left out of the fit.

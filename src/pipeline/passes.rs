@@ -14,10 +14,6 @@ use super::{Options, notice};
 /// Noise passes at most.
 const NOISE_PASSES: usize = 3;
 
-/// A plate's residuals count as a smooth shape when a quadratic explains
-/// more than this share of their variance (about mean and tilt).
-pub(super) const SMOOTH: f64 = 0.5;
-
 /// The narrowest empirical prior, in units of the bounds.
 const MIN_PRIOR: f64 = 0.05;
 
@@ -86,7 +82,7 @@ pub(super) fn fit<'a>(
         let pv = q
             .plates
             .iter()
-            .filter(|p| p.smooth_fraction > SMOOTH)
+            .filter(|p| p.smooth_fraction > notice::SMOOTH)
             .map(|p| p.smooth_pv_um * 1e-6)
             .fold(0.0, f64::max);
         let next_form = if how.prior == Prior::Bounds && !q.consistent && pv > 0.0 {

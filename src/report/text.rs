@@ -55,11 +55,12 @@ fn identifiability(r: &CalibrationReport, o: &mut String) {
         id.condition_number
     );
     let count = |reason| id.exclusions.iter().filter(|e| e.reason == reason).count();
+    // Directions, not names: the pivoting at the noise analysed picks them.
     *o += &format!(
-        "  left out of least squares: {} not identifiable even from point data, {} lost to the plate setup, {} below the noise\n",
+        "  left out of least squares: {} parameters not identifiable even from point data, {} lost to the plate setup; {} direction(s) below the noise analysed\n",
         count(Reason::PointMeasurement),
         count(Reason::PlateSetup),
-        count(Reason::Practical)
+        id.rank_plane.saturating_sub(id.practical_rank)
     );
     let setup: Vec<&str> = id
         .exclusions
@@ -97,7 +98,7 @@ fn identifiability(r: &CalibrationReport, o: &mut String) {
     }
     if let Some(p) = id.predicted_verification_rms_mm {
         *o += &format!(
-            "  predicted RMS 3-D error at the verification points after calibration: {p:.4} mm{}\n",
+            "  predicted RMS 3-D error at the verification points after calibration, from this analysis before any fit: {p:.4} mm{}\n",
             if r.identifiability.lost_directions.is_empty() {
                 ""
             } else {
@@ -271,7 +272,7 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
     quality(r, &mut o);
     if let Some(p) = r.predicted_rms_mm.filter(|_| r.solver.is_some()) {
         o += &format!(
-            "predicted RMS 3-D error of the calibrated model at the verification points: {p:.4} mm\n"
+            "predicted RMS 3-D error of the calibrated model at the verification points, from its covariance at the noise used: {p:.4} mm (the figure to compare with the achieved RMS of the verification below, where a ground truth gives it)\n"
         );
     }
     if let Some(v) = &r.verification {

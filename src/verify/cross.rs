@@ -6,7 +6,12 @@
 //! where the training data did not reach. The model is fitted on the rest,
 //! the same way as the calibration (from its estimate), and the held-out
 //! plane residuals are compared with the nominal model's, whose unknown
-//! planes are fitted on the same training contacts.
+//! planes are fitted on the same training contacts. A plate with fewer
+//! contacts than folds is never held out (it stays in every training set),
+//! so one small plate does not switch the check off. The improvement is
+//! judged fold by fold: the folds share no fitted model, the contacts of
+//! one fold do (and neighbours are correlated), so the standard error comes
+//! from the spread of the folds' mean improvements.
 
 use nalgebra::DVector;
 use serde::Serialize;
@@ -24,15 +29,21 @@ pub struct CrossValidation {
     pub nominal_rms_mm: f64,
     pub calibrated_rms_mm: f64,
     /// The mean drop of the squared held-out residual, nominal to
-    /// calibrated, over its standard error: above 2, the calibration
-    /// improves on nominal by more than its uncertainty.
+    /// calibrated, over its standard error from the folds' spread: above 2,
+    /// the calibration improves on nominal by more than its uncertainty.
     pub improvement_sigma: f64,
+    /// Plates with fewer contacts than folds: in every training set, never held out.
+    pub never_held_out: Vec<String>,
 }
 
-/// Fold of each contact of `problem`, or None when a plate has fewer
-/// contacts than folds.
-fn folds_of(problem: &Problem, folds: usize) -> Option<Vec<usize>> {
-    let mut fold = vec![0; problem.rows()];
+/// A contact that stays in every training set.
+const ALWAYS_TRAIN: usize = usize::MAX;
+
+/// Fold of each contact of `problem` ([`ALWAYS_TRAIN`] for the contacts of
+/// plates with fewer contacts than folds), and those plates.
+fn folds_of(problem: &Problem, folds: usize) -> (Vec<usize>, Vec<usize>) {
+    let mut fold = vec![ALWAYS_TRAIN; problem.rows()];
+    let mut small = Vec::new();
     let plates = problem.plates();
     for s in plates {
         let (u, w) = tangents(&problem.planes[s].normal);
@@ -40,7 +51,8 @@ fn folds_of(problem: &Problem, folds: usize) -> Option<Vec<usize>> {
             .filter(|&i| problem.touches[i].plate == s)
             .collect();
         if mine.len() < folds {
-            return None;
+            small.push(s);
+            continue;
         }
         let xy: Vec<(f64, f64)> = mine
             .iter()
@@ -60,7 +72,7 @@ fn folds_of(problem: &Problem, folds: usize) -> Option<Vec<usize>> {
             fold[mine[k]] = rank * folds / mine.len();
         }
     }
-    Some(fold)
+    (fold, small)
 }
 
 /// Unit direction of largest spread of 2-D points.
@@ -83,7 +95,8 @@ fn principal_axis(p: &[(f64, f64)]) -> (f64, f64) {
 
 /// Cross-validates the calibration `cal` of `problem` (the contacts it was
 /// fitted on, at the noise it was weighted with; `rows` its robust weights).
-/// None when a plate has fewer contacts than `folds`.
+/// None with fewer than two folds, or when no plate has `folds` contacts.
+/// Long: the folds' fits, then the fold-level statistic, in order.
 pub fn cross_validate(
     problem: &Problem,
     cal: &Calibration,
@@ -94,11 +107,16 @@ pub fn cross_validate(
     if folds < 2 {
         return None;
     }
-    let fold = folds_of(problem, folds)?;
+    let (fold, small) = folds_of(problem, folds);
+    if fold.iter().all(|&f| f == ALWAYS_TRAIN) {
+        return None;
+    }
     let n = problem.model.len();
     let planes: Vec<usize> = (problem.model.robot_count..n).collect();
     let mut e_nom = vec![0.0; problem.rows()];
     let mut e_cal = vec![0.0; problem.rows()];
+    // Per fold: the mean drop of the squared held-out residual.
+    let mut drops: Vec<f64> = Vec::with_capacity(folds);
     for f in 0..folds {
         let train: Vec<usize> = (0..problem.rows()).filter(|&i| fold[i] != f).collect();
         let test: Vec<usize> = (0..problem.rows()).filter(|&i| fold[i] == f).collect();
@@ -125,16 +143,22 @@ pub fn cross_validate(
             e_cal[i] = rc[k];
             e_nom[i] = rn[k];
         }
+        drops.push(
+            rn.iter()
+                .zip(rc.iter())
+                .map(|(a, b)| a * a - b * b)
+                .sum::<f64>()
+                / test.len() as f64,
+        );
     }
-    let m = problem.rows() as f64;
-    let d: Vec<f64> = e_nom
-        .iter()
-        .zip(&e_cal)
-        .map(|(a, b)| a * a - b * b)
+    let held: Vec<usize> = (0..problem.rows())
+        .filter(|&i| fold[i] != ALWAYS_TRAIN)
         .collect();
-    let mean = d.iter().sum::<f64>() / m;
-    let var = d.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (m - 1.0).max(1.0);
-    let se = (var / m).sqrt();
+    let (e_nom, e_cal): (Vec<f64>, Vec<f64>) = held.iter().map(|&i| (e_nom[i], e_cal[i])).unzip();
+    let k = drops.len() as f64;
+    let mean = drops.iter().sum::<f64>() / k.max(1.0);
+    let var = drops.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (k - 1.0).max(1.0);
+    let se = (var / k.max(1.0)).sqrt();
     let improvement_sigma = if se > 0.0 {
         mean / se
     } else if mean > 0.0 {
@@ -145,10 +169,14 @@ pub fn cross_validate(
     let rms = |e: &[f64]| crate::identify::solve::rms(&DVector::from_column_slice(e)) * 1e3;
     Some(CrossValidation {
         folds,
-        contacts: problem.rows(),
+        contacts: held.len(),
         nominal_rms_mm: rms(&e_nom),
         calibrated_rms_mm: rms(&e_cal),
         improvement_sigma,
+        never_held_out: small
+            .iter()
+            .map(|&s| problem.plate_names[s].clone())
+            .collect(),
     })
 }
 

@@ -3,10 +3,12 @@
 //! simulator's truth is at hand, the true 3-D tip error (the paper's metric)
 //! and the parameter error in the identifiable subspace.
 
+mod consistency;
 mod cross;
 mod tracker;
 mod truth;
 
+pub use consistency::{Consistency, consistency};
 pub use cross::{CrossValidation, cross_validate};
 
 use nalgebra::{DMatrix, DVector, Point3, UnitQuaternion};
@@ -89,6 +91,10 @@ pub struct ModelCheck {
     /// True 3-D error of the predicted ball centre (ground truth only).
     #[serde(flatten)]
     pub true_error: Option<Stats>,
+    /// Each contact's | plane residual |, m, in an order the same for every
+    /// model (for the decision's comparison of two models).
+    #[serde(skip)]
+    pub residuals: Vec<f64>,
 }
 
 /// Error of the parameters against the actual ones, projected on the
@@ -112,6 +118,9 @@ pub struct Verification {
     /// Nominal / calibrated mean true error (ground truth only).
     pub improvement: Option<f64>,
     pub parameter_error: Option<ParameterError>,
+    /// Whether the plate fits the calibrated model as the fit's own plates
+    /// do (weighted fits; set by the pipeline, see [`consistency`]).
+    pub consistency: Option<Consistency>,
 }
 
 /// Distances (m) of `points` from their least-squares plane; None for
@@ -191,6 +200,7 @@ fn check(
         plane_rms_mm: p.rms_mm,
         plane_max_mm: p.max_mm,
         true_error: complete.then(|| Stats::of(&true_err)),
+        residuals: plane,
     }
 }
 
@@ -301,5 +311,6 @@ pub fn verify(
         calibrated,
         improvement,
         parameter_error,
+        consistency: None,
     })
 }
