@@ -194,6 +194,12 @@ pub struct ModelArgs {
     /// (the decision then rests on the verification plate), else at least 2.
     #[arg(long, default_value_t = 5, value_name = "N", value_parser = parse_folds)]
     pub folds: usize,
+    /// Sessions (one a recording, or a contacts file's `session` column):
+    /// `auto` tests whether they agree on the plates and calibrates them on
+    /// separate planes when they do not; `pool` pools them anyway; `split`
+    /// always gives each later session's plates planes of their own.
+    #[arg(long, value_enum, default_value_t = SessionsArg::Auto)]
+    pub sessions: SessionsArg,
     /// The stated noise is not known: its level comes from the residuals,
     /// and a fit far beyond it is not rejected for that.
     #[arg(long)]
@@ -323,6 +329,24 @@ fn parse_package(s: &str) -> Result<(String, PathBuf), String> {
 pub enum PlanesArg {
     Known,
     Unknown,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SessionsArg {
+    Auto,
+    Pool,
+    Split,
+}
+
+impl From<SessionsArg> for planecal::pipeline::sessions::SessionPolicy {
+    fn from(s: SessionsArg) -> Self {
+        use planecal::pipeline::sessions::SessionPolicy;
+        match s {
+            SessionsArg::Auto => SessionPolicy::Auto,
+            SessionsArg::Pool => SessionPolicy::Pool,
+            SessionsArg::Split => SessionPolicy::Split,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

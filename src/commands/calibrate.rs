@@ -370,7 +370,7 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
     if let Some(path) = &args.model.plot {
         let page = figures::residual_page(
             &name,
-            &data,
+            outcome.data.as_ref().unwrap_or(&data),
             &outcome.problem,
             &outcome.analysis,
             outcome.calibration.as_ref(),

@@ -28,7 +28,8 @@ pub fn planes(args: &ModelArgs) -> Result<Planes, Failure> {
 /// Bounds for scaling: flags, else the scene's perturbation, else 1 mm / 0.1°.
 pub fn scaling(args: &ModelArgs, scene: Option<&Scene>) -> Result<Scaling, Failure> {
     let (len, ang) = scene.map_or((1e-3, 0.1f64.to_radians()), |s| {
-        (s.perturbation.robot.length, s.perturbation.robot.angle)
+        let b = s.perturbation.stated_robot();
+        (b.length, b.angle)
     });
     let length = args.length_bound_mm.map_or(len, |v| v / 1e3);
     let angle = args.angle_bound_deg.map_or(ang, f64::to_radians);
@@ -52,6 +53,7 @@ pub fn options(args: &ModelArgs, scene: Option<&Scene>) -> Result<Options, Failu
     o.robust.loss = args.loss.into();
     o.folds = args.folds;
     o.noise_unknown = args.noise_unknown;
+    o.sessions = args.sessions.into();
     Ok(o)
 }
 

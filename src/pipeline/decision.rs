@@ -42,6 +42,9 @@ pub struct Rules {
     /// against the calibrated model's prediction there) exceeds the fit's
     /// by more than this factor, significantly (F test at 0.1 %). Default 2.
     pub max_verification_ratio: f64,
+    /// Judge the cross-validated improvement over the contacts' standard
+    /// error, as before issue 17 (for comparisons only). Default false.
+    pub contact_level: bool,
     /// Reject a fit whose variance factor exceeds this (residuals 100× the
     /// stated noise: no statement, or no model), unless the noise is
     /// declared unknown. Default 1e4.
@@ -59,6 +62,24 @@ impl Default for Rules {
             verification_sigma: 2.0,
             max_verification_ratio: 2.0,
             max_variance_factor: 1e4,
+            contact_level: false,
+        }
+    }
+}
+
+impl Rules {
+    /// The decision as it was before issue 17: the cross-validation's
+    /// improvement over the contacts' standard error and no minimum effect,
+    /// no verification plate, no variance-factor limit. For the tests and
+    /// the study that show what it accepted.
+    pub fn before_issue_17() -> Rules {
+        Rules {
+            min_effect: 0.0,
+            verification_sigma: f64::INFINITY,
+            max_verification_ratio: f64::INFINITY,
+            max_variance_factor: f64::INFINITY,
+            contact_level: true,
+            ..Rules::default()
         }
     }
 }
@@ -161,7 +182,13 @@ pub struct Evidence<'a> {
 
 /// The cross-validation's rule: significant, and at least the minimum effect.
 fn cross_validated(cv: &CrossValidation, rules: &Rules) -> Option<Because> {
-    let significant = cv.improvement_sigma > rules.min_improvement_sigma;
+    let sigma = if rules.contact_level {
+        cv.improvement_sigma_contacts
+    } else {
+        cv.improvement_sigma
+    };
+    let significant =
+        sigma > rules.min_improvement_sigma && cv.calibrated_rms_mm < cv.nominal_rms_mm;
     let large = cv.calibrated_rms_mm <= (1.0 - rules.min_effect) * cv.nominal_rms_mm;
     (!(significant && large)).then(|| Because {
         code: Reason::NoImprovement,
@@ -169,7 +196,7 @@ fn cross_validated(cv: &CrossValidation, rules: &Rules) -> Option<Because> {
             "cross-validated plane residual {:.4} mm against {:.4} mm nominal: an improvement of {:.1} standard errors (needs more than {}) and of {:.1} % (needs at least {:.0} %)",
             cv.calibrated_rms_mm,
             cv.nominal_rms_mm,
-            cv.improvement_sigma,
+            sigma,
             rules.min_improvement_sigma,
             100.0 * (1.0 - cv.calibrated_rms_mm / cv.nominal_rms_mm.max(1e-300)),
             100.0 * rules.min_effect

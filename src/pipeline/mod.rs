@@ -8,25 +8,27 @@
 
 mod decision;
 mod notice;
+mod outcome;
 mod passes;
 mod predict;
 mod regions;
+pub mod sessions;
 
 pub use decision::{Decision, Reason, Rules, Status};
 pub use notice::{Warning, WarningCode};
+pub use outcome::Outcome;
+use predict::Prediction;
 pub use regions::RegionReport;
 
 use crate::identify::lm::LmOptions;
-use crate::identify::quality::FitQuality;
-use crate::identify::robust::{Outlier, RobustOptions};
+use crate::identify::robust::RobustOptions;
 use crate::identify::solve::Fitting;
 use crate::identify::{
-    self, Calibration, Dataset, Identifiability, IdentifyError, Planes, Prior, Problem, Scaling,
-    Selection, Thresholds, Verdict,
+    self, Dataset, IdentifyError, Planes, Prior, Scaling, Selection, Thresholds, Verdict,
 };
 use crate::scene::Role;
 use crate::verify::TruthSet;
-use crate::verify::{self, CrossValidation, RegionTruth, Verification};
+use crate::verify::{self};
 
 /// What to run; the defaults are documented in the README.
 #[derive(Debug, Clone)]
@@ -52,6 +54,8 @@ pub struct Options {
     /// The stated noise is not known: its level comes from the residuals,
     /// and the variance-factor limit does not apply. Default false.
     pub noise_unknown: bool,
+    /// How sessions are combined. Default: tested, split when they disagree.
+    pub sessions: sessions::SessionPolicy,
 }
 
 impl Options {
@@ -71,152 +75,36 @@ impl Options {
             rules: Rules::default(),
             lm: LmOptions::default(),
             noise_unknown: false,
+            sessions: sessions::SessionPolicy::Auto,
         }
-    }
-}
-
-/// Everything [`run`] found.
-#[derive(Debug, Clone)]
-pub struct Outcome {
-    /// The problem as built: every calibration contact, the stated noise.
-    pub problem: Problem,
-    /// Plates whose planes were estimated.
-    pub estimated: Vec<usize>,
-    /// The analysis at the noise finally used (the stated one, or the
-    /// residuals' when larger).
-    pub analysis: Identifiability,
-    /// That noise, in units of the stated one.
-    pub noise_scale: f64,
-    /// Plate form errors taken as a random effect: the prior standard
-    /// deviation of each plate's shape coefficients, m (None: flat plates).
-    pub form_sigma: Option<f64>,
-    pub calibration: Option<Calibration>,
-    pub fit: Option<FitQuality>,
-    pub outliers: Vec<Outlier>,
-    pub cross_validation: Option<CrossValidation>,
-    pub verification: Option<Verification>,
-    /// Predicted RMS 3-D error at the verification contacts of the
-    /// calibrated model (its covariance at the noise used; lost directions
-    /// at their bounds), mm.
-    pub predicted_rms_mm: Option<f64>,
-    pub decision: Decision,
-    pub warnings: Vec<Warning>,
-    /// Whether calibrated values are given though the setup is unobservable.
-    pub partial: bool,
-    /// The error bounds used.
-    pub scaling: Scaling,
-    /// The formulation used: the prior needs a stated noise to weigh the
-    /// data against, so unweighted fits are least squares.
-    pub prior: Prior,
-    /// The prior's standard deviation, in units of the bounds (1/√3, or
-    /// narrower when the data show the arm far better than its bounds).
-    pub prior_sigma: f64,
-    /// The regions where accuracy matters, with their predicted errors.
-    pub regions: Vec<RegionReport>,
-    /// The same regions scored by the ground truth (empty without it).
-    pub region_truth: Vec<RegionTruth>,
-}
-
-impl Outcome {
-    /// The outcome of an analysis only, or of an unobservable setup.
-    fn not_calibrated(
-        problem: Problem,
-        estimated: Vec<usize>,
-        analysis: Identifiability,
-        verification: Option<Verification>,
-        opt: &Options,
-        prior: Prior,
-        (regions, region_truth): (Vec<RegionReport>, Vec<RegionTruth>),
-    ) -> Outcome {
-        let mut warnings = vec![];
-        notice::verdict(&analysis, &mut warnings);
-        Outcome {
-            regions,
-            region_truth,
-            problem,
-            estimated,
-            predicted_rms_mm: analysis.predicted_verification_rms_mm,
-            decision: Decision::not_calibrated(&analysis, opt.solve),
-            analysis,
-            noise_scale: 1.0,
-            form_sigma: None,
-            calibration: None,
-            fit: None,
-            outliers: vec![],
-            cross_validation: None,
-            verification,
-            warnings,
-            partial: false,
-            scaling: opt.scaling,
-            prior,
-            prior_sigma: crate::identify::solve::PRIOR_SIGMA,
-        }
-    }
-
-    /// The process exit code (README "Exit codes"): 3 unobservable, 4 not
-    /// converged, 5 rejected, else 0.
-    pub fn exit_code(&self) -> u8 {
-        if self.analysis.verdict == Verdict::Unobservable {
-            3
-        } else if self
-            .calibration
-            .as_ref()
-            .is_some_and(|c| !c.solver.converged)
-        {
-            4
-        } else if self.calibration.is_some() && self.decision.status == Status::Rejected {
-            5
-        } else {
-            0
-        }
-    }
-}
-
-/// What the prediction at the verification contacts needs.
-struct Prediction<'a> {
-    data: &'a Dataset,
-    problem: &'a Problem,
-    /// The problem at the fit's noise, on the contacts it kept.
-    kept: &'a Problem,
-    verification: &'a [identify::Touch],
-    opt: &'a Options,
-}
-
-impl Prediction<'_> {
-    /// The predicted RMS 3-D error at the verification contacts, mm, with
-    /// what a partial model's held parameters can leave (and a warning).
-    fn rms_mm(
-        &self,
-        cal: &Calibration,
-        analysis: &Identifiability,
-        warnings: &mut Vec<Warning>,
-    ) -> Option<f64> {
-        let opt = self.opt;
-        let predicted =
-            predict::verification_rms_mm(self.kept, cal, analysis, self.verification, &opt.scaling);
-        let Some((held, rms)) = predict::held_rms_mm(
-            self.data,
-            &opt.planes,
-            &opt.selection,
-            self.problem,
-            self.verification,
-            &opt.scaling,
-        ) else {
-            return predicted;
-        };
-        warnings.push(Warning::new(
-            WarningCode::PartialModel,
-            format!(
-                "a partial model: --params holds {held} robot parameters at nominal; their errors within the bounds can leave {rms:.3} mm RMS at the verification points (included in the prediction)"
-            ),
-        ));
-        predicted.map(|p| (p * p + rms * rms).sqrt())
     }
 }
 
 /// The pipeline on `data`; `truth` only for the verification's true errors.
-/// Long: the pipeline's stages in order, each a call; what remains hands their results on.
+/// Sessions that disagree are calibrated on separate planes (see [`sessions`]).
 pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, IdentifyError> {
+    let (d, t, planes, report) = sessions::resolve(data, truth, opt)?;
+    let split = report
+        .as_ref()
+        .is_some_and(|r| !r.separate_planes.is_empty());
+    let o = Options {
+        planes,
+        ..opt.clone()
+    };
+    let mut outcome = run_one(if split { &d } else { data }, &t, &o)?;
+    if let Some(r) = &report {
+        notice::sessions(r, &mut outcome.warnings);
+    }
+    outcome.sessions = report;
+    if split {
+        outcome.data = Some(d);
+    }
+    Ok(outcome)
+}
+
+/// [`run`] on data whose sessions are settled.
+/// Long: the pipeline's stages in order, each a call; what remains hands their results on.
+fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, IdentifyError> {
     let (problem, estimated) = identify::build(data, &opt.planes, &opt.selection, opt.weighted)?;
     identify::check_finite(&problem)?;
     let th = &opt.thresholds;
@@ -394,5 +282,7 @@ pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         prior_sigma: how.prior_sigma,
         regions,
         region_truth,
+        sessions: None,
+        data: None,
     })
 }

@@ -40,6 +40,8 @@ pub enum WarningCode {
     Deficient,
     /// The setup's condition number is high.
     IllConditioned,
+    /// The sessions do not agree on the plates (or were split as asked).
+    SessionsDisagree,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -150,6 +152,34 @@ pub(super) fn noise(
             ),
         ));
     }
+}
+
+/// Sessions that disagree, and what was done.
+pub(super) fn sessions(r: &super::sessions::SessionsReport, warnings: &mut Vec<Warning>) {
+    let Some(t) = r.test.filter(|t| !t.agree) else {
+        return;
+    };
+    warnings.push(Warning::new(
+        WarningCode::SessionsDisagree,
+        format!(
+            "the sessions ({}) disagree on the plates: separate planes for each later session lower the fit's cost from {:.4e} to {:.4e} (F = {:.1} on {:.0} and {:.0} degrees of freedom, p = {:.1e}): a plate moved between them, or the arm changed (another payload, another temperature); {}",
+            r.names.join(", "),
+            t.pooled_cost,
+            t.split_cost,
+            t.statistic,
+            t.dof[0],
+            t.dof[1],
+            t.p_value,
+            if r.separate_planes.is_empty() {
+                "pooled anyway (--sessions pool)".to_string()
+            } else {
+                format!(
+                    "calibrated on separate planes ({}; the first session's plates keep their statement)",
+                    r.separate_planes.join(", ")
+                )
+            }
+        ),
+    ));
 }
 
 /// The verdicts that calibrate with a caveat say it.

@@ -2,6 +2,7 @@
 //! contacts: its parameter covariance mapped to the tip, plus the readings'
 //! own noise, at the noise the fit used.
 
+use super::{Options, Warning, WarningCode};
 use crate::identify::analysis::predicted_rms_mm;
 use crate::identify::{
     Calibration, Dataset, Identifiability, Planes, Problem, Scaling, Selection, Touch,
@@ -86,4 +87,46 @@ pub fn held_rms_mm(
             .sum::<f64>();
     }
     Some((held.len(), (sum / touches.len().max(1) as f64).sqrt() * 1e3))
+}
+
+/// What the prediction at the verification contacts needs.
+pub(super) struct Prediction<'a> {
+    pub data: &'a Dataset,
+    pub problem: &'a Problem,
+    /// The problem at the fit's noise, on the contacts it kept.
+    pub kept: &'a Problem,
+    pub verification: &'a [Touch],
+    pub opt: &'a Options,
+}
+
+impl Prediction<'_> {
+    /// The predicted RMS 3-D error at the verification contacts, mm, with
+    /// what a partial model's held parameters can leave (and a warning).
+    pub fn rms_mm(
+        &self,
+        cal: &Calibration,
+        analysis: &Identifiability,
+        warnings: &mut Vec<Warning>,
+    ) -> Option<f64> {
+        let opt = self.opt;
+        let predicted =
+            verification_rms_mm(self.kept, cal, analysis, self.verification, &opt.scaling);
+        let Some((held, rms)) = held_rms_mm(
+            self.data,
+            &opt.planes,
+            &opt.selection,
+            self.problem,
+            self.verification,
+            &opt.scaling,
+        ) else {
+            return predicted;
+        };
+        warnings.push(Warning::new(
+            WarningCode::PartialModel,
+            format!(
+                "a partial model: --params holds {held} robot parameters at nominal; their errors within the bounds can leave {rms:.3} mm RMS at the verification points (included in the prediction)"
+            ),
+        ));
+        predicted.map(|p| (p * p + rms * rms).sqrt())
+    }
 }

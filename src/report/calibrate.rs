@@ -93,6 +93,8 @@ pub struct CalibrationReport {
     pub regions: Vec<RegionReport>,
     /// What only the simulator knows (absent for a real cell's data).
     pub truth: Option<TruthReport>,
+    /// The sessions and their agreement (several sessions only).
+    pub sessions: Option<crate::pipeline::sessions::SessionsReport>,
     pub decision: Decision,
 }
 
@@ -113,6 +115,8 @@ impl CalibrationReport {
         o: &Outcome,
         loss: Loss,
     ) -> CalibrationReport {
+        // Sessions on separate planes: the data set as calibrated.
+        let data = o.data.as_ref().unwrap_or(data);
         let prior = o.prior;
         let problem = &o.problem;
         let plates = data
@@ -189,6 +193,7 @@ impl CalibrationReport {
             truth: (!o.region_truth.is_empty()).then(|| TruthReport {
                 regions: o.region_truth.clone(),
             }),
+            sessions: o.sessions.clone(),
             decision: o.decision.clone(),
         }
     }

@@ -256,6 +256,37 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
             }
         );
     }
+    if let Some(s) = &r.sessions {
+        o += &format!(
+            "sessions: {}{}\n",
+            s.names
+                .iter()
+                .zip(&s.contacts)
+                .map(|(n, c)| format!("{n} ({c} contacts)"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            match (&s.test, s.separate_planes.is_empty()) {
+                (Some(t), true) => format!(
+                    "; {} (F = {:.1}, p = {:.1e}): pooled",
+                    if t.agree {
+                        "they agree on the plates"
+                    } else {
+                        "they DISAGREE on the plates"
+                    },
+                    t.statistic,
+                    t.p_value
+                ),
+                (Some(t), false) => format!(
+                    "; they DISAGREE on the plates (F = {:.1}, p = {:.1e}): separate planes for {}",
+                    t.statistic,
+                    t.p_value,
+                    s.separate_planes.join(", ")
+                ),
+                (None, false) => format!("; separate planes for {}", s.separate_planes.join(", ")),
+                (None, true) => String::new(),
+            }
+        );
+    }
     identifiability(r, &mut o);
     if let Some(s) = &r.solver {
         o += &format!(

@@ -149,6 +149,17 @@ pub struct Perturbation {
     pub plate_position: f64,
     /// Actual plate tilt error about its x and y axes, ± rad. Default 0.
     pub plate_angle: f64,
+    /// The bounds the cell states for the calibration (`stated_length_mm`,
+    /// `stated_angle_deg`), when they are not the true errors' bounds (a
+    /// user who states 1 mm for a 0.1 mm arm). Default: `robot`.
+    pub stated: Option<PerturbationBounds>,
+}
+
+impl Perturbation {
+    /// The robot's error bounds as the cell states them: the calibration's.
+    pub fn stated_robot(&self) -> PerturbationBounds {
+        self.stated.unwrap_or(self.robot)
+    }
 }
 
 /// How the probe axis is chosen for a target.

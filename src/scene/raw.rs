@@ -79,6 +79,10 @@ pub struct RawPerturbation {
     pub angle_deg: Option<f64>,
     pub plate_position_mm: Option<f64>,
     pub plate_angle_deg: Option<f64>,
+    /// The error bounds the cell states (what the calibration is told),
+    /// when they differ from the true errors' bounds.
+    pub stated_length_mm: Option<f64>,
+    pub stated_angle_deg: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]

@@ -165,6 +165,33 @@ impl Validator<'_> {
                     false,
                 )?
                 .to_radians(),
+            stated: None,
+        };
+        let perturbation = Perturbation {
+            stated: match (p.stated_length_mm, p.stated_angle_deg) {
+                (None, None) => None,
+                (l, a) => Some(PerturbationBounds {
+                    length: self.num(
+                        "perturbation.stated_length_mm",
+                        l,
+                        perturbation.robot.length * 1e3,
+                        0.0,
+                        100.0,
+                        true,
+                    )? / 1e3,
+                    angle: self
+                        .num(
+                            "perturbation.stated_angle_deg",
+                            a,
+                            perturbation.robot.angle.to_degrees(),
+                            0.0,
+                            10.0,
+                            true,
+                        )?
+                        .to_radians(),
+                }),
+            },
+            ..perturbation
         };
         let probing = self.probing(&raw.probing)?;
         let s = &raw.surface;

@@ -14,7 +14,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 pub use render::render_markdown;
-pub use run::{SimulateError, Simulated, run_one, simulate};
+pub use run::{SimulateError, Simulated, run_one, simulate, simulate_sessions};
 pub use table::{Cell, Tables, cells};
 pub use variant::{Fault, Method};
 

@@ -98,6 +98,32 @@ pub fn simulate(scene: &Scene, mode: Mode) -> Result<Simulated, SimulateError> {
     })
 }
 
+/// Every session of `scene` simulated in memory (one when it declares
+/// none), pooled as `calibrate` pools their recordings: one data set with
+/// a session each, the truth's tips in the same order, the deflection and
+/// planes of the first session.
+pub fn simulate_sessions(scene: &Scene, mode: Mode) -> Result<Simulated, SimulateError> {
+    let mut first = scene.clone();
+    first.session = 0;
+    let mut all = simulate(&first, mode)?;
+    for k in 1..scene.sessions.len() {
+        let mut s = scene.clone();
+        s.session = k;
+        let next = simulate(&s, mode)?;
+        let id = all.data.sessions.len();
+        all.data.sessions.extend(next.data.sessions);
+        all.data.touches.extend(
+            next.data
+                .touches
+                .into_iter()
+                .map(|t| Touch { session: id, ..t }),
+        );
+        all.truth.tips.extend(next.truth.tips);
+        all.contacts.extend(next.contacts);
+    }
+    Ok(all)
+}
+
 /// Why a run could not be simulated.
 #[derive(Debug, thiserror::Error)]
 pub enum SimulateError {

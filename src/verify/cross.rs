@@ -32,6 +32,9 @@ pub struct CrossValidation {
     /// calibrated, over its standard error from the folds' spread: above 2,
     /// the calibration improves on nominal by more than its uncertainty.
     pub improvement_sigma: f64,
+    /// The same over the standard error of the contacts taken as
+    /// independent (the statistic before issue 17: too small an error).
+    pub improvement_sigma_contacts: f64,
     /// Plates with fewer contacts than folds: in every training set, never held out.
     pub never_held_out: Vec<String>,
 }
@@ -166,6 +169,15 @@ pub fn cross_validate(
     } else {
         0.0
     };
+    let d: Vec<f64> = e_nom
+        .iter()
+        .zip(&e_cal)
+        .map(|(a, b)| a * a - b * b)
+        .collect();
+    let m = d.len().max(1) as f64;
+    let dm = d.iter().sum::<f64>() / m;
+    let dse = (d.iter().map(|v| (v - dm).powi(2)).sum::<f64>() / (m - 1.0).max(1.0) / m).sqrt();
+    let improvement_sigma_contacts = if dse > 0.0 { dm / dse } else { 0.0 };
     let rms = |e: &[f64]| crate::identify::solve::rms(&DVector::from_column_slice(e)) * 1e3;
     Some(CrossValidation {
         folds,
@@ -173,6 +185,7 @@ pub fn cross_validate(
         nominal_rms_mm: rms(&e_nom),
         calibrated_rms_mm: rms(&e_cal),
         improvement_sigma,
+        improvement_sigma_contacts,
         never_held_out: small
             .iter()
             .map(|&s| problem.plate_names[s].clone())

@@ -1,0 +1,204 @@
+//! Sessions that disagree (issue 17): the shipped `two_sessions` scene
+//! reproduces a real cell's failure (pooled, the full model fits the plates
+//! better and the arm gets worse where it works), the decision before the
+//! issue accepted it, and the pipeline now tests the sessions and never
+//! accepts a model worse than nominal on the region.
+
+mod common;
+
+use std::path::Path;
+
+use planecal::identify::Scaling;
+use planecal::pipeline::sessions::SessionPolicy;
+use planecal::pipeline::{self, Options, Outcome, Rules, Status, WarningCode};
+use planecal::scene::Scene;
+use planecal::sim::Mode;
+use planecal::study::simulate_sessions;
+
+fn scene() -> Scene {
+    Scene::load(Path::new("scenes/two_sessions.toml")).unwrap()
+}
+
+/// The bounds the scene states (1 mm / 0.1°, for a 0.1 mm / 0.01° arm).
+fn options(s: &Scene) -> Options {
+    let b = s.perturbation.stated_robot();
+    Options::new(Scaling {
+        length: b.length,
+        angle: b.angle,
+    })
+}
+
+/// The decision before issue 17: sessions pooled, its rules.
+fn old(s: &Scene) -> Options {
+    let mut o = options(s);
+    o.rules = Rules::before_issue_17();
+    o.sessions = SessionPolicy::Pool;
+    o
+}
+
+/// (nominal, calibrated) registered RMS over the `work` region, mm.
+fn region(o: &Outcome) -> (f64, f64) {
+    let r = o.region_truth.iter().find(|r| r.name == "work").unwrap();
+    (
+        r.nominal.registered_rms_mm,
+        r.calibrated.unwrap().registered_rms_mm,
+    )
+}
+
+/// The region error of what a user would use: the calibrated model when
+/// accepted, else the nominal one.
+fn result(o: &Outcome) -> f64 {
+    let (n, c) = region(o);
+    if o.decision.status == Status::Accepted {
+        c
+    } else {
+        n
+    }
+}
+
+#[test]
+fn the_old_decision_accepted_a_worse_arm_in_most_seeds_the_new_one_never() {
+    let base = scene();
+    let (mut old_worse, mut new_accepted) = (0, 0);
+    for seed in 1..=10 {
+        let mut s = base.clone();
+        s.seed = seed;
+        let sim = simulate_sessions(&s, Mode::Kinematic).unwrap();
+        let before = pipeline::run(&sim.data, &sim.truth, &old(&s)).unwrap();
+        let (n, c) = region(&before);
+        let cv = before.cross_validation.as_ref().unwrap();
+        if before.decision.status == Status::Accepted && c > n {
+            // Pooled, the full model is better on the plates' cross-validation.
+            assert!(
+                cv.calibrated_rms_mm < cv.nominal_rms_mm,
+                "seed {seed}: {cv:?}"
+            );
+            old_worse += 1;
+        }
+        let now = pipeline::run(&sim.data, &sim.truth, &options(&s)).unwrap();
+        let t = now.sessions.as_ref().unwrap().test.unwrap();
+        assert!(
+            !t.agree,
+            "seed {seed}: the sessions are found to disagree: {t:?}"
+        );
+        assert!(
+            now.warnings
+                .iter()
+                .any(|w| w.code == WarningCode::SessionsDisagree)
+        );
+        let (n, c) = region(&now);
+        match now.decision.status {
+            Status::Accepted => {
+                new_accepted += 1;
+                assert!(
+                    c < n,
+                    "seed {seed}: accepted, region {c:.4} mm against {n:.4} nominal"
+                );
+            }
+            Status::Rejected => assert!(!now.decision.reasons.is_empty()),
+        }
+    }
+    assert!(
+        old_worse >= 6,
+        "the old decision accepted a worse arm in {old_worse} of 10 seeds"
+    );
+    // Not a pipeline that rejects everything.
+    assert!(new_accepted >= 2, "accepted in {new_accepted} of 10 seeds");
+}
+
+#[test]
+fn a_plate_moved_between_sessions_gets_a_plane_of_its_own() {
+    let mut base = scene();
+    // The same tool in both sessions: only the low table moved.
+    for s in &mut base.sessions {
+        s.payload = None;
+    }
+    let one = |s: &Scene, k: usize| {
+        let mut a = s.clone();
+        a.sessions = vec![s.sessions[k].clone()];
+        let sim = simulate_sessions(&a, Mode::Kinematic).unwrap();
+        pipeline::run(&sim.data, &sim.truth, &options(&a)).unwrap()
+    };
+    let (mut pooled, mut monday) = (vec![], vec![]);
+    for seed in 1..=5 {
+        let mut s = base.clone();
+        s.seed = seed;
+        let sim = simulate_sessions(&s, Mode::Kinematic).unwrap();
+        let o = pipeline::run(&sim.data, &sim.truth, &options(&s)).unwrap();
+        let r = o.sessions.as_ref().unwrap();
+        assert!(!r.test.unwrap().agree, "seed {seed}: {r:?}");
+        assert_eq!(
+            r.separate_planes,
+            vec!["table_low@tuesday".to_string()],
+            "seed {seed}"
+        );
+        let (n, c) = region(&o);
+        assert_eq!(
+            o.decision.status,
+            Status::Accepted,
+            "seed {seed}: {:?}",
+            o.decision
+        );
+        assert!(
+            c < 0.7 * n,
+            "seed {seed}: region {c:.4} against {n:.4} nominal"
+        );
+        // Better than the session with the moved table alone, whatever was decided there.
+        let tuesday = one(&s, 1);
+        assert!(
+            c < result(&tuesday),
+            "seed {seed}: {c:.4} against tuesday's {:.4}",
+            result(&tuesday)
+        );
+        pooled.push(c);
+        monday.push(result(&one(&s, 0)));
+    }
+    // Against monday alone: the median within a fifth (measured: see the note).
+    pooled.sort_by(f64::total_cmp);
+    monday.sort_by(f64::total_cmp);
+    eprintln!(
+        "median region: pooled on separate planes {:.4}, monday alone {:.4}",
+        pooled[2], monday[2]
+    );
+    assert!(
+        pooled[2] <= 1.2 * monday[2],
+        "{pooled:?} against {monday:?}"
+    );
+}
+
+#[test]
+fn a_contacts_file_carries_its_sessions() {
+    let dir = tempfile::tempdir().unwrap();
+    common::export_cell(dir.path());
+    // The committed run's contacts, every other one called another session.
+    let csv = std::fs::read_to_string(dir.path().join("contacts.csv")).unwrap();
+    let mut out = String::new();
+    let rows: Vec<&str> = csv.lines().filter(|l| !l.starts_with('#')).collect();
+    for (k, line) in rows.iter().enumerate() {
+        let session = match k {
+            0 => "session",
+            k if k % 2 == 1 => "a",
+            _ => "b",
+        };
+        out += &format!("{line},{session}\n");
+    }
+    let path = dir.path().join("sessions.csv");
+    std::fs::write(&path, out).unwrap();
+    let (code, _, report) = common::calibrate(
+        dir.path(),
+        &[
+            "--contacts",
+            path.to_str().unwrap(),
+            "--plates",
+            dir.path().join("plates.toml").to_str().unwrap(),
+            "--urdf",
+            dir.path().join("robot.urdf").to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code, Some(0));
+    let s = &report["sessions"];
+    assert_eq!(s["names"], serde_json::json!(["a", "b"]));
+    // One cell, one robot, the same plates: they agree and are pooled.
+    assert_eq!(s["test"]["agree"], true, "{s}");
+    assert_eq!(s["separate_planes"], serde_json::json!([]));
+}
