@@ -174,8 +174,11 @@ pub struct ModelArgs {
     /// With --planes unknown: a calibration plate whose plane is known (fixes the scale). Repeatable.
     #[arg(long, value_name = "PLATE")]
     pub known_plate: Vec<String>,
-    /// Robot parameters to identify: `all`, or a comma list of groups
-    /// (`offsets`, `origins`, `tip`) and names (`joint2.dx`, `joint3.offset`).
+    /// Robot parameters to identify: `all`, `auto` (all, or when the fit
+    /// does not match its noise the smallest of offsets → +tip → +links →
+    /// all within one standard error of the best held-out score), or a
+    /// comma list of groups (`offsets`, `origins`, `tip`, `links`) and
+    /// names (`joint2.dx`, `joint3.offset`).
     #[arg(long, default_value = "all")]
     pub params: String,
     /// Do not weight residuals by the stated noise.

@@ -47,7 +47,14 @@ pub fn scaling(args: &ModelArgs, scene: Option<&Scene>) -> Result<Scaling, Failu
 pub fn options(args: &ModelArgs, scene: Option<&Scene>) -> Result<Options, Failure> {
     let mut o = Options::new(scaling(args, scene)?);
     o.planes = planes(args)?;
-    o.selection = Selection::parse(&args.params);
+    // `auto`: every parameter, or a smaller nested set where held-out
+    // scores say so (fits that do not match their noise).
+    o.choose_model = args.params == "auto";
+    o.selection = if o.choose_model {
+        Selection::All
+    } else {
+        Selection::parse(&args.params)
+    };
     o.weighted = !args.unweighted;
     o.prior = args.prior.into();
     o.robust.loss = args.loss.into();

@@ -72,7 +72,10 @@ const ROTATION: [&str; 3] = ["drx", "dry", "drz"];
 pub enum Selection {
     /// Every origin error and zero offset.
     All,
-    /// A list of groups (`offsets`, `origins`, `tip`) and parameter names.
+    /// A list of groups (`offsets`, `origins`, `tip`, `links`) and parameter
+    /// names. `links`: the link lengths and twists, the origin components
+    /// the nominal geometry has (a translation or rotation component that
+    /// is not zero in the URDF).
     Some(Vec<String>),
 }
 
@@ -91,13 +94,29 @@ impl Selection {
         }
     }
 
-    fn keeps(&self, p: &Param, tip_joint: usize) -> bool {
+    fn keeps(&self, p: &Param, chain: &Chain) -> bool {
+        let tip_joint = chain.joints.len() - 1;
+        // A component the nominal origin has, above rounding (m or rad).
+        let link = |joint: usize, axis: usize, rotation: bool| {
+            let o = &chain.joints[joint].origin;
+            let v = if rotation {
+                o.rotation.scaled_axis()[axis]
+            } else {
+                o.translation.vector[axis]
+            };
+            v.abs() > 1e-9
+        };
         match self {
             Selection::All => true,
             Selection::Some(items) => items.iter().any(|it| match it.as_str() {
                 "offsets" => matches!(p.kind, Kind::Offset { .. }),
                 "origins" => matches!(p.kind, Kind::Translation { .. } | Kind::Rotation { .. }),
                 "tip" => matches!(p.kind, Kind::Translation { joint, .. } if joint == tip_joint),
+                "links" => match p.kind {
+                    Kind::Translation { joint, axis } => link(joint, axis, false),
+                    Kind::Rotation { joint, axis } => link(joint, axis, true),
+                    _ => false,
+                },
                 name => p.name == name,
             }),
         }
@@ -146,7 +165,7 @@ pub fn robot_params(chain: &Chain) -> Vec<Param> {
 /// An unknown name in `--params`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error(
-    "--params: `{0}` is neither a group (all, offsets, origins, tip) nor a parameter of this robot (e.g. joint2.dx, joint3.offset)"
+    "--params: `{0}` is neither a group (all, offsets, origins, tip, links) nor a parameter of this robot (e.g. joint2.dx, joint3.offset)"
 )]
 pub struct UnknownParam(pub String);
 
@@ -161,17 +180,16 @@ impl ErrorModel {
         let all = robot_params(chain);
         if let Selection::Some(items) = selection {
             for it in items {
-                let known = matches!(it.as_str(), "offsets" | "origins" | "tip")
+                let known = matches!(it.as_str(), "offsets" | "origins" | "tip" | "links")
                     || all.iter().any(|p| &p.name == it);
                 if !known {
                     return Err(UnknownParam(it.clone()));
                 }
             }
         }
-        let tip = chain.joints.len() - 1;
         let mut params: Vec<Param> = all
             .into_iter()
-            .filter(|p| selection.keeps(p, tip))
+            .filter(|p| selection.keeps(p, chain))
             .collect();
         let robot_count = params.len();
         for (plate, name) in estimated_plates {

@@ -6,6 +6,7 @@
 //! cannot drift apart. The ground truth ([`TruthSet`]) reaches only the
 //! verification.
 
+pub mod choice;
 mod decision;
 mod notice;
 mod outcome;
@@ -27,8 +28,7 @@ use crate::identify::{
     self, Dataset, IdentifyError, Planes, Prior, Scaling, Selection, Thresholds, Verdict,
 };
 use crate::scene::Role;
-use crate::verify::TruthSet;
-use crate::verify::{self};
+use crate::verify::{self, TruthSet};
 
 /// What to run; the defaults are documented in the README.
 #[derive(Debug, Clone)]
@@ -56,6 +56,11 @@ pub struct Options {
     pub noise_unknown: bool,
     /// How sessions are combined. Default: tested, split when they disagree.
     pub sessions: sessions::SessionPolicy,
+    /// Choose among nested parameter sets when the fit does not match the
+    /// stated noise ([`choice`]; `--params auto`). Default false: on the
+    /// shipped scenes the held-out scores chose smaller sets that were
+    /// worse where the arm works, at five times the cost (README).
+    pub choose_model: bool,
 }
 
 impl Options {
@@ -76,6 +81,7 @@ impl Options {
             lm: LmOptions::default(),
             noise_unknown: false,
             sessions: sessions::SessionPolicy::Auto,
+            choose_model: false,
         }
     }
 }
@@ -91,7 +97,21 @@ pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         planes,
         ..opt.clone()
     };
-    let mut outcome = run_one(if split { &d } else { data }, &t, &o)?;
+    let data = if split { &d } else { data };
+    let mut outcome = run_one(data, &t, &o)?;
+    // A smaller model where the full one extrapolates worse (see `choice`).
+    if let Some(c) = outcome.model_choice.clone()
+        && c.chosen != "all"
+    {
+        let smaller = Options {
+            selection: Selection::parse(&c.chosen),
+            choose_model: false,
+            ..o.clone()
+        };
+        outcome = run_one(data, &t, &smaller)?;
+        notice::model_choice(&c, &mut outcome.warnings);
+        outcome.model_choice = Some(c);
+    }
     if let Some(r) = &report {
         notice::sessions(r, &mut outcome.warnings);
     }
@@ -193,6 +213,12 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
     notice::outliers(&fit, opt.robust.gross, &mut warnings);
     notice::verdict(&analysis, &mut warnings);
     notice::bounds(spread, how.prior_sigma, &mut warnings);
+    let model_choice = (opt.choose_model
+        && opt.selection == Selection::All
+        && problem.weighted
+        && !quality.consistent)
+        .then(|| choice::choose(data, &opt.planes, opt.weighted, (&fit.kept, k), &how))
+        .flatten();
     let kept = scaled.subset(&fit.kept);
     let cross_validation = verify::cross_validate(
         &kept,
@@ -284,5 +310,6 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         region_truth,
         sessions: None,
         data: None,
+        model_choice,
     })
 }

@@ -42,6 +42,8 @@ pub enum WarningCode {
     IllConditioned,
     /// The sessions do not agree on the plates (or were split as asked).
     SessionsDisagree,
+    /// A smaller parameter set than all was chosen.
+    ModelChosen,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -152,6 +154,22 @@ pub(super) fn noise(
             ),
         ));
     }
+}
+
+/// A smaller model than all was chosen.
+pub(super) fn model_choice(c: &super::choice::ModelChoice, warnings: &mut Vec<Warning>) {
+    warnings.push(Warning::new(
+        WarningCode::ModelChosen,
+        format!(
+            "the fit does not match its noise, and held out by region of joint space and by plate the parameters `{}` predict within one standard error of the best set ({}): calibrated with those, the rest at nominal",
+            c.chosen,
+            c.candidates
+                .iter()
+                .map(|k| format!("{} {:.3} ± {:.3}", k.params, k.score, k.standard_error))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    ));
 }
 
 /// Sessions that disagree, and what was done.

@@ -52,6 +52,9 @@ pub struct Outcome {
     /// The data set calibrated, when it is not the one given: sessions on
     /// separate planes (plates `name@session` added).
     pub data: Option<Dataset>,
+    /// The nested parameter sets' scores and the one chosen (fits that do
+    /// not match the stated noise).
+    pub model_choice: Option<super::choice::ModelChoice>,
 }
 
 impl Outcome {
@@ -72,6 +75,7 @@ impl Outcome {
             region_truth,
             sessions: None,
             data: None,
+            model_choice: None,
             problem,
             estimated,
             predicted_rms_mm: analysis.predicted_verification_rms_mm,

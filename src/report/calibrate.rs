@@ -95,6 +95,8 @@ pub struct CalibrationReport {
     pub truth: Option<TruthReport>,
     /// The sessions and their agreement (several sessions only).
     pub sessions: Option<crate::pipeline::sessions::SessionsReport>,
+    /// The nested parameter sets' held-out scores and the one chosen.
+    pub model_choice: Option<crate::pipeline::choice::ModelChoice>,
     pub decision: Decision,
 }
 
@@ -194,6 +196,7 @@ impl CalibrationReport {
                 regions: o.region_truth.clone(),
             }),
             sessions: o.sessions.clone(),
+            model_choice: o.model_choice.clone(),
             decision: o.decision.clone(),
         }
     }

@@ -333,6 +333,26 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
     } else {
         o += "\nverification: no verification plate\n";
     }
+    if let Some(c) = &r.model_choice {
+        o += &format!(
+            "\nmodel choice ({} folds: regions of joint space and known plates held out; mean held-out squared residual in noise units, ± its standard error): nominal {:.3}\n",
+            c.folds, c.nominal_score
+        );
+        for k in &c.candidates {
+            o += &format!(
+                "  {:<20} {:>3} parameters  {:.3} ± {:.3}{}\n",
+                k.params,
+                k.parameters,
+                k.score,
+                k.standard_error,
+                if k.params == c.chosen {
+                    "  <- chosen: the smallest within one standard error of the best"
+                } else {
+                    ""
+                }
+            );
+        }
+    }
     regions(r, &mut o);
     let partial_model = r
         .warnings

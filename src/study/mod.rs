@@ -31,6 +31,8 @@ pub enum Preset {
     Paper,
     /// This project's default ±1 mm / ±0.1°.
     Realistic,
+    /// The scene's own errors, and the bounds it states (`two_sessions`).
+    Scene,
 }
 
 impl Preset {
@@ -40,7 +42,7 @@ impl Preset {
                 length: 1e-5,
                 angle: 0.01f64.to_radians(),
             },
-            Preset::Realistic => PerturbationBounds::default(),
+            Preset::Realistic | Preset::Scene => PerturbationBounds::default(),
         }
     }
 }
@@ -93,6 +95,12 @@ pub struct RunResult {
     /// a-posteriori variance factor of the fit.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub variance_factor: Option<f64>,
+    /// True error over the scene's first region, registered RMS (rigid +
+    /// tool point), nominal and calibrated, mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub region_nominal_mm: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub region_calibrated_mm: Option<f64>,
 }
 
 /// The study to run.
@@ -164,7 +172,9 @@ fn key(preset: Preset, setup: &str, noise: NoiseType, seed: u64) -> RunKey {
 /// same plus four_plates with realistic errors. Methods: setups I-IV (paper)
 /// and I, four_plates (realistic) with unknown planes and point measurement.
 /// Measurements: Setup I (paper, noise I-III), four_plates (realistic, I).
-/// Angles: the Setup I family (paper, noise I-III).
+/// Angles: the Setup I family (paper, noise I-III). Realism: four_plates'
+/// faults, two_sessions decided before issue 17 and now, real_cell.
+/// Long: one match arm a part, each listing its cells as the doc does.
 pub fn spec(seeds: u64, mode: Mode, parts: &[Part]) -> Spec {
     let mut runs = Vec::new();
     let mut cell = |preset, setup: &str, noises: &[NoiseType], f: &dyn Fn(&mut RunKey)| {
@@ -225,6 +235,13 @@ pub fn spec(seeds: u64, mode: Mode, parts: &[Part]) -> Spec {
                 for f in Fault::ALL {
                     let set = |k: &mut RunKey| k.fault = Some(f);
                     cell(Preset::Realistic, "four_plates", &[NoiseType::I], &set);
+                }
+                // Two sessions of one cell that disagree, with the scene's own
+                // errors and stated bounds: decided as before issue 17 and now.
+                for method in [Method::BeforeIssue17, Method::KnownPlanes] {
+                    cell(Preset::Scene, "two_sessions", &[NoiseType::II], &|k| {
+                        k.method = method
+                    });
                 }
                 // real_cell's own noise is type II; its faults are in the scene.
                 for method in [Method::KnownPlanes, Method::UnknownPlanes] {

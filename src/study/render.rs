@@ -123,7 +123,7 @@ fn is_table(c: &Cell) -> bool {
 fn realism(cells: &[Cell]) -> String {
     let mut rows: Vec<&Cell> = cells
         .iter()
-        .filter(|c| c.fault.is_some() || c.setup == "real_cell")
+        .filter(|c| c.fault.is_some() || c.setup == "real_cell" || c.setup == "two_sessions")
         .collect();
     if rows.is_empty() {
         return String::new();
@@ -135,25 +135,26 @@ fn realism(cells: &[Cell]) -> String {
             && c.noise == NoiseType::I
             && is_table(c)
     });
-    rows.sort_by_key(|c| (c.setup != "four_plates", c.method, c.fault));
+    rows.sort_by_key(|c| (c.setup != "four_plates", c.setup.clone(), c.method, c.fault));
     let mut o = String::from(
         "## Realism: the faults of real cells
 
 ",
     );
-    o += "Each run is calibrated with the default pipeline (bounds as a prior, Huber loss, cross-validation) and then accepted or rejected by it; *accepted, worse* counts accepted runs whose true plate-4 error exceeds the nominal model's (the target is none). Errors are plate-4 mean 3-D errors, medians over the seeds, mm; the *accepted* column takes the accepted runs only. *Variance factor* is χ²/dof against the stated noise (1 when the noise is as stated).
+    o += "Each run is calibrated with the default pipeline (bounds as a prior, Huber loss, cross-validation) and then accepted or rejected by it; *accepted, worse* counts accepted runs whose true plate-4 error exceeds the nominal model's (the target is none). Errors are plate-4 mean 3-D errors, medians over the seeds, mm; the *accepted* column takes the accepted runs only. *Variance factor* is χ²/dof against the stated noise (1 when the noise is as stated). *Region* is the scene's first region (real_cell and two_sessions declare a work volume; four_plates the default box around plate 4) scored by the ground truth as a laser tracker would, registered RMS (rigid + tool point), medians over the seeds; *accepted, worse on region* counts accepted runs worse than nominal there (the target is none). two_sessions is two sessions of one cell that disagree (a table moved and a heavier tool between them), with its own errors (0.1 mm / 0.01°) and stated bounds (1 mm / 0.1°), calibrated as the decision before issue 17 did (sessions pooled) and as it is now.
 
 ";
-    o += "| setup | planes | fault | seeds | verdicts | accepted / rejected | accepted, worse | nominal mm | calibrated mm | accepted mm | variance factor |
-|---|---|---|---|---|---|---|---|---|---|---|
+    o += "| setup | planes | fault | seeds | verdicts | accepted / rejected | accepted, worse | accepted, worse on region | nominal mm | calibrated mm | accepted mm | region nominal → calibrated mm | variance factor |
+|---|---|---|---|---|---|---|---|---|---|---|---|---|
 ";
     let row = |c: &Cell, fault: &str| {
         let verdicts: Vec<String> = c.verdicts.iter().map(|(v, n)| format!("{v} {n}")).collect();
         format!(
-            "| {} | {} | {} | {} | {} | {} / {} | {} | {:.3} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} / {} | {} | {} | {:.3} | {} | {} | {} → {} | {} |\n",
             c.setup,
             match c.method {
                 Method::UnknownPlanes => "unknown (first known)",
+                Method::BeforeIssue17 => "known; decided as before issue 17",
                 _ => "known",
             },
             fault,
@@ -162,9 +163,12 @@ fn realism(cells: &[Cell]) -> String {
             c.accepted,
             c.rejected,
             c.accepted_worse,
+            c.region_accepted_worse,
             c.nominal_median_mm,
             fmt(c.median_mm, 4),
             fmt(c.accepted_median_mm, 4),
+            fmt(c.region_nominal_median_mm, 3),
+            fmt(c.region_median_mm, 3),
             fmt(c.variance_factor_median, 1),
         )
     };
@@ -175,6 +179,7 @@ fn realism(cells: &[Cell]) -> String {
         let fault = match (c.fault, c.setup.as_str()) {
             (Some(f), _) => f.as_str().to_string(),
             (None, "real_cell") => "its own (bow, false triggers, misstated noise)".into(),
+            (None, "two_sessions") => "sessions that disagree (+ real_cell's)".into(),
             (None, _) => "none".into(),
         };
         o += &row(c, &fault);
@@ -339,6 +344,7 @@ pub fn preset_word(p: Preset) -> &'static str {
     match p {
         Preset::Paper => "paper errors",
         Preset::Realistic => "realistic errors",
+        Preset::Scene => "the scene's errors",
     }
 }
 

@@ -140,7 +140,9 @@ pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult,
     let mut scene = variant::scene(&path, key.measurements, key.angle_deg)?;
     scene.seed = key.seed;
     scene.noise.joint = key.noise.joint_rad();
-    scene.perturbation.robot = key.preset.bounds();
+    if key.preset != super::Preset::Scene {
+        scene.perturbation.robot = key.preset.bounds();
+    }
     if let Some(f) = key.fault {
         f.apply(&mut scene);
     }
@@ -148,7 +150,7 @@ pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult,
         data,
         truth,
         contacts,
-    } = simulate(&scene, mode).map_err(|e| match e {
+    } = simulate_sessions(&scene, mode).map_err(|e| match e {
         SimulateError::Scene(e) => StudyError::Scene(e),
         SimulateError::Sim(error) => StudyError::Sim {
             setup: key.setup.clone(),
@@ -157,13 +159,20 @@ pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult,
         },
     })?;
     // The bounds the calibration is told: the preset's (a loose-bounds run's
-    // arm is better than that).
-    let bounds = key.preset.bounds();
+    // arm is better than that), or the scene's statement.
+    let bounds = match key.preset {
+        super::Preset::Scene => scene.perturbation.stated_robot(),
+        p => p.bounds(),
+    };
     let scaling = Scaling {
         length: bounds.length,
         angle: bounds.angle,
     };
     let mut options = Options::new(scaling);
+    if key.method == Method::BeforeIssue17 {
+        options.rules = crate::pipeline::Rules::before_issue_17();
+        options.sessions = crate::pipeline::sessions::SessionPolicy::Pool;
+    }
     if key.method == Method::UnknownPlanes {
         options.planes = Planes::Unknown {
             known: data
@@ -196,6 +205,8 @@ pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult,
         predicted_rms_mm: None,
         decision: None,
         variance_factor: None,
+        region_nominal_mm: None,
+        region_calibrated_mm: None,
     };
     let verification = if key.method == Method::Points {
         // Theorem 1's reference: the same poses measured in 3-D, least squares.
@@ -243,6 +254,10 @@ pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult,
         out.converged = o.calibration.as_ref().map(|c| c.solver.converged);
         out.decision = o.calibration.as_ref().map(|_| o.decision.status);
         out.variance_factor = o.fit.as_ref().map(|f| f.variance_factor);
+        if let Some(r) = o.region_truth.first() {
+            out.region_nominal_mm = Some(r.nominal.registered_rms_mm);
+            out.region_calibrated_mm = r.calibrated.map(|c| c.registered_rms_mm);
+        }
         o.verification
     };
     let v = verification.ok_or_else(|| StudyError::NoVerification {

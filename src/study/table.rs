@@ -28,6 +28,12 @@ pub struct Cell {
     pub accepted_worse: usize,
     /// Median of the accepted runs' calibrated plate-4 mean error, mm.
     pub accepted_median_mm: Option<f64>,
+    /// Accepted runs worse than nominal over the scene's first region
+    /// (registered RMS, as a laser tracker scores it).
+    pub region_accepted_worse: usize,
+    /// Medians of the region's registered RMS, nominal and calibrated, mm.
+    pub region_nominal_median_mm: Option<f64>,
+    pub region_median_mm: Option<f64>,
     /// Median a-posteriori variance factor.
     pub variance_factor_median: Option<f64>,
     /// Runs by verdict name (alphabetical, as the tables list them).
@@ -71,6 +77,7 @@ fn mode(v: impl Iterator<Item = usize>) -> usize {
 }
 
 /// Groups runs into cells, in key order.
+/// Long: one cell's statistics, a field or two a line, in the struct's order.
 pub fn cells(runs: &[RunResult]) -> Tables {
     let mut groups: BTreeMap<RunKey, Vec<&RunResult>> = BTreeMap::new();
     for r in runs {
@@ -114,6 +121,15 @@ pub fn cells(runs: &[RunResult]) -> Tables {
                     .filter(|r| r.calibrated_mean_mm.is_some_and(|c| c > r.nominal_mean_mm))
                     .count(),
                 accepted_median_mm: quantile(&mut accepted_cal, 0.5),
+                region_accepted_worse: accepted
+                    .iter()
+                    .filter(|r| match (r.region_calibrated_mm, r.region_nominal_mm) {
+                        (Some(c), Some(n)) => c > n,
+                        _ => false,
+                    })
+                    .count(),
+                region_nominal_median_mm: quantile(&mut col(&|r| r.region_nominal_mm), 0.5),
+                region_median_mm: quantile(&mut col(&|r| r.region_calibrated_mm), 0.5),
                 variance_factor_median: quantile(&mut col(&|r| r.variance_factor), 0.5),
                 preset: k.preset,
                 setup: k.setup,

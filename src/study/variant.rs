@@ -23,6 +23,9 @@ pub enum Method {
     /// Theorem 1's reference: the same contacts with their 3-D ball centres
     /// measured by a device with ± the plate roughness per axis.
     Points,
+    /// Known planes, decided as before issue 17: sessions pooled, the
+    /// cross-validation rule alone (`Rules::before_issue_17`).
+    BeforeIssue17,
 }
 
 impl Method {
@@ -31,6 +34,7 @@ impl Method {
             Method::KnownPlanes => "known planes",
             Method::UnknownPlanes => "unknown planes",
             Method::Points => "point measurement",
+            Method::BeforeIssue17 => "known planes, the decision before issue 17",
         }
     }
 }

@@ -1,0 +1,162 @@
+//! Regions of the workspace (issue 17): reported for the shipped cells,
+//! predicted and scored by the truth, and the truth's score checked against
+//! an independent forward kinematics of the recording's actual.urdf.
+
+mod common;
+
+use std::path::Path;
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use planecal::identify::region;
+use planecal::identify::{Planes, Scaling};
+use planecal::pipeline::{self, Options, Status};
+use planecal::recording::Recording;
+use planecal::scene::Scene;
+use planecal::sim::Mode;
+use planecal::study::simulate;
+use planecal::verify::{self, TruthSet};
+
+/// The tip pose composed straight from urdf-rs's joints (origin, then the
+/// rotation about the axis), base_link → probe_tip.
+fn urdf_fk(text: &str, q: &[f64]) -> Point3<f64> {
+    let robot = urdf_rs::read_from_string(text).unwrap();
+    let mut link = "base_link".to_string();
+    let mut t = Isometry3::identity();
+    let mut qi = q.iter();
+    while link != "probe_tip" {
+        let j = robot.joints.iter().find(|j| j.parent.link == link).unwrap();
+        let [x, y, z] = *j.origin.xyz;
+        let [r, p, w] = *j.origin.rpy;
+        t = t * Isometry3::from_parts(
+            Translation3::new(x, y, z),
+            UnitQuaternion::from_euler_angles(r, p, w),
+        );
+        if matches!(
+            j.joint_type,
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous
+        ) {
+            let [a, b, c] = *j.axis.xyz;
+            let axis = nalgebra::Unit::new_normalize(Vector3::new(a, b, c));
+            t = t * UnitQuaternion::from_axis_angle(&axis, *qi.next().unwrap());
+        }
+        link = j.child.link.clone();
+    }
+    Point3::from(t.translation.vector)
+}
+
+#[test]
+fn the_region_truth_is_the_actual_urdf_at_the_region_poses() {
+    let path = Path::new("recordings/three_plates.mcap");
+    let rec = Recording::read(path).unwrap();
+    let actual = rec.truth.actual_urdf.clone().unwrap();
+    let recs = vec![("three_plates.mcap".to_string(), rec)];
+    let data = planecal::identify::data::from_recordings(&recs, None).unwrap();
+    let truth = TruthSet::from_recordings(&recs, &data);
+    let poses = region::plan(&data);
+    let scored = verify::regions(&poses, &data.nominal, None, &truth);
+    assert_eq!(scored.len(), 1);
+    // The same score from an independent FK of actual.urdf.
+    let tips: Vec<Point3<f64>> = poses[0].q.iter().map(|q| urdf_fk(&actual, q)).collect();
+    let model: Vec<Isometry3<f64>> = poses[0]
+        .q
+        .iter()
+        .map(|q| data.nominal.tip_pose(q))
+        .collect();
+    let by_hand = verify::TrackerScore {
+        rms_mm: (tips
+            .iter()
+            .zip(&model)
+            .map(|(a, m)| (a.coords - m.translation.vector).norm_squared())
+            .sum::<f64>()
+            / tips.len() as f64)
+            .sqrt()
+            * 1e3,
+        ..scored[0].nominal
+    };
+    assert!(
+        (by_hand.rms_mm - scored[0].nominal.rms_mm).abs() < 1e-9,
+        "{by_hand:?} vs {:?}",
+        scored[0].nominal
+    );
+    let reg = verify::registered_residuals(&tips, &model);
+    let rms = (reg.iter().map(|e| e * e).sum::<f64>() / reg.len() as f64).sqrt() * 1e3;
+    assert!((rms - scored[0].nominal.registered_rms_mm).abs() < 1e-9);
+    // Registration forgives base and tool, never adds error.
+    assert!(scored[0].nominal.registered_rms_mm <= scored[0].nominal.rms_mm);
+}
+
+#[test]
+fn regions_are_reported_and_accepted_runs_are_better_there() {
+    for (name, planes) in [
+        ("four_plates", Planes::Known),
+        ("real_cell", Planes::Known),
+        (
+            "real_cell",
+            Planes::Unknown {
+                known: vec!["table_low".into()],
+            },
+        ),
+    ] {
+        let base = Scene::load(Path::new(&format!("scenes/{name}.toml"))).unwrap();
+        let mut accepted = 0;
+        for seed in 1..=3 {
+            let mut s = base.clone();
+            s.seed = seed;
+            let sim = simulate(&s, Mode::Kinematic).unwrap();
+            let mut opt = Options::new(Scaling {
+                length: s.perturbation.robot.length,
+                angle: s.perturbation.robot.angle,
+            });
+            opt.planes = planes.clone();
+            let o = pipeline::run(&sim.data, &sim.truth, &opt).unwrap();
+            assert_eq!(o.regions.len(), 1);
+            let g = &o.regions[0];
+            assert!(g.reached * 3 >= g.requested * 2, "{name}: {g:?}");
+            let (pn, pc) = (
+                g.predicted_nominal_rms_mm.unwrap(),
+                g.predicted_calibrated_rms_mm.unwrap(),
+            );
+            assert!(pc < pn, "{name} seed {seed}: predicted {pc} against {pn}");
+            let t = &o.region_truth[0];
+            if o.decision.status == Status::Accepted {
+                accepted += 1;
+                let c = t.calibrated.unwrap();
+                assert!(
+                    c.registered_rms_mm < t.nominal.registered_rms_mm,
+                    "{name} {planes:?} seed {seed}: accepted, region {:.4} against {:.4}",
+                    c.registered_rms_mm,
+                    t.nominal.registered_rms_mm
+                );
+            }
+        }
+        if name == "four_plates" {
+            assert_eq!(accepted, 3);
+        }
+    }
+}
+
+#[test]
+fn analyze_predicts_the_region_before_probing() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("a.json");
+    let o = common::run(&[
+        "analyze",
+        "--scene",
+        "two_sessions",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("region work"), "{out}");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let g = &r["regions"][0];
+    assert_eq!(g["name"], "work");
+    assert_eq!(g["declared"], true);
+    assert_eq!(g["requested"], 216);
+    assert!(
+        common::f(g, &["predicted_calibrated_rms_mm"])
+            < common::f(g, &["predicted_nominal_rms_mm"])
+    );
+}
