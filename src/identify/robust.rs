@@ -77,6 +77,9 @@ pub fn robust_scale(r: &DVector<f64>, floor: f64) -> f64 {
 /// contact on another plate than its label says) is kept out of the start.
 pub const SCREEN: f64 = 10.0;
 
+/// Plates with fewer contacts are not screened at the nominal model.
+const SCREEN_MIN: usize = 12;
+
 /// Rounds of judging the outliers again at most.
 const JUDGE_ROUNDS: usize = 5;
 
@@ -177,7 +180,10 @@ pub fn screen(problem: &Problem) -> Vec<usize> {
         let mine: Vec<usize> = (0..problem.rows())
             .filter(|&i| problem.touches[i].plate == s)
             .collect();
-        if mine.len() < 6 {
+        // A few contacts a plate give no robust spread to screen by (a
+        // plane through 7 points fits their robot error too): kept, and
+        // judged at the fit.
+        if mine.len() < SCREEN_MIN {
             continue;
         }
         let xy: Vec<(f64, f64)> = mine
@@ -241,7 +247,12 @@ fn judged(
         let (cal, w) = reweight(&sub, f, how, opt);
         let r = problem.weighted_residuals(&cal.x);
         let kept_r = DVector::from_iterator(kept.len(), kept.iter().map(|&i| r[i]));
-        let s = robust_scale(&kept_r, floor(problem));
+        // The fit's own residuals are smaller than the noise by the degrees
+        // of freedom it used: with few contacts a plate, judged by their raw
+        // spread, good contacts would be cut round after round.
+        let m = kept.len() as f64;
+        let dof = (m - cal.solver.effective_parameters).max(1.0);
+        let s = robust_scale(&kept_r, floor(problem)) * (m / dof).sqrt();
         let next: Vec<usize> = (0..problem.rows())
             .filter(|&i| r[i].abs() <= opt.gross * s)
             .collect();
