@@ -160,3 +160,46 @@ fn analyze_predicts_the_region_before_probing() {
             < common::f(g, &["predicted_nominal_rms_mm"])
     );
 }
+
+/// Tables that sag 0.7 mm between their supports, the same shape on every
+/// plate: the plate form effect takes the sag, so the joints do not mimic it
+/// (with a quadratic form effect 2 of these 6 seeds were accepted worse).
+#[test]
+fn a_sagging_table_is_not_fitted_into_the_joints() {
+    let base = Scene::load(Path::new("scenes/sagging_tables.toml")).unwrap();
+    let b = base.perturbation.stated_robot();
+    let opt = Options::new(Scaling {
+        length: b.length,
+        angle: b.angle,
+    });
+    let mut accepted = 0;
+    for seed in 1..=6 {
+        let mut s = base.clone();
+        s.seed = seed;
+        let sim = simulate(&s, Mode::Kinematic).unwrap();
+        let o = pipeline::run(&sim.data, &sim.truth, &opt).unwrap();
+        // The sag is in the data, and seen.
+        assert!(
+            o.warnings
+                .iter()
+                .any(|w| w.message.contains("smooth shape")),
+            "seed {seed}: {:?}",
+            o.warnings
+        );
+        let t = &o.region_truth[0];
+        match o.decision.status {
+            Status::Accepted => {
+                accepted += 1;
+                let c = t.calibrated.unwrap().registered_rms_mm;
+                assert!(
+                    c < 0.8 * t.nominal.registered_rms_mm,
+                    "seed {seed}: accepted, region {c:.4} against {:.4}",
+                    t.nominal.registered_rms_mm
+                );
+            }
+            Status::Rejected => assert!(!o.decision.reasons.is_empty()),
+        }
+    }
+    // Not a pipeline that rejects everything.
+    assert!(accepted >= 3, "accepted in {accepted} of 6 seeds");
+}

@@ -58,7 +58,22 @@ fn result(o: &Outcome) -> f64 {
 
 #[test]
 fn the_old_decision_accepted_a_worse_arm_in_most_seeds_the_new_one_never() {
-    let base = scene();
+    old_worse_new_never(&scene());
+}
+
+/// The same cell on a 7-joint arm (the Panda, its URDF's inertials loading
+/// the joints): the old decision accepted a worse arm in 6 of 10 seeds.
+#[test]
+fn on_a_seven_joint_arm_too() {
+    let s = Scene::load(Path::new("scenes/two_sessions_panda.toml")).unwrap();
+    assert_eq!(s.load_robot().unwrap().chain.dof(), 7);
+    old_worse_new_never(&s);
+}
+
+/// Seeds 1-10 of `base`: pooled, the old decision accepts a model worse than
+/// nominal on the region (and better on plane cross-validation) in most;
+/// now the sessions are found to disagree and no accepted model is worse.
+fn old_worse_new_never(base: &Scene) {
     let (mut old_worse, mut new_accepted) = (0, 0);
     for seed in 1..=10 {
         let mut s = base.clone();

@@ -1,9 +1,13 @@
 //! Plate form error as a random effect. A bowed table is not noise: its
 //! smooth shape is the same for neighbouring contacts, so least squares
 //! takes it for a robot error and fits it into the joints (22 mm on a real
-//! cell). Here each calibration plate's form is a quadratic in its in-plane
-//! coordinates, (a², ab, b²) with a, b scaled to ±1 over the plate's
-//! contacts and centred, whose coefficients have a Gaussian prior of
+//! cell). Here each calibration plate's form is an even quartic in its
+//! in-plane coordinates, (a², ab, b², a⁴, a²b², b⁴) with a, b scaled to ±1
+//! over the plate's contacts and centred: a quadratic alone leaves a fifth
+//! of a table's sag between its supports (cos(πx/L) is not a parabola), the
+//! same on every plate, which the joints then fit (issue 17: 700 µm of sag
+//! made a 0.1 mm arm worse in its work volume; the quartic terms keep it
+//! better). The coefficients have a Gaussian prior of
 //! standard deviation `sigma` (m). Marginalising them gives each plate's
 //! residuals the covariance C = I + Φ S Φᵀ (in noise units); the problem is
 //! solved on residuals whitened by C^(-1/2), so what looks like a plate
@@ -12,7 +16,13 @@
 use nalgebra::{DMatrix, DVector};
 
 /// Basis functions a plate.
-const TERMS: usize = 3;
+const TERMS: usize = 6;
+
+/// The shape basis at scaled in-plane coordinates (a, b), before centring.
+fn terms(a: f64, b: f64) -> [f64; TERMS] {
+    let (a2, b2) = (a * a, b * b);
+    [a2, a * b, b2, a2 * a2, a2 * b2, b2 * b2]
+}
 
 /// The form effect of a problem: per-touch basis values and per-plate whitening.
 #[derive(Debug, Clone, PartialEq)]
@@ -65,7 +75,7 @@ impl FormEffect {
                 .iter()
                 .map(|p| {
                     let (a, b) = ((p.0 - ma) / half, (p.1 - mb) / half);
-                    [a * a, a * b, b * b]
+                    terms(a, b)
                 })
                 .collect();
             let mean: Vec<f64> = (0..TERMS)
@@ -178,7 +188,8 @@ mod tests {
             .map(|i| {
                 let a = i as f64 / 6.0 - 1.0;
                 let b = ((i * 5) % m) as f64 / 6.0 - 1.0;
-                [a * a - 0.3, a * b, b * b - 0.35]
+                let t = terms(a, b);
+                std::array::from_fn(|k| t[k] - 0.3)
             })
             .collect();
         let sigma = 2.0;

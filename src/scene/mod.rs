@@ -240,6 +240,10 @@ pub struct Surface {
     /// Smooth form error of every plate (a bow), peak to valley about its
     /// best-fit plane, m; the shape is drawn per plate from the seed. Default 0.
     pub bow: f64,
+    /// Sag of every plate under its own weight between supports at its
+    /// edges, m at the centre below the edges (first bending mode, on top
+    /// of the bow). Default 0.
+    pub sag: f64,
 }
 
 /// Robot description reference.

@@ -115,6 +115,7 @@ pub struct RawSurface {
     pub grid_mm: Option<f64>,
     pub thickness_mm: Option<f64>,
     pub bow_um: Option<f64>,
+    pub sag_um: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]

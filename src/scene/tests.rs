@@ -194,17 +194,17 @@ fn names_resolve_to_scene_files() {
 fn realism_keys_default_off_and_validate() {
     let s = scene(MINIMAL).unwrap();
     assert_eq!(s.noise.stated(), (50e-6, 10e-6));
-    assert_eq!(s.surface.bow, 0.0);
+    assert_eq!((s.surface.bow, s.surface.sag), (0.0, 0.0));
     assert_eq!(s.probing.outlier_fraction, 0.0);
     let text = MINIMAL.replace(
         "[robot]",
-        "[noise]\nstated_joint_urad = 5\nstated_roughness_um = 1\n[surface]\nbow_um = 300\n\
+        "[noise]\nstated_joint_urad = 5\nstated_roughness_um = 1\n[surface]\nbow_um = 300\nsag_um = 700\n\
          [probing]\noutlier_fraction = 0.02\noutlier_mm = 5\noutlier_min_mm = 1\n[robot]",
     );
     let s = scene(&text).unwrap();
     assert_eq!(s.noise.joint, 50e-6);
     assert_eq!(s.noise.stated(), (5e-6, 1e-6));
-    assert_eq!(s.surface.bow, 300e-6);
+    assert_eq!((s.surface.bow, s.surface.sag), (300e-6, 700e-6));
     assert_eq!(
         (
             s.probing.outlier_fraction,
@@ -217,6 +217,8 @@ fn realism_keys_default_off_and_validate() {
     assert!(m.contains("probing.outlier_fraction"), "{m}");
     let m = message(&text.replace("outlier_min_mm = 1", "outlier_min_mm = 6"));
     assert!(m.contains("probing.outlier_min_mm"), "{m}");
+    let m = message(&text.replace("sag_um = 700", "sag_um = -1"));
+    assert!(m.contains("surface.sag_um"), "{m}");
 }
 
 #[test]

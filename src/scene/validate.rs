@@ -206,6 +206,7 @@ impl Validator<'_> {
                 true,
             )? / 1e3,
             bow: self.num("surface.bow_um", s.bow_um, 0.0, 0.0, 1e5, false)? / 1e6,
+            sag: self.num("surface.sag_um", s.sag_um, 0.0, 0.0, 1e5, false)? / 1e6,
         };
         if probing.back_off <= 2.0 * noise.roughness {
             return Err(self.err("probing.back_off_mm", "must exceed twice the roughness"));

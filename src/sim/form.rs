@@ -4,19 +4,23 @@
 //! plane waves with wavelengths of one to three plate sizes (sag, twist and
 //! broad waviness, not a polynomial the calibration could model exactly),
 //! with its mean and tilt removed so the actual plate pose stays the
-//! surface's best-fit plane, and scaled to a given peak-to-valley.
+//! surface's best-fit plane, and scaled to a given peak-to-valley. A sag
+//! is the deterministic part: a plate held at its edges bends under its
+//! own weight into its first mode, cos(πx/a)·cos(πy/b) deep at the centre,
+//! the same shape on every plate (issue 17: a table that sags, not a bow
+//! at random).
 
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
-/// Plane waves in the field.
+/// Plane waves in the random field.
 const WAVES: usize = 4;
 
-/// One plate's bow, m as a function of plate coordinates (m).
+/// One plate's form error, m as a function of plate coordinates (m).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Form {
-    /// (wave vector kx, ky in rad/m, phase, amplitude).
-    waves: [(f64, f64, f64, f64); WAVES],
+    /// (wave vector kx, ky in rad/m, phase, amplitude m).
+    waves: Vec<(f64, f64, f64, f64)>,
     /// Best-fit plane of the raw field over the grid, subtracted: c0 + cx·x + cy·y.
     plane: [f64; 3],
 }
@@ -26,7 +30,7 @@ impl Form {
     /// measured on the `grid` (m) the surface is built on.
     pub fn draw(size: [f64; 2], grid: f64, bow: f64, rng: &mut ChaCha8Rng) -> Form {
         let extent = size[0].max(size[1]);
-        let mut waves = [(0.0, 0.0, 0.0, 0.0); WAVES];
+        let mut waves = vec![(0.0, 0.0, 0.0, 0.0); WAVES];
         for w in &mut waves {
             let length = extent * rng.random_range(1.0..=3.0);
             let dir = rng.random_range(0.0..std::f64::consts::PI);
@@ -42,20 +46,8 @@ impl Form {
             waves,
             plane: [0.0; 3],
         };
+        form.fit_plane(size, grid);
         let pts = grid_points(size, grid);
-        // Least-squares plane through the raw field at the grid vertices.
-        let a = nalgebra::DMatrix::from_fn(pts.len(), 3, |i, j| match j {
-            0 => 1.0,
-            1 => pts[i].0,
-            _ => pts[i].1,
-        });
-        let b =
-            nalgebra::DVector::from_iterator(pts.len(), pts.iter().map(|&(x, y)| form.eval(x, y)));
-        let plane = a
-            .svd(true, true)
-            .solve(&b, 1e-12)
-            .unwrap_or_else(|_| nalgebra::DVector::zeros(3));
-        form.plane = [plane[0], plane[1], plane[2]];
         let (lo, hi) = pts
             .iter()
             .map(|&(x, y)| form.eval(x, y))
@@ -72,14 +64,58 @@ impl Form {
         form
     }
 
-    /// Height above the plate plane at plate coordinates (x, y), m.
-    pub fn eval(&self, x: f64, y: f64) -> f64 {
-        let raw: f64 = self
-            .waves
+    /// No form error: the flat plate `with_sag` bends.
+    pub fn flat() -> Form {
+        Form {
+            waves: Vec::new(),
+            plane: [0.0; 3],
+        }
+    }
+
+    /// This form with a sag of `sag` m at the centre below the edges added:
+    /// cos(πx/a)·cos(πy/b) is two plane waves of half its amplitude.
+    pub fn with_sag(mut self, size: [f64; 2], grid: f64, sag: f64) -> Form {
+        if sag > 0.0 {
+            let (kx, ky) = (
+                std::f64::consts::PI / size[0],
+                std::f64::consts::PI / size[1],
+            );
+            self.waves.push((kx, ky, 0.0, -0.5 * sag));
+            self.waves.push((kx, -ky, 0.0, -0.5 * sag));
+            self.fit_plane(size, grid);
+        }
+        self
+    }
+
+    /// Sets `plane` to the least-squares plane of the raw field at the grid
+    /// vertices, so the plate's pose stays its surface's best-fit plane.
+    fn fit_plane(&mut self, size: [f64; 2], grid: f64) {
+        let pts = grid_points(size, grid);
+        let a = nalgebra::DMatrix::from_fn(pts.len(), 3, |i, j| match j {
+            0 => 1.0,
+            1 => pts[i].0,
+            _ => pts[i].1,
+        });
+        let b =
+            nalgebra::DVector::from_iterator(pts.len(), pts.iter().map(|&(x, y)| self.raw(x, y)));
+        let plane = a
+            .svd(true, true)
+            .solve(&b, 1e-12)
+            .unwrap_or_else(|_| nalgebra::DVector::zeros(3));
+        self.plane = [plane[0], plane[1], plane[2]];
+    }
+
+    /// The field before its plane is taken off, m.
+    fn raw(&self, x: f64, y: f64) -> f64 {
+        self.waves
             .iter()
             .map(|(kx, ky, phase, a)| a * (kx * x + ky * y + phase).cos())
-            .sum();
-        raw - (self.plane[0] + self.plane[1] * x + self.plane[2] * y)
+            .sum()
+    }
+
+    /// Height above the plate plane at plate coordinates (x, y), m.
+    pub fn eval(&self, x: f64, y: f64) -> f64 {
+        self.raw(x, y) - (self.plane[0] + self.plane[1] * x + self.plane[2] * y)
     }
 }
 
@@ -135,5 +171,26 @@ mod tests {
         // Smooth: neighbouring vertices differ by far less than the bow.
         let step = (f.eval(0.1, 0.1) - f.eval(0.105, 0.1)).abs();
         assert!(step < 300e-6 / 20.0, "{step}");
+    }
+
+    #[test]
+    fn a_sag_is_deepest_at_the_centre_by_as_much_as_asked() {
+        let size = [0.8, 1.0];
+        let f = Form::flat().with_sag(size, 5e-3, 200e-6);
+        // Centre against the corners (the first mode is zero at the edges).
+        let depth = f.eval(0.4, 0.5) - f.eval(0.0, 0.0);
+        assert!((depth - 200e-6).abs() < 1e-9, "{depth:e}");
+        // Symmetric: no tilt, and the plate pose stays the best-fit plane.
+        assert!((f.eval(0.3, 0.2) - f.eval(-0.3, -0.2)).abs() < 1e-15);
+        let pts = grid_points(size, 5e-3);
+        let mean = pts.iter().map(|&(x, y)| f.eval(x, y)).sum::<f64>() / pts.len() as f64;
+        assert!(mean.abs() < 1e-12, "{mean:e}");
+        // On a bow, it adds: the bow's shape is unchanged by it.
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let b = Form::draw(size, 5e-3, 300e-6, &mut rng);
+        let both = b.clone().with_sag(size, 5e-3, 200e-6);
+        let (x, y) = (0.1, -0.3);
+        let sum = b.eval(x, y) + f.eval(x, y);
+        assert!((both.eval(x, y) - sum).abs() < 1e-12);
     }
 }

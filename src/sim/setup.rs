@@ -14,7 +14,7 @@ use crate::scene::{LoadedRobot, Scene};
 pub struct Setup {
     pub actual: Chain,
     pub plates: Vec<PlateTruth>,
-    /// Each plate's form error about its plane, if the scene has a bow.
+    /// Each plate's form error about its plane, if the scene has a bow or a sag.
     pub forms: Vec<Option<form::Form>>,
     /// What deflects the actual arm's joints in this session (`[compliance]`).
     pub deflection: Option<Deflection>,
@@ -46,9 +46,16 @@ impl Setup {
             .iter()
             .enumerate()
             .map(|(k, p)| {
-                forms.push((scene.surface.bow > 0.0).then(|| {
-                    form::Form::draw(p.size, scene.surface.grid, scene.surface.bow, &mut draws)
-                }));
+                let (bow, sag, grid) = (scene.surface.bow, scene.surface.sag, scene.surface.grid);
+                // The bow's draws come first, so a sag leaves them as they were.
+                let drawn = (bow > 0.0).then(|| form::Form::draw(p.size, grid, bow, &mut draws));
+                forms.push(match (drawn, sag > 0.0) {
+                    (d, true) => Some(
+                        d.unwrap_or_else(form::Form::flat)
+                            .with_sag(p.size, grid, sag),
+                    ),
+                    (d, false) => d,
+                });
                 let (x, y, z, ax, ay) = (u(dp), u(dp), u(dp), u(da), u(da));
                 let mut err = Isometry3::from_parts(
                     Translation3::new(x, y, z),

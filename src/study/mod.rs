@@ -173,7 +173,8 @@ fn key(preset: Preset, setup: &str, noise: NoiseType, seed: u64) -> RunKey {
 /// and I, four_plates (realistic) with unknown planes and point measurement.
 /// Measurements: Setup I (paper, noise I-III), four_plates (realistic, I).
 /// Angles: the Setup I family (paper, noise I-III). Realism: four_plates'
-/// faults, two_sessions decided before issue 17 and now, real_cell.
+/// faults, two_sessions (PUMA and Panda) decided before issue 17 and now,
+/// sagging_tables, real_cell.
 /// Long: one match arm a part, each listing its cells as the doc does.
 pub fn spec(seeds: u64, mode: Mode, parts: &[Part]) -> Spec {
     let mut runs = Vec::new();
@@ -238,11 +239,15 @@ pub fn spec(seeds: u64, mode: Mode, parts: &[Part]) -> Spec {
                 }
                 // Two sessions of one cell that disagree, with the scene's own
                 // errors and stated bounds: decided as before issue 17 and now.
-                for method in [Method::BeforeIssue17, Method::KnownPlanes] {
-                    cell(Preset::Scene, "two_sessions", &[NoiseType::II], &|k| {
-                        k.method = method
-                    });
+                for setup in ["two_sessions", "two_sessions_panda"] {
+                    for method in [Method::BeforeIssue17, Method::KnownPlanes] {
+                        cell(Preset::Scene, setup, &[NoiseType::II], &|k| {
+                            k.method = method
+                        });
+                    }
                 }
+                // One session of that cell, its plates sagging.
+                cell(Preset::Scene, "sagging_tables", &[NoiseType::II], &|_| {});
                 // real_cell's own noise is type II; its faults are in the scene.
                 for method in [Method::KnownPlanes, Method::UnknownPlanes] {
                     for fault in [None, Some(Fault::LooseBounds)] {

@@ -123,7 +123,16 @@ fn is_table(c: &Cell) -> bool {
 fn realism(cells: &[Cell]) -> String {
     let mut rows: Vec<&Cell> = cells
         .iter()
-        .filter(|c| c.fault.is_some() || c.setup == "real_cell" || c.setup == "two_sessions")
+        .filter(|c| {
+            c.fault.is_some()
+                || [
+                    "real_cell",
+                    "two_sessions",
+                    "two_sessions_panda",
+                    "sagging_tables",
+                ]
+                .contains(&c.setup.as_str())
+        })
         .collect();
     if rows.is_empty() {
         return String::new();
@@ -141,7 +150,7 @@ fn realism(cells: &[Cell]) -> String {
 
 ",
     );
-    o += "Each run is calibrated with the default pipeline (bounds as a prior, Huber loss, cross-validation) and then accepted or rejected by it; *accepted, worse* counts accepted runs whose true plate-4 error exceeds the nominal model's (the target is none). Errors are plate-4 mean 3-D errors, medians over the seeds, mm; the *accepted* column takes the accepted runs only. *Variance factor* is χ²/dof against the stated noise (1 when the noise is as stated). *Region* is the scene's first region (real_cell and two_sessions declare a work volume; four_plates the default box around plate 4) scored by the ground truth as a laser tracker would, registered RMS (rigid + tool point), medians over the seeds; *accepted, worse on region* counts accepted runs worse than nominal there (the target is none). two_sessions is two sessions of one cell that disagree (a table moved and a heavier tool between them), with its own errors (0.1 mm / 0.01°) and stated bounds (1 mm / 0.1°), calibrated as the decision before issue 17 did (sessions pooled) and as it is now.
+    o += "Each run is calibrated with the default pipeline (bounds as a prior, Huber loss, cross-validation) and then accepted or rejected by it; *accepted, worse* counts accepted runs whose true plate-4 error exceeds the nominal model's (the target is none). Errors are plate-4 mean 3-D errors, medians over the seeds, mm; the *accepted* column takes the accepted runs only. *Variance factor* is χ²/dof against the stated noise (1 when the noise is as stated). *Region* is the scene's first region (real_cell and two_sessions declare a work volume; four_plates the default box around plate 4) scored by the ground truth as a laser tracker would, registered RMS (rigid + tool point), medians over the seeds; *accepted, worse on region* counts accepted runs worse than nominal there (the target is none). two_sessions is two sessions of one cell that disagree (a table moved and a heavier tool between them), with its own errors (0.1 mm / 0.01°) and stated bounds (1 mm / 0.1°), calibrated as the decision before issue 17 did (sessions pooled) and as it is now; two_sessions_panda the same cell on a 7-joint arm; sagging_tables one session of it whose plates sag 0.7 mm between their supports.
 
 ";
     o += "| setup | planes | fault | seeds | verdicts | accepted / rejected | accepted, worse | accepted, worse on region | nominal mm | calibrated mm | accepted mm | region nominal → calibrated mm | variance factor |
@@ -180,6 +189,8 @@ fn realism(cells: &[Cell]) -> String {
             (Some(f), _) => f.as_str().to_string(),
             (None, "real_cell") => "its own (bow, false triggers, misstated noise)".into(),
             (None, "two_sessions") => "sessions that disagree (+ real_cell's)".into(),
+            (None, "two_sessions_panda") => "sessions that disagree, 7-joint arm".into(),
+            (None, "sagging_tables") => "tables sagging 0.7 mm (one session)".into(),
             (None, _) => "none".into(),
         };
         o += &row(c, &fault);
