@@ -217,3 +217,76 @@ fn a_contacts_file_carries_its_sessions() {
     assert_eq!(s["test"]["agree"], true, "{s}");
     assert_eq!(s["separate_planes"], serde_json::json!([]));
 }
+
+/// Two sessions' recordings exported and their contacts joined into one
+/// file: the sessions and the region travel, so the file is tested and
+/// split as the recordings are.
+#[test]
+fn exported_sessions_are_calibrated_as_their_recordings() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (mut recs, mut csv) = (Vec::new(), String::new());
+    for session in ["monday", "tuesday"] {
+        let mcap = d.join(format!("{session}.mcap"));
+        let o = common::run(&[
+            "sim",
+            "--scene",
+            "scenes/two_sessions.toml",
+            "--session",
+            session,
+            "--mode",
+            "kinematic",
+            "--out",
+            mcap.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let out = d.join(session);
+        let o = common::run(&[
+            "export",
+            mcap.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = std::fs::read_to_string(out.join("contacts.csv")).unwrap();
+        // The header once, then every session's rows.
+        let header = |l: &str| l.starts_with('#') || l.starts_with("plate,");
+        let first = csv.is_empty();
+        for line in text.lines().filter(|l| first || !header(l)) {
+            csv += line;
+            csv += "\n";
+        }
+        recs.push(mcap);
+    }
+    let joined = d.join("contacts.csv");
+    std::fs::write(&joined, csv).unwrap();
+    let plates = d.join("monday/plates.toml");
+    let plates_text = std::fs::read_to_string(&plates).unwrap();
+    assert!(
+        plates_text.contains("[[regions]]\nname = \"work\""),
+        "{plates_text}"
+    );
+    let (_, _, from_recordings) =
+        common::calibrate(d, &[recs[0].to_str().unwrap(), recs[1].to_str().unwrap()]);
+    let (_, _, from_files) = common::calibrate(
+        d,
+        &[
+            "--contacts",
+            joined.to_str().unwrap(),
+            "--plates",
+            plates.to_str().unwrap(),
+            "--urdf",
+            d.join("monday/robot.urdf").to_str().unwrap(),
+        ],
+    );
+    let (a, b) = (&from_recordings["sessions"], &from_files["sessions"]);
+    assert_eq!(b["names"], serde_json::json!(["monday", "tuesday"]), "{b}");
+    assert_eq!(a["test"]["agree"], false, "{a}");
+    assert_eq!(b["test"]["agree"], false, "{b}");
+    assert_eq!(a["separate_planes"], b["separate_planes"]);
+    assert_eq!(
+        from_files["regions"][0]["name"], "work",
+        "{}",
+        from_files["regions"]
+    );
+}

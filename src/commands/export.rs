@@ -6,6 +6,8 @@ use super::Failure;
 use super::model::write_atomic;
 use crate::cli::ExportArgs;
 use planecal::recording::{Recording, export};
+use planecal::scene::Scene;
+use std::path::Path;
 
 /// Returns the files written.
 pub fn run(args: &ExportArgs) -> Result<Vec<std::path::PathBuf>, Failure> {
@@ -19,9 +21,15 @@ pub fn run(args: &ExportArgs) -> Result<Vec<std::path::PathBuf>, Failure> {
     std::fs::create_dir_all(&args.out)
         .map_err(|e| Failure::Run(anyhow!("{}: cannot create: {e}", args.out.display())))?;
     let obs = &rec.observed;
+    // The scene's declared regions (its text is in the recording).
+    let scene = Scene::from_str(&rec.info.scene_text, Path::new(&rec.info.scene_path)).ok();
+    let regions = scene.map(|s| s.regions).unwrap_or_default();
     let files = [
-        ("contacts.csv", export::contacts_csv(obs)),
-        ("plates.toml", export::plates_toml(obs)),
+        (
+            "contacts.csv",
+            export::contacts_csv(obs, rec.info.session.as_deref()),
+        ),
+        ("plates.toml", export::plates_toml(obs, &regions)),
         ("robot.urdf", obs.nominal_urdf.clone()),
     ];
     let mut wrote = Vec::new();
