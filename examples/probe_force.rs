@@ -11,12 +11,27 @@ use planecal::scene::Scene;
 use planecal::sim::Mode;
 use planecal::study::simulate_sessions;
 
-fn main() -> anyhow::Result<()> {
+/// One line on stderr and exit 1 for a bad argument or scene.
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let path = args
         .get(1)
         .map_or("scenes/two_sessions.toml", |s| s.as_str());
-    let force: f64 = args.get(2).map_or(Ok(1.0), |v| v.parse())?; // N
+    let force: f64 = match args.get(2) {
+        None => 1.0,
+        Some(v) => v
+            .parse()
+            .ok()
+            .filter(|f: &f64| f.is_finite())
+            .ok_or_else(|| anyhow::anyhow!("force `{v}`: expected newtons, a finite number"))?,
+    };
     let scene = Scene::load(Path::new(path))?;
     let k = scene
         .compliance

@@ -48,14 +48,13 @@ impl Setup {
             .map(|(k, p)| {
                 let (bow, sag, grid) = (scene.surface.bow, scene.surface.sag, scene.surface.grid);
                 // The bow's draws come first, so a sag leaves them as they were.
-                let drawn = (bow > 0.0).then(|| form::Form::draw(p.size, grid, bow, &mut draws));
-                forms.push(match (drawn, sag > 0.0) {
-                    (d, true) => Some(
-                        d.unwrap_or_else(form::Form::flat)
-                            .with_sag(p.size, grid, sag),
-                    ),
-                    (d, false) => d,
-                });
+                let mut shape =
+                    (bow > 0.0).then(|| form::Form::draw(p.size, grid, bow, &mut draws));
+                if sag > 0.0 {
+                    let f = shape.unwrap_or_else(form::Form::flat);
+                    shape = Some(f.with_sag(p.size, grid, sag));
+                }
+                forms.push(shape);
                 let (x, y, z, ax, ay) = (u(dp), u(dp), u(dp), u(da), u(da));
                 let mut err = Isometry3::from_parts(
                     Translation3::new(x, y, z),
