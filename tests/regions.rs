@@ -203,3 +203,66 @@ fn a_sagging_table_is_not_fitted_into_the_joints() {
     // Not a pipeline that rejects everything.
     assert!(accepted >= 3, "accepted in {accepted} of 6 seeds");
 }
+
+/// Seed 10 of the sagging cell probes a few contacts a table elbow-down,
+/// the rest elbow-up. Before the cluster rule the robust fit bent the
+/// elbow-down configuration away, left those contacts out as "outliers"
+/// (none of them a false trigger) and was accepted 2× worse than nominal
+/// in the work region; every check ran on the contacts it kept. Now a
+/// contact beyond the threshold is left out only when its neighbours (by
+/// what the parameters do to them) are not.
+#[test]
+fn a_configuration_the_fit_bends_away_from_is_not_left_out() {
+    let mut s = Scene::load(Path::new("scenes/sagging_tables.toml")).unwrap();
+    s.seed = 10;
+    let b = s.perturbation.stated_robot();
+    let now = Options::new(Scaling {
+        length: b.length,
+        angle: b.angle,
+    });
+    let mut before = now.clone();
+    before.robust.keep_clusters = false;
+    let sim = simulate(&s, Mode::Kinematic).unwrap();
+    // Left out and not a false trigger: the true tip on its true plane
+    // (within the 0.42 mm the sag leaves about the best-fit plane).
+    let surface_left_out = |o: &pipeline::Outcome| {
+        let mut per_plate = vec![0usize; sim.data.plates.len()];
+        let mut n = 0;
+        for (i, t) in sim.data.touches.iter().enumerate() {
+            let index = per_plate[t.plate];
+            per_plate[t.plate] += 1;
+            let name = &sim.data.plates[t.plate].name;
+            let out = o
+                .outliers
+                .iter()
+                .any(|x| &x.plate == name && x.index == index && x.left_out);
+            let tip = sim.truth.tips[i].unwrap();
+            let plane = sim.truth.planes[t.plate].as_ref().unwrap();
+            if out && plane.residual(&tip, sim.data.ball_radius).abs() < 0.5e-3 {
+                n += 1;
+            }
+        }
+        n
+    };
+    let region = |o: &pipeline::Outcome| {
+        let t = &o.region_truth[0];
+        (
+            t.nominal.registered_rms_mm,
+            t.calibrated.unwrap().registered_rms_mm,
+        )
+    };
+    let old = pipeline::run(&sim.data, &sim.truth, &before).unwrap();
+    let (n, c) = region(&old);
+    assert_eq!(old.decision.status, Status::Accepted, "{:?}", old.decision);
+    assert!(c > 1.3 * n, "before: region {c:.4} against {n:.4}");
+    assert!(surface_left_out(&old) >= 5, "{:?}", old.outliers);
+    let new = pipeline::run(&sim.data, &sim.truth, &now).unwrap();
+    assert!(surface_left_out(&new) <= 1, "{:?}", new.outliers);
+    let (n, c) = region(&new);
+    match new.decision.status {
+        Status::Accepted => assert!(c < n, "now: region {c:.4} against {n:.4}"),
+        Status::Rejected => assert!(!new.decision.reasons.is_empty()),
+    }
+    // The false triggers are still left out.
+    assert!(new.outliers.iter().filter(|x| x.left_out).count() >= 5);
+}

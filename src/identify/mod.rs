@@ -11,6 +11,7 @@ mod jacobian;
 mod restricted;
 pub mod select;
 pub use jacobian::AtX;
+pub mod cluster;
 pub mod lm;
 mod lost;
 pub mod model;

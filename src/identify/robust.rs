@@ -6,7 +6,8 @@
 //! model each plate's residuals, less a robust plane through them (offset
 //! and tilts: an unknown plane's or a robot error's first-order part), are
 //! screened at [`SCREEN`] robust σ; the outliers are judged again on every
-//! contact after each fit, until the contacts kept stop changing.
+//! contact after each fit, until the contacts kept stop changing. Contacts
+//! beyond the threshold that cluster are kept (see [`super::cluster`]).
 
 use nalgebra::DVector;
 use serde::Serialize;
@@ -40,6 +41,9 @@ pub struct RobustOptions {
     pub suspect: f64,
     /// Reweighting rounds at most. Default 10.
     pub max_rounds: usize,
+    /// Keep contacts beyond `gross` that cluster with others beyond it (see
+    /// [`super::cluster`]). Default true; false is the rule before it.
+    pub keep_clusters: bool,
 }
 
 impl Default for RobustOptions {
@@ -49,6 +53,7 @@ impl Default for RobustOptions {
             gross: 5.0,
             suspect: 3.0,
             max_rounds: 10,
+            keep_clusters: true,
         }
     }
 }
@@ -124,6 +129,9 @@ pub struct Outlier {
     pub residual_mm: f64,
     /// Whether it was left out of the fit (a gross outlier).
     pub left_out: bool,
+    /// Beyond the gross threshold but kept: it clusters with others beyond
+    /// it (see [`super::cluster`]), so it is not a false trigger.
+    pub clustered: bool,
 }
 
 #[cfg(test)]
@@ -253,9 +261,16 @@ fn judged(
         let m = kept.len() as f64;
         let dof = (m - cal.solver.effective_parameters).max(1.0);
         let s = robust_scale(&kept_r, floor(problem)) * (m / dof).sqrt();
-        let next: Vec<usize> = (0..problem.rows())
-            .filter(|&i| r[i].abs() <= opt.gross * s)
-            .collect();
+        // Beyond the threshold and not in a cluster in joint space.
+        let beyond: Vec<bool> = r.iter().map(|v| v.abs() > opt.gross * s).collect();
+        let mut out = beyond.clone();
+        if opt.keep_clusters {
+            let features = super::cluster::sensitivity(problem, &cal.x, selected, how.scaling);
+            for i in super::cluster::clustered(&features, &beyond) {
+                out[i] = false;
+            }
+        }
+        let next: Vec<usize> = (0..problem.rows()).filter(|&i| !out[i]).collect();
         if next == kept || round == JUDGE_ROUNDS || !cal.solver.converged || next.len() < 3 {
             return (cal, kept, Some(w));
         }
@@ -347,6 +362,7 @@ pub fn fit(
         let index = per_plate[t.plate];
         per_plate[t.plate] += 1;
         let z = r[i] / scale;
+        let left_out = !kept.contains(&i);
         if z.abs() > opt.suspect {
             outliers.push(Outlier {
                 plate: problem
@@ -357,7 +373,8 @@ pub fn fit(
                 index,
                 residual_sigma: z,
                 residual_mm: raw[i] * 1e3,
-                left_out: !kept.contains(&i),
+                left_out,
+                clustered: !left_out && opt.loss != Loss::None && z.abs() > opt.gross,
             });
         }
     }

@@ -258,6 +258,15 @@ pub(super) fn outliers(fit: &RobustFit, gross: f64, warnings: &mut Vec<Warning>)
             format!("{n} contact(s) left out as gross outliers (beyond {gross} robust σ): false triggers?"),
         ));
     }
+    let c = fit.outliers.iter().filter(|o| o.clustered).count();
+    if c > 0 {
+        warnings.push(Warning::new(
+            WarningCode::Outliers,
+            format!(
+                "{c} contact(s) beyond {gross} robust σ kept in the fit: they cluster (contacts the parameters move alike, as in one arm configuration), which false triggers do not; the model does not fit that part of the workspace"
+            ),
+        ));
+    }
 }
 
 /// The noise the analysis used with the form effect on: what the plates'

@@ -5,11 +5,11 @@
 //! where every later session's plates are planes of their own, estimated
 //! (a plate that moved between sessions), by the drop in the fit's cost
 //! over its degrees of freedom against what the split fit leaves (an F
-//! test, so a misstated noise cancels). Each later session's plate is
-//! tested on its own, and all of them together; by default sessions that
-//! disagree are calibrated on separate planes for the plates that disagree
-//! (all of them when none does alone): the first session's plates keep
-//! their statement, the later ones' are estimated.
+//! test, so a misstated noise cancels). All later plates are tested
+//! together, then each merged back alone against the rest apart; by
+//! default sessions that disagree are calibrated on separate planes for
+//! the plates that disagree (all of them when none does alone): the first
+//! session's plates keep their statement, the later ones' are estimated.
 
 use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
@@ -22,7 +22,7 @@ use crate::scene::Role;
 use crate::verify::TruthSet;
 
 /// Sessions disagree when the split model's drop in cost has a probability
-/// below this under the pooled one.
+/// below this under the model with fewer planes.
 pub const ALPHA: f64 = 1e-3;
 
 /// How sessions are combined (`--sessions`).
@@ -194,27 +194,76 @@ fn pooled<'a>(data: &Dataset, opt: &'a Options) -> Result<Pooled<'a>, IdentifyEr
     })
 }
 
-/// Tests `split_data` (some plates of later sessions on planes of their own)
-/// against the pooled model.
-fn test(base: &Pooled, split_data: &Dataset, opt: &Options) -> Result<SessionTest, IdentifyError> {
-    let planes1 = split_planes(&opt.planes, split_data);
-    let (p1, _) = identify::build(split_data, &planes1, &opt.selection, opt.weighted)?;
-    let (kept, how, c0) = (&base.kept, &base.how, base.cost);
-    let (c1, e1) = cost(&p1, kept, opt, how);
-    let added = (p1.model.len() - base.problem.model.len()) as f64;
-    let dof2 = (kept.len() as f64 - e1).max(1.0);
-    let statistic = ((c0 - c1).max(0.0) / added) / (c1 / dof2).max(1e-300);
+/// A model of the sessions' plates fitted on the pooled fit's contacts:
+/// its cost, effective parameters and parameter count.
+#[derive(Debug, Clone, Copy)]
+struct Fitted {
+    cost: f64,
+    effective: f64,
+    params: usize,
+}
+
+/// `split_data` (some plates of later sessions on planes of their own)
+/// fitted on `base`'s contacts.
+fn fitted(base: &Pooled, split_data: &Dataset, opt: &Options) -> Result<Fitted, IdentifyError> {
+    let planes = split_planes(&opt.planes, split_data);
+    let (p, _) = identify::build(split_data, &planes, &opt.selection, opt.weighted)?;
+    let (cost, effective) = cost(&p, &base.kept, opt, &base.how);
+    Ok(Fitted {
+        cost,
+        effective,
+        params: p.model.len(),
+    })
+}
+
+/// The F test of the `small` model (fewer planes) against the `big` one,
+/// on `contacts` contacts.
+fn compare(small: Fitted, big: Fitted, contacts: usize) -> SessionTest {
+    let added = big.params.saturating_sub(small.params).max(1) as f64;
+    let dof2 = (contacts as f64 - big.effective).max(1.0);
+    let statistic = ((small.cost - big.cost).max(0.0) / added) / (big.cost / dof2).max(1e-300);
     let p_value = FisherSnedecor::new(added, dof2)
         .map(|f| 1.0 - f.cdf(statistic))
         .unwrap_or(1.0);
-    Ok(SessionTest {
-        pooled_cost: c0,
-        split_cost: c1,
+    SessionTest {
+        pooled_cost: small.cost,
+        split_cost: big.cost,
         statistic,
         dof: [added, dof2],
         p_value,
         agree: p_value >= ALPHA,
-    })
+    }
+}
+
+/// The test of every pair in `all` apart against the pooled model, and the
+/// pairs that disagree on their own: each merged back into its first
+/// session's plate, the others kept apart, judged against the model where
+/// all are apart (against the pooled one, a plate that moved would make
+/// the others look moved too, their planes absorbing its misfit).
+fn disagreeing(
+    data: &Dataset,
+    opt: &Options,
+    all: &[(usize, usize)],
+) -> Result<(SessionTest, Vec<(usize, usize)>), IdentifyError> {
+    let base = pooled(data, opt)?;
+    let pooled_fit = Fitted {
+        cost: base.cost,
+        effective: 0.0,
+        params: base.problem.model.len(),
+    };
+    let full = fitted(&base, &split(data, None).0, opt)?;
+    let together = compare(pooled_fit, full, base.kept.len());
+    let mut alone = Vec::new();
+    if !together.agree && all.len() > 1 {
+        for &pair in all {
+            let others: Vec<(usize, usize)> = all.iter().copied().filter(|p| *p != pair).collect();
+            let merged = fitted(&base, &split(data, Some(&others)).0, opt)?;
+            if !compare(merged, full, base.kept.len()).agree {
+                alone.push(pair);
+            }
+        }
+    }
+    Ok((together, alone))
 }
 
 /// The data the pipeline calibrates, and the report on its sessions: the
@@ -247,16 +296,7 @@ pub fn resolve(
     let (test, chosen) = if all.is_empty() || opt.sessions == SessionPolicy::Split {
         (None, all.clone())
     } else {
-        let base = pooled(data, opt)?;
-        let together = test(&base, &split(data, None).0, opt)?;
-        let mut alone = Vec::new();
-        if !together.agree && all.len() > 1 {
-            for &pair in &all {
-                if !test(&base, &split(data, Some(&[pair])).0, opt)?.agree {
-                    alone.push(pair);
-                }
-            }
-        }
+        let (together, alone) = disagreeing(data, opt, &all)?;
         (
             Some(together),
             if alone.is_empty() { all.clone() } else { alone },

@@ -169,7 +169,13 @@ fn quality(r: &CalibrationReport, o: &mut String) {
                 x.index,
                 x.residual_sigma,
                 x.residual_mm,
-                if x.left_out { ", left out" } else { "" }
+                if x.left_out {
+                    ", left out"
+                } else if x.clustered {
+                    ", kept: clustered"
+                } else {
+                    ""
+                }
             );
         }
     }
