@@ -165,20 +165,23 @@ fn a_plate_moved_between_sessions_gets_a_plane_of_its_own() {
             "seed {seed}: {c:.4} against tuesday's {:.4}",
             result(&tuesday)
         );
+        let alone = result(&one(&s, 0));
+        eprintln!(
+            "seed {seed}: separate planes {c:.4}, monday alone {alone:.4}, tuesday alone {:.4}",
+            result(&tuesday)
+        );
         pooled.push(c);
-        monday.push(result(&one(&s, 0)));
+        monday.push(alone);
     }
-    // Against monday alone: the median within a fifth (measured: see the note).
+    // Against monday alone: no worse in the median (measured 0.1251 against
+    // 0.1265 mm; seed by seed worse in 2 of the 5, by up to 0.021 mm).
     pooled.sort_by(f64::total_cmp);
     monday.sort_by(f64::total_cmp);
     eprintln!(
         "median region: pooled on separate planes {:.4}, monday alone {:.4}",
         pooled[2], monday[2]
     );
-    assert!(
-        pooled[2] <= 1.2 * monday[2],
-        "{pooled:?} against {monday:?}"
-    );
+    assert!(pooled[2] <= monday[2], "{pooled:?} against {monday:?}");
 }
 
 #[test]
