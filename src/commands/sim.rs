@@ -106,6 +106,7 @@ pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> 
                 mode,
                 seed: scene.seed,
                 joint_noise: scene.noise.joint,
+                counts_per_rev: scene.noise.counts_per_rev,
                 summary,
                 wall_time: wall,
                 output: path,

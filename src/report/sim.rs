@@ -12,6 +12,8 @@ pub struct SimReport {
     pub seed: u64,
     /// Joint noise used, ± rad.
     pub joint_noise: f64,
+    /// Encoder counts a revolution, when readings are rounded to them.
+    pub counts_per_rev: Option<u64>,
     pub summary: SimSummary,
     /// Wall-clock time of the physics run, s.
     pub wall_time: f64,
@@ -28,10 +30,13 @@ pub fn render_sim_summary(r: &SimReport) -> String {
         ""
     };
     out += &format!(
-        "scene {}  seed {}  joint noise ±{:.0} µrad{status}\n",
+        "scene {}  seed {}  joint noise ±{:.0} µrad{}{status}\n",
         r.scene,
         r.seed,
-        r.joint_noise * 1e6
+        r.joint_noise * 1e6,
+        r.counts_per_rev
+            .map(|c| format!("  encoders {c} counts/rev"))
+            .unwrap_or_default()
     );
     out += &format!(
         "{:<14} {:>7} {:>9} {:>11} {:>9} {:>10}\n",

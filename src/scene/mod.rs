@@ -128,15 +128,42 @@ pub struct Noise {
     /// true values.
     pub stated_joint: Option<f64>,
     pub stated_roughness: Option<f64>,
+    /// Encoder counts a revolution: readings are rounded to a count (2^17
+    /// counts: 48 µrad, ±24 µrad of rounding). Default none (exact).
+    pub counts_per_rev: Option<u64>,
 }
 
 impl Noise {
-    /// The noise the cell states (± rad, ± m): what the identification is told.
+    /// The noise the cell states (± rad, ± m): what the identification is
+    /// told. A cell knows its encoders: their rounding (uniform, ± half a
+    /// count) joins the stated joint noise as the uniform bound of the same
+    /// variance, √(b² + (count/2)²).
     pub fn stated(&self) -> (f64, f64) {
+        let joint = self.stated_joint.unwrap_or(self.joint);
+        let half = self.quantum().map_or(0.0, |q| 0.5 * q);
         (
-            self.stated_joint.unwrap_or(self.joint),
+            if half > 0.0 { joint.hypot(half) } else { joint },
             self.stated_roughness.unwrap_or(self.roughness),
         )
+    }
+
+    /// `counts_per_rev` as given: a whole number from 16 to 2^32.
+    pub(crate) fn counts(c: Option<f64>) -> Result<Option<u64>, String> {
+        match c {
+            None => Ok(None),
+            Some(c) if c.fract() == 0.0 && (16.0..=4_294_967_296.0).contains(&c) => {
+                Ok(Some(c as u64))
+            }
+            Some(c) => Err(format!(
+                "{c}: expected a whole number of counts, 16 to 2^32"
+            )),
+        }
+    }
+
+    /// One encoder count, rad.
+    pub fn quantum(&self) -> Option<f64> {
+        self.counts_per_rev
+            .map(|c| std::f64::consts::TAU / c as f64)
     }
 }
 

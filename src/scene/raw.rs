@@ -70,6 +70,8 @@ pub struct RawNoise {
     /// What the recording states, when it differs from the truth.
     pub stated_joint_urad: Option<f64>,
     pub stated_roughness_um: Option<f64>,
+    /// Encoder counts a joint revolution (readings rounded to a count).
+    pub counts_per_rev: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]

@@ -191,6 +191,22 @@ fn names_resolve_to_scene_files() {
 }
 
 #[test]
+fn encoder_counts_round_the_stated_noise_in_and_validate() {
+    let s =
+        scene(&MINIMAL.replace("[robot]", "[noise]\ncounts_per_rev = 131072\n[robot]")).unwrap();
+    assert_eq!(s.noise.counts_per_rev, Some(131072));
+    let half = std::f64::consts::PI / 131072.0;
+    assert!((s.noise.stated().0 - 50e-6f64.hypot(half)).abs() < 1e-15);
+    for bad in ["0", "1000.5", "-4096", "nan"] {
+        let m = message(&MINIMAL.replace(
+            "[robot]",
+            &format!("[noise]\ncounts_per_rev = {bad}\n[robot]"),
+        ));
+        assert!(m.contains("noise.counts_per_rev"), "{bad}: {m}");
+    }
+}
+
+#[test]
 fn realism_keys_default_off_and_validate() {
     let s = scene(MINIMAL).unwrap();
     assert_eq!(s.noise.stated(), (50e-6, 10e-6));

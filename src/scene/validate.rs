@@ -87,6 +87,8 @@ impl Validator<'_> {
             roughness: self.num("noise.roughness_um", n.roughness_um, 10.0, 0.0, 1e4, false)? / 1e6,
             stated_joint: stated("noise.stated_joint_urad", n.stated_joint_urad, 1e6)?,
             stated_roughness: stated("noise.stated_roughness_um", n.stated_roughness_um, 1e4)?,
+            counts_per_rev: Noise::counts(n.counts_per_rev)
+                .map_err(|m| self.err("noise.counts_per_rev", m))?,
         })
     }
 

@@ -13,7 +13,7 @@ use super::Arm;
 use super::Sink;
 use super::motion::JointMove;
 use super::plan::Target;
-use super::prober::{Abort, Prober, Touch, read_encoders, track};
+use super::prober::{Abort, Encoders, Prober, Touch, read_encoders, track};
 use super::world::World;
 use crate::robot::Chain;
 use crate::robot::ik::Goal;
@@ -36,7 +36,7 @@ pub struct Cell<'a> {
     home: Vec<f64>,
     js_every: u64,
     js_noise: ChaCha8Rng,
-    joint_noise: f64,
+    encoders: Encoders,
 }
 
 impl<'a> Cell<'a> {
@@ -50,7 +50,7 @@ impl<'a> Cell<'a> {
         sink: &'a mut dyn Sink,
         stop: &'a AtomicBool,
         js_noise: ChaCha8Rng,
-        joint_noise: f64,
+        encoders: Encoders,
     ) -> Cell<'a> {
         let js_every = (probing.rate / probing.joint_states_rate).round().max(1.0) as u64;
         Cell {
@@ -67,7 +67,7 @@ impl<'a> Cell<'a> {
             stop,
             js_every,
             js_noise,
-            joint_noise,
+            encoders,
         }
     }
 
@@ -107,7 +107,7 @@ impl<'a> Cell<'a> {
         self.ticks += 1;
         self.q = q;
         if self.ticks.is_multiple_of(self.js_every) {
-            let readings = read_encoders(&mut self.js_noise, &self.q, self.joint_noise);
+            let readings = read_encoders(&mut self.js_noise, &self.q, self.encoders);
             self.sink
                 .joint_state(self.time_ns(), &readings)
                 .map_err(Abort::Sink)?;

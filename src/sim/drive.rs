@@ -6,7 +6,7 @@ use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
 use super::plan::{self, Target};
-use super::prober::{Abort, Prober, Touch, read_encoders, track};
+use super::prober::{Abort, Encoders, Prober, Touch, read_encoders, track};
 use super::{PlateStats, Progress, Setup, SimError, SimSummary, Stream, describe, session_rng};
 use crate::contact::{Contact, TruthContact};
 use crate::robot::ik::Goal;
@@ -190,7 +190,11 @@ impl Run<'_> {
         let (touch, false_trigger) =
             false_trigger(self.scene, self.robot, target, touch, &mut self.triggers);
         let time_ns = touch.time_ns;
-        let readings = read_encoders(&mut self.contact_noise, &touch.q, self.scene.noise.joint);
+        let readings = read_encoders(
+            &mut self.contact_noise,
+            &touch.q,
+            Encoders::of(&self.scene.noise),
+        );
         let contact = Contact {
             time_ns,
             plate: k,

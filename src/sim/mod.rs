@@ -369,7 +369,7 @@ pub fn run_mode(
                 sink,
                 stop,
                 session_rng(scene, Stream::JointStateNoise),
-                scene.noise.joint,
+                prober::Encoders::of(&scene.noise),
             );
             cell.sequential = sequential;
             drive::drive(scene, robot, setup, &mut cell, progress)

@@ -83,14 +83,35 @@ pub fn track(nominal: &Chain, goal: &Goal, q: &[f64]) -> Result<Vec<f64>, Abort>
     Ok(q)
 }
 
-/// Encoder readings for true angles `q`: uniform noise of ± `bound`.
-pub fn read_encoders(rng: &mut ChaCha8Rng, q: &[f64], bound: f64) -> Vec<f64> {
+/// How the encoders read a joint: uniform noise of ± `noise` rad, then,
+/// when `quantum` is given, rounded to a whole count of `quantum` rad.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Encoders {
+    pub noise: f64,
+    pub quantum: Option<f64>,
+}
+
+impl Encoders {
+    pub fn of(n: &crate::scene::Noise) -> Encoders {
+        Encoders {
+            noise: n.joint,
+            quantum: n.quantum(),
+        }
+    }
+}
+
+/// Encoder readings for true angles `q`.
+pub fn read_encoders(rng: &mut ChaCha8Rng, q: &[f64], e: Encoders) -> Vec<f64> {
     q.iter()
         .map(|v| {
-            if bound > 0.0 {
-                v + rng.random_range(-bound..=bound)
+            let r = if e.noise > 0.0 {
+                v + rng.random_range(-e.noise..=e.noise)
             } else {
                 *v
+            };
+            match e.quantum {
+                Some(step) => (r / step).round() * step,
+                None => r,
             }
         })
         .collect()
