@@ -255,13 +255,8 @@ fn judged(
         let (cal, w) = reweight(&sub, f, how, opt);
         let r = problem.weighted_residuals(&cal.x);
         let kept_r = DVector::from_iterator(kept.len(), kept.iter().map(|&i| r[i]));
-        // The fit's own residuals are smaller than the noise by the degrees
-        // of freedom it used: with few contacts a plate, judged by their raw
-        // spread, good contacts would be cut round after round.
-        let m = kept.len() as f64;
-        let dof = (m - cal.solver.effective_parameters).max(1.0);
-        let s = robust_scale(&kept_r, floor(problem)) * (m / dof).sqrt();
-        // Beyond the threshold and not in a cluster in joint space.
+        let s = judging_scale(problem, &kept_r, &cal);
+        // Beyond the threshold and not in a cluster (see `cluster`).
         let beyond: Vec<bool> = r.iter().map(|v| v.abs() > opt.gross * s).collect();
         let mut out = beyond.clone();
         if opt.keep_clusters {
@@ -277,6 +272,16 @@ fn judged(
         x0 = Some(cal.x.clone());
         kept = next;
     }
+}
+
+/// The spread the gross outliers are judged by: the kept residuals' robust
+/// σ, corrected for the degrees of freedom the fit used (its own residuals
+/// are smaller than the noise by them: with few contacts a plate, judged by
+/// their raw spread, good contacts would be cut round after round).
+fn judging_scale(problem: &Problem, kept_r: &DVector<f64>, cal: &Calibration) -> f64 {
+    let m = kept_r.len() as f64;
+    let dof = (m - cal.solver.effective_parameters).max(1.0);
+    robust_scale(kept_r, floor(problem)) * (m / dof).sqrt()
 }
 
 /// Reweights until the weights settle, from `fit` (made with row weights
@@ -351,11 +356,12 @@ pub fn fit(
         form: None,
         ..problem.clone()
     };
-    // Suspects, judged by the spread of the kept contacts' residuals.
     let r = problem.weighted_residuals(&cal.x);
     let raw = problem.raw_residuals(&cal.x);
     let kept_r = DVector::from_iterator(kept.len(), kept.iter().map(|&i| r[i]));
     let scale = robust_scale(&kept_r, floor(problem));
+    // Kept beyond the threshold the judging used: kept as a cluster.
+    let gross = opt.gross * judging_scale(problem, &kept_r, &cal);
     let mut per_plate = vec![0usize; problem.planes.len()];
     let mut outliers = Vec::new();
     for (i, t) in problem.touches.iter().enumerate() {
@@ -374,7 +380,7 @@ pub fn fit(
                 residual_sigma: z,
                 residual_mm: raw[i] * 1e3,
                 left_out,
-                clustered: !left_out && opt.loss != Loss::None && z.abs() > opt.gross,
+                clustered: !left_out && opt.loss != Loss::None && r[i].abs() > gross,
             });
         }
     }

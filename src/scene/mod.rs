@@ -139,10 +139,10 @@ impl Noise {
     /// count) joins the stated joint noise as the uniform bound of the same
     /// variance, √(b² + (count/2)²).
     pub fn stated(&self) -> (f64, f64) {
-        let joint = self.stated_joint.unwrap_or(self.joint);
         let half = self.quantum().map_or(0.0, |q| 0.5 * q);
         (
-            if half > 0.0 { joint.hypot(half) } else { joint },
+            // hypot(b, 0) is b exactly: without counts, as before.
+            self.stated_joint.unwrap_or(self.joint).hypot(half),
             self.stated_roughness.unwrap_or(self.roughness),
         )
     }

@@ -107,7 +107,7 @@ impl<'a> Cell<'a> {
         self.ticks += 1;
         self.q = q;
         if self.ticks.is_multiple_of(self.js_every) {
-            let readings = read_encoders(&mut self.js_noise, &self.q, self.encoders);
+            let readings = read_encoders(&mut self.js_noise, &self.q, &self.encoders);
             self.sink
                 .joint_state(self.time_ns(), &readings)
                 .map_err(Abort::Sink)?;

@@ -18,6 +18,7 @@ struct Run<'a> {
     robot: &'a LoadedRobot,
     targets: ChaCha8Rng,
     contact_noise: ChaCha8Rng,
+    encoders: Encoders,
     triggers: ChaCha8Rng,
     /// Contacts taken and asked for, over all plates.
     done: usize,
@@ -43,6 +44,7 @@ pub fn drive(
         robot,
         targets: session_rng(scene, Stream::Targets),
         contact_noise: session_rng(scene, Stream::ContactNoise),
+        encoders: Encoders::of(&scene.noise, &robot.chain),
         triggers: session_rng(scene, Stream::FalseTrigger),
         done: 0,
         total: scene.plates.iter().map(|p| p.points).sum(),
@@ -190,11 +192,7 @@ impl Run<'_> {
         let (touch, false_trigger) =
             false_trigger(self.scene, self.robot, target, touch, &mut self.triggers);
         let time_ns = touch.time_ns;
-        let readings = read_encoders(
-            &mut self.contact_noise,
-            &touch.q,
-            Encoders::of(&self.scene.noise),
-        );
+        let readings = read_encoders(&mut self.contact_noise, &touch.q, &self.encoders);
         let contact = Contact {
             time_ns,
             plate: k,

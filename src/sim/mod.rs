@@ -369,7 +369,7 @@ pub fn run_mode(
                 sink,
                 stop,
                 session_rng(scene, Stream::JointStateNoise),
-                prober::Encoders::of(&scene.noise),
+                prober::Encoders::of(&scene.noise, &robot.chain),
             );
             cell.sequential = sequential;
             drive::drive(scene, robot, setup, &mut cell, progress)

@@ -83,36 +83,71 @@ pub fn track(nominal: &Chain, goal: &Goal, q: &[f64]) -> Result<Vec<f64>, Abort>
     Ok(q)
 }
 
-/// How the encoders read a joint: uniform noise of ± `noise` rad, then,
-/// when `quantum` is given, rounded to a whole count of `quantum` rad.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// How the encoders read a joint: uniform noise of ± `noise` (rad, or m),
+/// then, when `quantum` is given, a revolute joint's rounded to a whole
+/// count of `quantum` rad (counts a revolution say nothing of a
+/// prismatic joint's scale: those stay unrounded).
+#[derive(Debug, Clone, PartialEq)]
 pub struct Encoders {
     pub noise: f64,
     pub quantum: Option<f64>,
+    /// Per movable joint, whether it is revolute.
+    pub revolute: Vec<bool>,
 }
 
 impl Encoders {
-    pub fn of(n: &crate::scene::Noise) -> Encoders {
+    pub fn of(n: &crate::scene::Noise, chain: &Chain) -> Encoders {
         Encoders {
             noise: n.joint,
             quantum: n.quantum(),
+            revolute: chain
+                .movable_joints()
+                .map(|j| j.kind == crate::robot::JointKind::Revolute)
+                .collect(),
         }
     }
 }
 
 /// Encoder readings for true angles `q`.
-pub fn read_encoders(rng: &mut ChaCha8Rng, q: &[f64], e: Encoders) -> Vec<f64> {
+pub fn read_encoders(rng: &mut ChaCha8Rng, q: &[f64], e: &Encoders) -> Vec<f64> {
     q.iter()
-        .map(|v| {
+        .enumerate()
+        .map(|(k, v)| {
             let r = if e.noise > 0.0 {
                 v + rng.random_range(-e.noise..=e.noise)
             } else {
                 *v
             };
             match e.quantum {
-                Some(step) => (r / step).round() * step,
-                None => r,
+                Some(step) if e.revolute.get(k).copied().unwrap_or(true) => {
+                    (r / step).round() * step
+                }
+                _ => r,
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn revolute_readings_round_to_counts_and_prismatic_ones_do_not() {
+        let step = std::f64::consts::TAU / 4096.0;
+        let e = Encoders {
+            noise: 0.0,
+            quantum: Some(step),
+            revolute: vec![true, false],
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let r = read_encoders(&mut rng, &[100.4 * step, 0.123_456_7], &e);
+        assert_eq!(r, vec![100.0 * step, 0.123_456_7]);
+        let exact = Encoders { quantum: None, ..e };
+        assert_eq!(
+            read_encoders(&mut rng, &[0.5, 0.25], &exact),
+            vec![0.5, 0.25]
+        );
+    }
 }
