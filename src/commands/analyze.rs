@@ -23,6 +23,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
             plate,
             q,
             session: 0,
+            torque: vec![],
         })
         .collect();
     for (k, p) in scene.plates.iter().enumerate() {

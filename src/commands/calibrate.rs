@@ -211,6 +211,7 @@ fn csv_touches(
             plate: c.plate,
             q: c.q,
             session,
+            torque: vec![],
         });
     }
     Ok((touches, sessions))
@@ -272,6 +273,7 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
                     plate,
                     q: c.q,
                     session: 0,
+                    torque: vec![],
                 });
             }
             sessions = vec![bag_src];

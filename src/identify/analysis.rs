@@ -24,9 +24,20 @@ pub struct Scaling {
     pub angle: f64,
 }
 
+/// The torque at which a compliance's bound deflects a joint by the angle
+/// bound, N·m (a compliance has no bound of its own: 10 N·m is a typical
+/// gravity torque of a payload on a metre-long arm's shoulder).
+pub const COMPLIANCE_TORQUE: f64 = 10.0;
+
 impl Scaling {
     pub fn of(&self, p: &Param) -> f64 {
-        if p.angular() { self.angle } else { self.length }
+        if p.is_compliance() {
+            self.angle / COMPLIANCE_TORQUE
+        } else if p.angular() {
+            self.angle
+        } else {
+            self.length
+        }
     }
 }
 

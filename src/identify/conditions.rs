@@ -33,7 +33,7 @@ pub fn necessary_conditions(
             .touches
             .iter()
             .filter(|t| t.plate == s)
-            .map(|t| nalgebra::Point3::from(problem.nominal.tip_pose(&t.q).translation.vector))
+            .map(|t| t.centre(&problem.nominal))
             .collect();
         if pts.is_empty() {
             continue;

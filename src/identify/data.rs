@@ -5,6 +5,7 @@
 use std::collections::HashMap;
 
 use super::{DataPlate, Dataset, NoiseModel, Touch};
+use crate::recording::effects::StatedLoads;
 use crate::recording::{Recording, RunStatus};
 use crate::robot::{Chain, RobotError};
 
@@ -92,12 +93,14 @@ pub fn from_recordings(
     let mut index: HashMap<String, usize> = HashMap::new();
     let mut touches = Vec::new();
     let mut sessions: Vec<String> = Vec::new();
+    let mut loads = Vec::new();
     for (src, rec) in recs {
         let obs = &rec.observed;
         // A recording is a session: the one its scene names, else the file.
         let name = rec.info.session.clone().unwrap_or_else(|| src.clone());
         let session = sessions.iter().position(|s| *s == name).unwrap_or_else(|| {
             sessions.push(name);
+            loads.push(rec.observed.loads);
             sessions.len() - 1
         });
         // The recorded joints, by name, in the URDF's order.
@@ -162,8 +165,10 @@ pub fn from_recordings(
         for (n, c) in obs.contacts.iter().enumerate() {
             let q: Vec<f64> = order.iter().map(|&i| c.readings[i]).collect();
             check_limits(&nominal, &q, &format!("{src}: /probe/contact {n}"))?;
+            let normal = plates[local[c.plate]].plane.normal.into_inner();
             touches.push(Touch {
                 plate: local[c.plate],
+                torque: obs.loads.torque(&nominal, &q, Some(&normal)),
                 q,
                 session,
             });
@@ -179,6 +184,7 @@ pub fn from_recordings(
         touches,
         regions: vec![],
         sessions,
+        loads,
     })
 }
 
@@ -200,12 +206,18 @@ fn data_plates(plates: &[crate::scene::PlateSpec]) -> Vec<DataPlate> {
 pub fn from_scene(
     scene: &crate::scene::Scene,
     robot: &crate::scene::LoadedRobot,
-    touches: Vec<Touch>,
+    mut touches: Vec<Touch>,
 ) -> Dataset {
+    let plates = data_plates(&scene.plates);
+    let loads = StatedLoads::of_scene(scene);
+    for t in &mut touches {
+        let normal = plates[t.plate].plane.normal.into_inner();
+        t.torque = loads.torque(&robot.chain, &t.q, Some(&normal));
+    }
     Dataset {
         nominal: robot.chain.clone(),
         nominal_urdf: robot.urdf_text.clone(),
-        plates: data_plates(&scene.plates),
+        plates,
         ball_radius: robot.ball_radius,
         noise: {
             let (joint, roughness) = scene.noise.stated();
@@ -218,6 +230,7 @@ pub fn from_scene(
                 .active_session()
                 .map_or_else(|| scene.name.clone(), |s| s.name.clone()),
         ],
+        loads: vec![loads],
     }
 }
 
@@ -254,6 +267,7 @@ pub fn from_cell(
         noise: NoiseModel::stated(cell.noise.joint, cell.noise.roughness),
         touches,
         regions: cell.regions.clone(),
+        loads: vec![StatedLoads::default(); sessions.len()],
         sessions,
     })
 }
@@ -304,6 +318,7 @@ mod tests {
             plate,
             q: q.to_vec(),
             session: 0,
+            torque: vec![],
         };
         let touches = [
             t(0, [0.1, 0.2]),

@@ -28,15 +28,18 @@ impl ErrorModel {
         dr
     }
 
-    /// Tip position at readings `q` of the robot `chain = apply(nominal, x)`,
-    /// and d(tip)/d(robot parameters) (3 × robot_count), exact at `x`.
+    /// Tip position at readings `q` (joint torques `torque`, N·m, empty
+    /// when none are known) of the robot `chain = apply(nominal, x)`, and
+    /// d(tip)/d(robot parameters) (3 × robot_count), exact at `x` (the
+    /// torques taken as given: a compliance acts to first order).
     pub fn tip_jacobian(
         &self,
         chain: &Chain,
         x: &[f64],
         q: &[f64],
+        torque: &[f64],
     ) -> (Point3<f64>, Vec<Vector3<f64>>) {
-        self.tip_jacobian_at(chain, &self.at(chain.joints.len(), x), q)
+        self.tip_jacobian_at(chain, &self.at(chain.joints.len(), x), q, torque)
     }
 
     /// What [`Self::tip_jacobian`] needs of `x` alone, for many readings.
@@ -55,7 +58,8 @@ impl ErrorModel {
 
     /// The tip alone, as [`Self::tip_jacobian_at`] computes it (the same
     /// products in the same order, so the same bits).
-    pub fn tip(&self, chain: &Chain, q: &[f64]) -> Point3<f64> {
+    pub fn tip(&self, chain: &Chain, q: &[f64], torque: &[f64]) -> Point3<f64> {
+        let q = &chain.loaded(q, torque);
         let mut t = Isometry3::identity();
         let mut qi = q.iter();
         for joint in &chain.joints {
@@ -76,7 +80,15 @@ impl ErrorModel {
         chain: &Chain,
         at: &AtX,
         q: &[f64],
+        torque: &[f64],
     ) -> (Point3<f64>, Vec<Vector3<f64>>) {
+        let q = &chain.loaded(q, torque);
+        // Each movable joint's torque, by chain index (0 when none is known).
+        let mut tau = vec![0.0; chain.joints.len()];
+        let movable = (0..chain.joints.len()).filter(|&j| chain.joints[j].is_movable());
+        for (j, t) in movable.zip(torque) {
+            tau[j] = *t;
+        }
         // World pose of each parent link and of each joint frame.
         let mut parent = Vec::with_capacity(chain.joints.len());
         let mut frame = Vec::with_capacity(chain.joints.len());
@@ -95,6 +107,15 @@ impl ErrorModel {
         }
         let c = Point3::from(t.translation.vector);
         let lever = |j: usize| c - Point3::from(frame[j].translation.vector);
+        let offset = |joint: usize| {
+            let (f, joint_) = (&frame[joint], &chain.joints[joint]);
+            let a = f.rotation * joint_.axis.into_inner();
+            if joint_.kind == JointKind::Prismatic {
+                a
+            } else {
+                a.cross(&lever(joint))
+            }
+        };
         let cols = self.params[..self.robot_count]
             .iter()
             .filter_map(|p| match p.kind {
@@ -104,15 +125,9 @@ impl ErrorModel {
                 Kind::Rotation { joint, axis } => Some(
                     (frame[joint].rotation * at.rotation_columns[joint][axis]).cross(&lever(joint)),
                 ),
-                Kind::Offset { joint, .. } => {
-                    let (f, joint_) = (&frame[joint], &chain.joints[joint]);
-                    let a = f.rotation * joint_.axis.into_inner();
-                    Some(if joint_.kind == JointKind::Prismatic {
-                        a
-                    } else {
-                        a.cross(&lever(joint))
-                    })
-                }
+                Kind::Offset { joint, .. } => Some(offset(joint)),
+                // A compliance moves the joint by its torque per unit.
+                Kind::Compliance { joint } => Some(offset(joint) * tau[joint]),
                 // Robot parameters come first: none of these among them.
                 Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => None,
             })

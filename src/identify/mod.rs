@@ -54,6 +54,8 @@ pub struct Dataset {
     /// The sessions the contacts were recorded in (`Touch::session`
     /// indexes this): one a recording, or a contacts file's `session` column.
     pub sessions: Vec<String>,
+    /// The loads each session states (payload, trigger force), same order.
+    pub loads: Vec<crate::recording::effects::StatedLoads>,
 }
 
 impl Dataset {

@@ -4,7 +4,10 @@
 //! small rotation (drx, dry, drz) applied after the URDF rotation (joint
 //! frame, rad) — and, for movable joints, its zero offset. With unknown
 //! planes, each estimated plate adds a tilt of its normal (two angles, rad)
-//! and an offset change (m): the paper's three unknowns a plate.
+//! and an offset change (m): the paper's three unknowns a plate. Beyond
+//! geometry, the `compliance` group gives each movable joint a torsional
+//! compliance (rad/(N·m)): the link side lags the reading by it times the
+//! joint's torque under the stated payload and trigger force.
 
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 
@@ -21,6 +24,8 @@ pub enum Kind {
     Rotation { joint: usize, axis: usize },
     /// Joint zero offset (rad, or m for a prismatic joint).
     Offset { joint: usize, prismatic: bool },
+    /// Joint compliance, rad/(N·m) (m/N for a prismatic joint).
+    Compliance { joint: usize },
     /// Plate normal tilt along one of two fixed tangents (0, 1) of the nominal plane (rad).
     PlaneTilt { plate: usize, tangent: usize },
     /// Plate offset d (m).
@@ -41,7 +46,8 @@ impl Param {
         match self.kind {
             Kind::Translation { joint, .. }
             | Kind::Rotation { joint, .. }
-            | Kind::Offset { joint, .. } => Some(joint),
+            | Kind::Offset { joint, .. }
+            | Kind::Compliance { joint } => Some(joint),
             Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => None,
         }
     }
@@ -59,8 +65,13 @@ impl Param {
         match self.kind {
             Kind::Rotation { .. } | Kind::PlaneTilt { .. } => true,
             Kind::Offset { prismatic, .. } => !prismatic,
-            Kind::Translation { .. } | Kind::PlaneOffset { .. } => false,
+            Kind::Translation { .. } | Kind::PlaneOffset { .. } | Kind::Compliance { .. } => false,
         }
+    }
+
+    /// Whether the parameter is a joint compliance (beyond geometry).
+    pub fn is_compliance(&self) -> bool {
+        matches!(self.kind, Kind::Compliance { .. })
     }
 }
 
@@ -72,7 +83,8 @@ const ROTATION: [&str; 3] = ["drx", "dry", "drz"];
 pub enum Selection {
     /// Every origin error and zero offset.
     All,
-    /// A list of groups (`offsets`, `origins`, `tip`, `links`) and parameter
+    /// A list of groups (`all`, `offsets`, `origins`, `tip`, `links`,
+    /// `compliance`) and parameter
     /// names. `links`: the link lengths and twists, the origin components
     /// the nominal geometry has (a translation or rotation component that
     /// is not zero in the URDF).
@@ -107,8 +119,10 @@ impl Selection {
             v.abs() > 1e-9
         };
         match self {
-            Selection::All => true,
+            Selection::All => !p.is_compliance(),
             Selection::Some(items) => items.iter().any(|it| match it.as_str() {
+                "all" => !p.is_compliance(),
+                "compliance" => p.is_compliance(),
                 "offsets" => matches!(p.kind, Kind::Offset { .. }),
                 "origins" => matches!(p.kind, Kind::Translation { .. } | Kind::Rotation { .. }),
                 "tip" => matches!(p.kind, Kind::Translation { joint, .. } if joint == tip_joint),
@@ -157,6 +171,10 @@ pub fn robot_params(chain: &Chain) -> Vec<Param> {
                     prismatic,
                 },
             });
+            out.push(Param {
+                name: format!("{}.compliance", joint.name),
+                kind: Kind::Compliance { joint: j },
+            });
         }
     }
     out
@@ -165,7 +183,7 @@ pub fn robot_params(chain: &Chain) -> Vec<Param> {
 /// An unknown name in `--params`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error(
-    "--params: `{0}` is neither a group (all, offsets, origins, tip, links) nor a parameter of this robot (e.g. joint2.dx, joint3.offset)"
+    "--params: `{0}` is neither a group (all, offsets, origins, tip, links, compliance) nor a parameter of this robot (e.g. joint2.dx, joint3.offset)"
 )]
 pub struct UnknownParam(pub String);
 
@@ -180,7 +198,10 @@ impl ErrorModel {
         let all = robot_params(chain);
         if let Selection::Some(items) = selection {
             for it in items {
-                let known = matches!(it.as_str(), "offsets" | "origins" | "tip" | "links")
+                let known = matches!(
+                    it.as_str(),
+                    "all" | "offsets" | "origins" | "tip" | "links" | "compliance"
+                )
                     || all.iter().any(|p| &p.name == it);
                 if !known {
                     return Err(UnknownParam(it.clone()));
@@ -231,6 +252,7 @@ impl ErrorModel {
                 Kind::Translation { joint, axis } => dt[joint][axis] += v,
                 Kind::Rotation { joint, axis } => dr[joint][axis] += v,
                 Kind::Offset { joint, .. } => chain.joints[joint].offset += v,
+                Kind::Compliance { joint } => chain.joints[joint].compliance += v,
                 Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => {}
             }
         }

@@ -73,7 +73,7 @@ impl<'a> PointProblem<'a> {
         let chain = p.model.apply(&p.nominal, x);
         let mut r = DVector::zeros(3 * p.rows());
         for (i, t) in p.touches.iter().enumerate() {
-            let c = Point3::from(chain.tip_pose(&t.q).translation.vector);
+            let c = t.centre(&chain);
             r.fixed_rows_mut::<3>(3 * i)
                 .copy_from(&(c - self.measured[i]));
         }
@@ -173,7 +173,7 @@ impl Residuals for PointProblem<'_> {
         let mut jac = DMatrix::zeros(3 * p.rows(), n);
         let at = p.model.at(chain.joints.len(), x);
         for (i, t) in p.touches.iter().enumerate() {
-            let (c, cols) = p.model.tip_jacobian_at(&chain, &at, &t.q);
+            let (c, cols) = p.model.tip_jacobian_at(&chain, &at, &t.q, &t.torque);
             let d = c - self.measured[i];
             for a in 0..3 {
                 let w = 1.0 / self.sigma[i][a];
@@ -209,11 +209,12 @@ mod tests {
                 q: (0..6)
                     .map(|i| ((k * 7 + i * 3 + k * i) % 17) as f64 * 0.11 - 0.9)
                     .collect(),
+                torque: vec![],
             })
             .collect();
         let measured = touches
             .iter()
-            .map(|t| Point3::from(actual.tip_pose(&t.q).translation.vector))
+            .map(|t| t.centre(&actual))
             .collect();
         let plane = Plane::of_pose(&relative_pose(0.0, 0.0, Vector3::new(0.0, 0.0, -0.74)));
         let noise = NoiseModel {

@@ -16,6 +16,18 @@ pub struct Touch {
     pub q: Vec<f64>,
     /// The session it was recorded in (index into `Dataset::sessions`).
     pub session: usize,
+    /// Each movable joint's torque at the readings under the stated loads
+    /// (payload and trigger force), N·m, on the nominal model; empty when
+    /// none are stated (a compliance then has nothing to act on).
+    pub torque: Vec<f64>,
+}
+
+impl Touch {
+    /// The ball centre `chain` predicts at this touch (its compliance acting
+    /// on the torque), m.
+    pub fn centre(&self, chain: &Chain) -> Point3<f64> {
+        Point3::from(chain.tip_pose(&chain.loaded(&self.q, &self.torque)).translation.vector)
+    }
 }
 
 /// Stated measurement noise, used to weight residuals.
@@ -176,7 +188,7 @@ impl Problem {
         DVector::from_iterator(
             self.rows(),
             self.touches.iter().map(|t| {
-                let c = Point3::from(chain.tip_pose(&t.q).translation.vector);
+                let c = t.centre(&chain);
                 planes[t.plate].residual(&c, self.ball_radius)
             }),
         )
@@ -189,7 +201,7 @@ impl Problem {
         let mut r = DVector::from_iterator(
             self.rows(),
             self.touches.iter().zip(&self.sigma).map(|(t, s)| {
-                let c = self.model.tip(&chain, &t.q);
+                let c = self.model.tip(&chain, &t.q, &t.torque);
                 planes[t.plate].residual(&c, self.ball_radius) * (1.0 / s)
             }),
         );
@@ -208,7 +220,7 @@ impl Problem {
         let mut jac = DMatrix::zeros(self.rows(), n);
         let at = self.model.at(chain.joints.len(), x);
         for (i, t) in self.touches.iter().enumerate() {
-            let (c, cols) = self.model.tip_jacobian_at(&chain, &at, &t.q);
+            let (c, cols) = self.model.tip_jacobian_at(&chain, &at, &t.q, &t.torque);
             let plane = &planes[t.plate];
             let w = 1.0 / self.sigma[i];
             r[i] = plane.residual(&c, self.ball_radius) * w;
@@ -233,7 +245,7 @@ impl Problem {
         let mut jac = DMatrix::zeros(3 * self.rows(), n);
         let at = self.model.at(chain.joints.len(), x);
         for (i, t) in self.touches.iter().enumerate() {
-            let (_, cols) = self.model.tip_jacobian_at(&chain, &at, &t.q);
+            let (_, cols) = self.model.tip_jacobian_at(&chain, &at, &t.q, &t.torque);
             let w = 1.0 / self.sigma[i];
             for (k, col) in cols.iter().enumerate() {
                 for a in 0..3 {
@@ -264,7 +276,9 @@ mod tests {
         } else {
             vec![]
         };
-        let model = ErrorModel::new(&chain, &Selection::All, &est).unwrap();
+        // The geometric parameters and a compliance of each joint, acting on
+        // torques of a few N·m.
+        let model = ErrorModel::new(&chain, &Selection::parse("all,compliance"), &est).unwrap();
         let touches: Vec<Touch> = (0..12)
             .map(|k| Touch {
                 session: 0,
@@ -272,6 +286,7 @@ mod tests {
                 q: (0..6)
                     .map(|i| ((k * 7 + i * 3) % 13) as f64 * 0.15 - 0.9)
                     .collect(),
+                torque: (0..6).map(|i| ((k * 5 + i) % 7) as f64 * 2.0 - 6.0).collect(),
             })
             .collect();
         let noise = NoiseModel {

@@ -30,6 +30,10 @@ pub struct RegionPoses {
     /// joint limits (rad, or m for prismatic joints).
     #[serde(skip)]
     pub q: Vec<Vec<f64>>,
+    /// The joints' torques at each of them under the first session's
+    /// stated payload (N·m; empty entries without one), for a compliance.
+    #[serde(skip)]
+    pub torque: Vec<Vec<f64>>,
 }
 
 impl RegionPoses {
@@ -49,7 +53,7 @@ pub fn regions(data: &Dataset) -> Vec<Region> {
         data.touches
             .iter()
             .filter(|t| role.is_none_or(|r| data.plates[t.plate].role == r))
-            .map(|t| Point3::from(data.nominal.tip_pose(&t.q).translation.vector))
+            .map(|t| t.centre(&data.nominal))
             .collect()
     };
     let verification = tips(Some(Role::Verification));
@@ -157,11 +161,14 @@ pub fn reach(region: &Region, data: &Dataset) -> RegionPoses {
         });
         q.extend(reached);
     }
+    let loads = data.loads.first().copied().unwrap_or_default();
+    let torque = q.iter().map(|q| loads.torque(chain, q, None)).collect();
     RegionPoses {
         name: region.name.clone(),
         declared: region.declared,
         requested: targets.len(),
         q,
+        torque,
     }
 }
 

@@ -156,7 +156,7 @@ fn spread(problem: &Problem, chain: &crate::robot::Chain) -> f64 {
     let pts: Vec<Point3<f64>> = problem
         .touches
         .iter()
-        .map(|t| Point3::from(chain.tip_pose(&t.q).translation.vector))
+        .map(|t| t.centre(&chain))
         .collect();
     let n = pts.len().max(1) as f64;
     let mean = pts.iter().map(|p| p.coords).sum::<nalgebra::Vector3<f64>>() / n;

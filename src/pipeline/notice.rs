@@ -105,6 +105,17 @@ pub(super) fn noise(
     } else {
         "the noise is overstated (residuals smaller than stated)".to_string()
     };
+    // Loads are stated and the model has no compliance: name the remedy.
+    let loaded = problem.touches.iter().any(|t| !t.torque.is_empty());
+    let causes = if q.variance_factor > 1.0
+        && loaded
+        && !problem.model.params.iter().any(|p| p.is_compliance())
+    {
+        causes
+            + "; the data state loads on the arm (a payload, a trigger force): joint compliance under them would explain residuals that follow the pose (try --params all,compliance)"
+    } else {
+        causes
+    };
     warnings.push(Warning::new(
         WarningCode::NoiseInconsistent,
         format!(

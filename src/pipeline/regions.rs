@@ -38,10 +38,12 @@ pub(super) struct Spread<'a> {
 
 fn touches(r: &RegionPoses) -> Vec<Touch> {
     r.q.iter()
-        .map(|q| Touch {
+        .zip(&r.torque)
+        .map(|(q, torque)| Touch {
             plate: 0,
             q: q.clone(),
             session: 0,
+            torque: torque.clone(),
         })
         .collect()
 }
@@ -68,7 +70,7 @@ fn lost_worst_mm(problem: &Problem, d: &LostDirection, at: &[Touch], scaling: &S
     let mean: f64 = at
         .iter()
         .map(|t| {
-            let (_, cols) = model.tip_jacobian(&problem.nominal, &x0, &t.q);
+            let (_, cols) = model.tip_jacobian(&problem.nominal, &x0, &t.q, &t.torque);
             cols.iter()
                 .zip(&phys[..nr])
                 .map(|(c, v)| c * *v)

@@ -332,6 +332,7 @@ pub(super) fn assemble(mut parts: Parts, src: &str) -> Result<Recording, Recordi
         ball_radius: f.number("run", "ball_radius_m")?,
         joint_noise: f.number("run", "joint_noise_rad")?,
         roughness: f.number("run", "roughness_m")?,
+        loads: super::effects::stated(f.meta("run")?).map_err(|e| f.bad(e))?,
         nominal_urdf: f
             .text("nominal.urdf")?
             .ok_or_else(|| f.bad("no `nominal.urdf` attachment".into()))?,

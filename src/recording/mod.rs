@@ -4,6 +4,7 @@
 
 mod assemble;
 mod cell_at;
+pub mod effects;
 pub mod clock;
 pub mod contacts_csv;
 pub mod export;

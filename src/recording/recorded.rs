@@ -30,6 +30,8 @@ pub struct Observed {
     /// Stated joint noise (± rad) and plate roughness (± m) of the run.
     pub joint_noise: f64,
     pub roughness: f64,
+    /// The payload and trigger force the run states (zero when it states none).
+    pub loads: super::effects::StatedLoads,
     pub nominal_urdf: String,
     /// Nominal plates, in scene order (`Contact::plate` indexes this).
     pub plates: Vec<RecordedPlate>,

@@ -123,9 +123,6 @@ impl RecordingWriter {
         let joint_names = h.robot.chain.joint_names();
         // The session only when the scene declares sessions: older scenes'
         // recordings stay byte for byte what they were.
-        // The encoders' resolution only when given (older recordings stay byte-identical).
-        let counts =
-            (scene.noise.counts_per_rev).map(|c| ("encoder_counts_per_rev", c.to_string()));
         let session: Vec<(&str, String)> = scene
             .active_session()
             .map(|s| ("session", s.name.clone()))
@@ -163,7 +160,7 @@ impl RecordingWriter {
                 ]
                 .into_iter()
                 .chain(session)
-                .chain(counts)
+                .chain(super::effects::metadata(scene))
                 .collect(),
             ),
             meta(

@@ -39,6 +39,9 @@ pub struct StatedNoise {
 pub enum Unit {
     Mm,
     Mrad,
+    /// A joint compliance, mrad/(N·m) (its stiffness in kN·m/rad is 1 / value).
+    #[serde(rename = "mrad/N·m")]
+    MradPerNm,
 }
 
 /// One estimated parameter error: mm, or mrad for angles.
@@ -153,7 +156,13 @@ impl CalibrationReport {
                         name: p.name.clone(),
                         value: c.x[k] * 1e3,
                         standard_error: var.map(|v| v.sqrt() * bound * 1e3),
-                        unit: if p.angular() { Unit::Mrad } else { Unit::Mm },
+                        unit: if p.is_compliance() {
+                            Unit::MradPerNm
+                        } else if p.angular() {
+                            Unit::Mrad
+                        } else {
+                            Unit::Mm
+                        },
                         bounds: c.x[k].abs() / bound,
                         determined: var
                             .filter(|_| with_prior)

@@ -2,8 +2,6 @@
 //! plane residuals per plate before and after calibration, and the singular
 //! value spectra of the plate-constrained and point-measurement Jacobians.
 
-use nalgebra::Point3;
-
 use super::plot::{Chart, Page, Point, Series};
 use crate::identify::{Calibration, Dataset, Identifiability, Problem};
 use crate::robot::Chain;
@@ -16,7 +14,7 @@ fn residuals(data: &Dataset, chain: &Chain, plane: &Plane, plate: usize) -> Vec<
         .iter()
         .filter(|t| t.plate == plate)
         .map(|t| {
-            let c = Point3::from(chain.tip_pose(&t.q).translation.vector);
+            let c = t.centre(&chain);
             plane.residual(&c, data.ball_radius) * 1e6
         })
         .collect()

@@ -2,6 +2,7 @@
 //! The same structs serialise to JSON.
 
 mod calibrate;
+mod compliance;
 pub mod figures;
 mod picture;
 pub mod plot;

@@ -41,6 +41,10 @@ pub struct Joint {
     /// Zero offset added to the reading before it drives the joint (rad or m).
     /// Zero in a nominal model; the actual robot carries its errors here.
     pub offset: f64,
+    /// Torsional compliance, rad/(N·m) (m/N for a prismatic joint): the
+    /// link side lags the motor side by this times the joint's torque
+    /// ([`Chain::deflected`]). Zero for a rigid joint, as a URDF gives it.
+    pub compliance: f64,
     /// The link this joint moves.
     pub child: String,
 }

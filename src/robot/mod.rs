@@ -9,6 +9,7 @@ pub mod nearest;
 pub mod patch;
 mod perturb;
 mod probe;
+pub mod statics;
 mod urdf;
 mod xacro;
 
@@ -19,6 +20,7 @@ pub use chain::{
 pub use mesh::PackagePaths;
 pub use perturb::{PerturbationBounds, perturb};
 pub use probe::{PROBE_LINKS, ProbeSpec};
+pub use statics::Load;
 pub use urdf::write_with_origins;
 
 /// Errors from loading or writing a robot description; each names the document.

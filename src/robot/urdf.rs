@@ -181,6 +181,7 @@ fn convert_joint(src: &str, j: &urdf_rs::Joint) -> Result<Joint, RobotError> {
             l.velocity.max(0.0)
         },
         offset: 0.0,
+        compliance: 0.0,
         child: j.child.link.clone(),
     })
 }

@@ -7,6 +7,7 @@ mod plate;
 mod raw;
 mod region;
 mod session;
+mod trigger;
 mod validate;
 mod validate_plates;
 
@@ -18,6 +19,7 @@ pub use plate::{Plane, PlateSpec, Role, relative_pose};
 use raw::RawScene;
 pub use region::{DEFAULT_GRID, Region, RegionShape};
 pub use session::{Compliance, Payload, PlateMove, Session};
+pub use trigger::Trigger;
 use validate::{Validator, syntax_error};
 
 use crate::robot::{PerturbationBounds, ProbeSpec, RobotError};
@@ -312,6 +314,8 @@ pub struct Scene {
     pub session: usize,
     /// `[compliance]`: the actual arm's joints give under gravity.
     pub compliance: Option<Compliance>,
+    /// `[trigger]`: contact force and latch timing (all off by default).
+    pub trigger: Trigger,
 }
 
 /// `name` → `scenes/<name>.toml`; anything with a slash or a `.toml` suffix is a path.

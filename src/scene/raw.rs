@@ -32,6 +32,7 @@ pub struct RawScene {
     #[serde(default)]
     pub sessions: Vec<RawSession>,
     pub compliance: Option<RawCompliance>,
+    pub trigger: Option<RawTrigger>,
 }
 
 /// `[probe]`: a touch probe on a link of the URDF (see `robot::ProbeSpec`).
@@ -195,4 +196,14 @@ pub struct RawCompliance {
     pub payload_kg: Option<f64>,
     #[serde(default, deserialize_with = "exactly_opt")]
     pub payload_com_mm: Option<[f64; 3]>,
+}
+
+/// `[trigger]` as written.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTrigger {
+    pub force_n: Option<f64>,
+    pub period_ms: Option<f64>,
+    pub latency_ms: Option<f64>,
+    pub plate_stiffness_n_mm: Option<f64>,
 }

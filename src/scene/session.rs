@@ -132,6 +132,24 @@ impl Validator<'_> {
         Ok(out)
     }
 
+    /// `[compliance]` if declared; a session's payload needs it.
+    pub(super) fn compliance_of(
+        &self,
+        raw: Option<&RawCompliance>,
+        sessions: &[Session],
+    ) -> Result<Option<Compliance>, SceneError> {
+        let compliance = raw.map(|c| self.compliance(c)).transpose()?;
+        if compliance.is_none()
+            && let Some(i) = sessions.iter().position(|s| s.payload.is_some())
+        {
+            return Err(self.err(
+                format!("sessions[{i}].payload_kg"),
+                "a payload deflects the arm only through [compliance]: declare it",
+            ));
+        }
+        Ok(compliance)
+    }
+
     /// `[compliance]`: stiffness in N·m/rad (length checked with the robot).
     pub(super) fn compliance(&self, raw: &RawCompliance) -> Result<Compliance, SceneError> {
         let k = raw

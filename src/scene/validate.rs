@@ -216,19 +216,7 @@ impl Validator<'_> {
         let plates = self.plates(&raw.plates)?;
         let regions = self.regions(&raw.regions)?;
         let sessions = self.sessions(&raw.sessions, &plates)?;
-        let compliance = raw
-            .compliance
-            .as_ref()
-            .map(|c| self.compliance(c))
-            .transpose()?;
-        if compliance.is_none()
-            && let Some(i) = sessions.iter().position(|s| s.payload.is_some())
-        {
-            return Err(self.err(
-                format!("sessions[{i}].payload_kg"),
-                "a payload deflects the arm only through [compliance]: declare it",
-            ));
-        }
+        let compliance = self.compliance_of(raw.compliance.as_ref(), &sessions)?;
         Ok(Scene {
             name,
             path: path.to_path_buf(),
@@ -246,6 +234,7 @@ impl Validator<'_> {
             sessions,
             session: 0,
             compliance,
+            trigger: self.trigger(raw.trigger.as_ref())?,
         })
     }
 

@@ -7,11 +7,10 @@
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
-use crate::robot::Chain;
+use crate::robot::{Chain, Load};
 use crate::scene::{Payload, Scene};
 
-/// Standard gravity, m/s², along −z of the base frame.
-pub const GRAVITY: f64 = 9.80665;
+pub use crate::robot::statics::GRAVITY;
 
 /// Fixed-point rounds: deflections of mrad converge to 1e-15 rad in a few.
 const ROUNDS: usize = 8;
@@ -34,52 +33,28 @@ impl Deflection {
         })
     }
 
+    /// The load of the payload and a force `force` (N, base frame) on the ball.
+    pub fn load(&self, force: Option<Vector3<f64>>) -> Load {
+        Load {
+            payload_kg: self.payload.mass,
+            payload_com: self.payload.com,
+            tip_force: force.unwrap_or_default(),
+        }
+    }
+
     /// Gravity torque (N·m; N for prismatic joints) on every movable joint
     /// of `chain` at link-side angles `q`.
     pub fn torques(&self, chain: &Chain, q: &[f64]) -> Vec<f64> {
-        let poses = chain.link_poses(q);
-        let (tip, frames) = chain.frames(q);
-        let g = Vector3::new(0.0, 0.0, -GRAVITY);
-        // Point masses: each link's inertial, then the payload at the tip.
-        let mut masses: Vec<(usize, f64, Point3<f64>)> = chain
-            .links
-            .iter()
-            .enumerate()
-            .filter(|(_, l)| l.mass > 0.0)
-            .map(|(i, l)| (i, l.mass, poses[i] * l.com))
-            .collect();
-        if self.payload.mass > 0.0 {
-            masses.push((
-                chain.links.len() - 1,
-                self.payload.mass,
-                tip * Point3::from(self.payload.com),
-            ));
-        }
-        // The chain index of each movable joint: joints[i] moves links[i + 1].
-        let movable: Vec<usize> = (0..chain.joints.len())
-            .filter(|&i| chain.joints[i].is_movable())
-            .collect();
-        movable
-            .iter()
-            .zip(&frames)
-            .map(|(&ji, f)| {
-                masses
-                    .iter()
-                    .filter(|(link, _, _)| *link > ji)
-                    .map(|(_, m, c)| match f.kind {
-                        crate::robot::JointKind::Prismatic => (g * *m).dot(&f.axis),
-                        _ => (c - f.origin).cross(&(g * *m)).dot(&f.axis),
-                    })
-                    .sum()
-            })
-            .collect()
+        chain.torques(q, &self.load(None))
     }
 
-    /// Link-side angles of the motor-side readings `q`: q + K⁻¹ τ.
-    pub fn link_side(&self, chain: &Chain, q: &[f64]) -> Vec<f64> {
+    /// Link-side angles of the motor-side readings `q`, with `force` (N,
+    /// base frame) on the ball: q + K⁻¹ τ(q_l).
+    pub fn link_side(&self, chain: &Chain, q: &[f64], force: Option<Vector3<f64>>) -> Vec<f64> {
+        let load = self.load(force);
         let mut ql = q.to_vec();
         for _ in 0..ROUNDS {
-            let tau = self.torques(chain, &ql);
+            let tau = chain.torques(&ql, &load);
             ql = q
                 .iter()
                 .zip(&tau)
@@ -101,10 +76,20 @@ pub struct Arm<'a> {
 impl Arm<'_> {
     /// Link-side angles at the motor-side angles `q` (q itself when rigid).
     pub fn link_side(&self, q: &[f64]) -> Vec<f64> {
+        self.pressed(q, None)
+    }
+
+    /// Link-side angles at `q` with `force` (N, base frame) on the ball.
+    pub fn pressed(&self, q: &[f64], force: Option<Vector3<f64>>) -> Vec<f64> {
         match self.deflection {
-            Some(d) => d.link_side(self.chain, q),
+            Some(d) => d.link_side(self.chain, q, force),
             None => q.to_vec(),
         }
+    }
+
+    /// Ball centre (tip frame origin) at `q` with `force` on the ball, m.
+    pub fn pressed_centre(&self, q: &[f64], force: Option<Vector3<f64>>) -> Point3<f64> {
+        Point3::from(self.chain.tip_pose(&self.pressed(q, force)).translation.vector)
     }
 
     /// Tip pose at the motor-side angles `q`.
@@ -157,7 +142,7 @@ mod tests {
         let c = puma();
         let q = [0.3, -0.8, 1.1, 0.2, 0.5, 0.1];
         let d = payload(5.0);
-        let ql = d.link_side(&c, &q);
+        let ql = d.link_side(&c, &q, None);
         // K (ql − q) = τ(ql) on the compliant joints, nothing on the rigid ones.
         let tau = d.torques(&c, &ql);
         for i in 0..6 {
@@ -170,6 +155,6 @@ mod tests {
             }
         }
         // No payload and no link masses (the PUMA URDF has no inertials): rigid.
-        assert_eq!(payload(0.0).link_side(&c, &q), q.to_vec());
+        assert_eq!(payload(0.0).link_side(&c, &q, None), q.to_vec());
     }
 }

@@ -185,6 +185,7 @@ impl<'a> Cell<'a> {
                         q: qt,
                         point: hit.point,
                         time_ns: self.time_ns(),
+                        force: None,
                     }));
                 }
             }
@@ -307,12 +308,8 @@ impl Prober for Cell<'_> {
         self.ticks
     }
 
-    fn ball_centre(&self, q: &[f64]) -> Point3<f64> {
-        Cell::ball_centre(self, q)
-    }
-
-    fn link_side(&self, q: &[f64]) -> Vec<f64> {
-        self.actual.link_side(q)
+    fn arm(&self) -> Arm<'_> {
+        self.actual
     }
 
     fn sink(&mut self) -> &mut dyn Sink {

@@ -204,8 +204,8 @@ impl Run<'_> {
             time_ns,
             plate: k,
             index,
-            tip_center: prober.ball_centre(&touch.q),
-            joints: prober.link_side(&touch.q),
+            tip_center: prober.arm().pressed_centre(&touch.q, touch.force),
+            joints: prober.arm().pressed(&touch.q, touch.force),
             contact_point: touch.point,
             false_trigger,
         };
@@ -248,6 +248,7 @@ fn false_trigger(
                 q,
                 point: touch.point,
                 time_ns: touch.time_ns,
+                force: touch.force,
             },
             Some(shift),
         ),

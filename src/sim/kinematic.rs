@@ -3,11 +3,16 @@
 //! no trajectory, no collision checks — for large studies. The contact is the
 //! first touch of the actual ball with the actual rough surface along the
 //! nominal approach line (the physics mode latches the same touch within a
-//! control tick).
+//! control tick). With `[trigger]`, the touch is where the ball, pressed by
+//! the trigger force (which deflects a compliant arm and plate), meets the
+//! surface, and the joints are latched a latency and a random part of the
+//! latch period later, the arm moving on at the touch speed.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use nalgebra::{Point3, Unit, Vector3};
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
 
 use super::Sink;
 use super::plan::Target;
@@ -15,7 +20,7 @@ use super::prober::{Abort, Prober, Touch, track};
 use super::world::World;
 use crate::robot::Chain;
 use crate::robot::ik::Goal;
-use crate::scene::{LoadedRobot, Probing};
+use crate::scene::{LoadedRobot, Probing, Trigger};
 
 /// Step of the march along the approach line, m: well below the ball radius,
 /// so a bracketed contact is a shallow one.
@@ -34,6 +39,9 @@ pub struct Exact<'a> {
     attempts: u64,
     sink: &'a mut dyn Sink,
     stop: &'a AtomicBool,
+    trigger: Trigger,
+    /// The latch's phase within the controller's period.
+    latch: ChaCha8Rng,
 }
 
 impl<'a> Exact<'a> {
@@ -56,7 +64,16 @@ impl<'a> Exact<'a> {
             attempts: 0,
             sink,
             stop,
+            trigger: Trigger::default(),
+            latch: super::rng(0, super::Stream::Latch),
         }
+    }
+
+    /// The scene's trigger, its latch phases drawn from `latch`.
+    pub fn with_trigger(mut self, trigger: Trigger, latch: ChaCha8Rng) -> Self {
+        self.trigger = trigger;
+        self.latch = latch;
+        self
     }
 
     /// Nominal IK for the point `s` m along `dir` from `from`, warm from `q`.
@@ -75,9 +92,90 @@ impl<'a> Exact<'a> {
         track(self.nominal, &goal, q)
     }
 
-    /// Gap between the actual ball and plate `plate`'s rough surface at `q`, m.
+    /// The trigger force on the ball at `q`: along the surface normal
+    /// (from the nearest surface point to the free ball), N.
+    fn force(&self, plate: usize, q: &[f64]) -> Option<Vector3<f64>> {
+        if self.trigger.force <= 0.0 || self.actual.deflection.is_none() {
+            return None;
+        }
+        let c = self.ball_centre(q);
+        let n = (c - self.world.surface_point(plate, &c)).normalize();
+        Some(n * self.trigger.force)
+    }
+
+    /// Gap between the actual ball, pressed by the trigger force, and plate
+    /// `plate`'s rough surface at `q` (given way under it), m.
     fn gap(&self, plate: usize, q: &[f64]) -> f64 {
-        self.world.surface_distance(plate, &self.ball_centre(q)) - self.ball_radius
+        let c = self.actual.pressed_centre(q, self.force(plate, q));
+        self.world.surface_distance(plate, &c) - self.ball_radius + self.trigger.plate_give()
+    }
+
+    /// The touch within [sa, sb] along the approach from `standoff`: regula
+    /// falsi (Illinois) on the gap, to [`SOLVED`].
+    fn solve(
+        &self,
+        plate: usize,
+        standoff: &Point3<f64>,
+        down: &Unit<Vector3<f64>>,
+        axis: Option<Unit<Vector3<f64>>>,
+        (mut sa, mut qa): (f64, Vec<f64>),
+        mut sb: f64,
+    ) -> Result<(f64, Vec<f64>), Abort> {
+        let mut ga = self.gap(plate, &qa);
+        let mut gb = {
+            let q = self.reach(standoff, down, sb, axis, &qa)?;
+            self.gap(plate, &q)
+        };
+        let mut side = 0;
+        while sb - sa > SOLVED {
+            let s = if gb < ga {
+                (sa * gb - sb * ga) / (gb - ga)
+            } else {
+                0.5 * (sa + sb)
+            };
+            let s = s.clamp(sa + 0.25 * SOLVED, sb - 0.25 * SOLVED);
+            let q = self.reach(standoff, down, s, axis, &qa)?;
+            let g = self.gap(plate, &q);
+            if g > 0.0 {
+                (sa, qa, ga) = (s, q, g);
+                if side == 1 {
+                    gb *= 0.5;
+                }
+                side = 1;
+            } else {
+                (sb, gb) = (s, g);
+                if side == -1 {
+                    ga *= 0.5;
+                }
+                side = -1;
+            }
+        }
+        Ok((sa, qa))
+    }
+
+    /// How far past the touch the controller latches, m: the touch speed
+    /// times the latency and a uniform part of the latch period.
+    fn late_by(&mut self) -> f64 {
+        let tr = self.trigger;
+        let phase = if tr.period > 0.0 {
+            self.latch.random_range(0.0..tr.period)
+        } else {
+            0.0
+        };
+        self.probing.slow * (tr.latency + phase)
+    }
+
+    /// Whether the trigger needs more than the first touch of the free ball.
+    fn loaded(&self) -> bool {
+        self.trigger.plate_give() > 0.0
+            || (self.trigger.force > 0.0 && self.actual.deflection.is_some())
+    }
+}
+
+impl Exact<'_> {
+    /// The free (unpressed) actual ball centre at `q`.
+    fn ball_centre(&self, q: &[f64]) -> Point3<f64> {
+        Point3::from(self.actual.tip_pose(q).translation.vector)
     }
 }
 
@@ -124,44 +222,31 @@ impl Prober for Exact<'_> {
             }
             (sa, qa) = (s, q);
         };
-        // Regula falsi (Illinois) on the gap, bracketed by [sa, sb].
-        let mut ga = self.gap(plate, &qa);
-        let mut gb = {
+        // The pressed ball meets the surface later than the free one.
+        while self.loaded() && {
             let q = self.reach(&standoff, &down, sb, t.axis, &qa)?;
-            self.gap(plate, &q)
-        };
-        let mut side = 0;
-        while sb - sa > SOLVED {
-            let s = if gb < ga {
-                (sa * gb - sb * ga) / (gb - ga)
-            } else {
-                0.5 * (sa + sb)
-            };
-            let s = s.clamp(sa + 0.25 * SOLVED, sb - 0.25 * SOLVED);
-            let q = self.reach(&standoff, &down, s, t.axis, &qa)?;
-            let g = self.gap(plate, &q);
-            if g > 0.0 {
-                (sa, qa, ga) = (s, q, g);
-                if side == 1 {
-                    gb *= 0.5;
-                }
-                side = 1;
-            } else {
-                (sb, gb) = (s, g);
-                if side == -1 {
-                    ga *= 0.5;
-                }
-                side = -1;
+            self.gap(plate, &q) > 0.0
+        } {
+            if sb >= p.max_travel {
+                return Err(Abort::NoContact);
             }
+            sb = (sb + MARCH).min(p.max_travel);
         }
-        let centre = self.ball_centre(&qa);
+        let (mut sa, mut qa) = self.solve(plate, &standoff, &down, t.axis, (sa, qa), sb)?;
+        let force = self.force(plate, &qa);
+        let centre = self.actual.pressed_centre(&qa, force);
         let point = self.world.surface_point(plate, &centre);
+        if self.trigger.is_late() {
+            sa += self.late_by();
+            qa = self.reach(&standoff, &down, sa, t.axis, &qa)?;
+        }
         let retract = self.reach(&standoff, &down, sa - p.transit, t.axis, &qa)?;
         self.q = retract;
         Ok(Touch {
             q: qa,
             point,
             time_ns: self.time_ns(),
+            force,
         })
     }
 
@@ -183,12 +268,8 @@ impl Prober for Exact<'_> {
         0
     }
 
-    fn ball_centre(&self, q: &[f64]) -> Point3<f64> {
-        Point3::from(self.actual.tip_pose(q).translation.vector)
-    }
-
-    fn link_side(&self, q: &[f64]) -> Vec<f64> {
-        self.actual.link_side(q)
+    fn arm(&self) -> super::Arm<'_> {
+        self.actual
     }
 
     fn sink(&mut self) -> &mut dyn Sink {

@@ -48,6 +48,8 @@ pub enum Stream {
     Form = 8,
     /// False triggers.
     FalseTrigger = 9,
+    /// The trigger's latch phase within the controller period.
+    Latch = 10,
 }
 
 pub fn rng(seed: u64, stream: Stream) -> ChaCha8Rng {
@@ -174,6 +176,8 @@ pub enum SimError {
         "link `{link}`: its collision mesh was not read (Scene::load_meshes before a physics run)"
     )]
     MeshNotRead { link: String },
+    #[error("[trigger] is simulated in kinematic mode only so far: run with --mode kinematic")]
+    TriggerInPhysics,
 }
 
 /// A run in progress, for the caller's progress display.
@@ -338,6 +342,9 @@ pub fn run_mode(
     progress: &mut dyn FnMut(Progress),
     stop: &AtomicBool,
 ) -> Result<SimSummary, SimError> {
+    if mode == Mode::Physics && scene.trigger != crate::scene::Trigger::default() {
+        return Err(SimError::TriggerInPhysics);
+    }
     if mode == Mode::Physics {
         let unread = |c: &crate::robot::Collision| {
             matches!(c.shape, crate::robot::Shape::Mesh { hull: None, .. })
@@ -376,7 +383,8 @@ pub fn run_mode(
         }
         Mode::Kinematic => {
             let mut k =
-                kinematic::Exact::new(robot, setup.arm(), &scene.probing, world, sink, stop);
+                kinematic::Exact::new(robot, setup.arm(), &scene.probing, world, sink, stop)
+                    .with_trigger(scene.trigger, session_rng(scene, Stream::Latch));
             drive::drive(scene, robot, setup, &mut k, progress)
         }
     }

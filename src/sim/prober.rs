@@ -37,6 +37,9 @@ pub struct Touch {
     /// When the trigger latched, ns since the start (the contact's stamp:
     /// the arm retracts before the contact is logged).
     pub time_ns: u64,
+    /// The contact force on the ball at the trigger, N, world frame
+    /// (`[trigger] force_n`; None without one).
+    pub force: Option<nalgebra::Vector3<f64>>,
 }
 
 /// What carries out probing attempts: the physics cell or exact kinematics.
@@ -53,10 +56,8 @@ pub trait Prober {
     fn time(&self) -> f64;
     fn time_ns(&self) -> u64;
     fn ticks(&self) -> u64;
-    /// Actual ball centre at true joint angles `q`.
-    fn ball_centre(&self, q: &[f64]) -> Point3<f64>;
-    /// The link-side angles at motor-side angles `q` (`[compliance]`; else `q`).
-    fn link_side(&self, q: &[f64]) -> Vec<f64>;
+    /// The actual arm (chain and compliance), for the truth of a touch.
+    fn arm(&self) -> super::Arm<'_>;
     fn sink(&mut self) -> &mut dyn Sink;
 }
 

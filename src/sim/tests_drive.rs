@@ -120,12 +120,8 @@ impl prober::Prober for BlockedHome<'_> {
     fn ticks(&self) -> u64 {
         self.inner.ticks()
     }
-    fn ball_centre(&self, q: &[f64]) -> Point3<f64> {
-        self.inner.ball_centre(q)
-    }
-
-    fn link_side(&self, q: &[f64]) -> Vec<f64> {
-        self.inner.link_side(q)
+    fn arm(&self) -> crate::sim::Arm<'_> {
+        self.inner.arm()
     }
     fn sink(&mut self) -> &mut dyn Sink {
         self.inner.sink()

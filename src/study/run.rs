@@ -46,6 +46,7 @@ fn dataset(
             session: 0,
             plate: c.plate,
             q: c.readings.clone(),
+            torque: vec![],
         })
         .collect();
     let data = crate::identify::data::from_scene(scene, robot, touches);
@@ -112,6 +113,7 @@ pub fn simulate_sessions(scene: &Scene, mode: Mode) -> Result<Simulated, Simulat
         let next = simulate(&s, mode)?;
         let id = all.data.sessions.len();
         all.data.sessions.extend(next.data.sessions);
+        all.data.loads.extend(next.data.loads);
         all.data.touches.extend(
             next.data
                 .touches

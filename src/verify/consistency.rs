@@ -11,7 +11,7 @@
 //! a plane fitted to the model's own centres, so r and C are first projected
 //! off what that fit removes (offset and tilts per plate).
 
-use nalgebra::{DMatrix, DVector, Point3};
+use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
 
@@ -70,8 +70,8 @@ fn rows(
         .filter(|t| data.plates[t.plate].role == Role::Verification)
     {
         let plane = &data.plates[t.plate].plane;
-        let c = Point3::from(cal.chain.tip_pose(&t.q).translation.vector);
-        let (_, cols) = model.tip_jacobian(&problem.nominal, &x0, &t.q);
+        let c = t.centre(&cal.chain);
+        let (_, cols) = model.tip_jacobian(&problem.nominal, &x0, &t.q, &t.torque);
         out.g.push(DVector::from_iterator(
             cal.selected.len(),
             cal.selected.iter().map(|&p| {

@@ -49,7 +49,8 @@ pub fn regions(
         .map(|r| {
             let true_tips: Vec<Point3<f64>> = r.q.iter().map(|q| truth.tip(actual, q)).collect();
             let of = |c: &Chain| {
-                let poses: Vec<_> = r.q.iter().map(|q| c.tip_pose(q)).collect();
+                let poses: Vec<_> =
+                    r.q.iter().zip(&r.torque).map(|(q, t)| c.tip_pose(&c.loaded(q, t))).collect();
                 tracker::score(&true_tips, &poses)
             };
             RegionTruth {
@@ -164,7 +165,7 @@ fn check(
 ) -> ModelCheck {
     let mut plane = Vec::new();
     let mut true_err = Vec::new();
-    let centre = |i: usize| Point3::from(chain.tip_pose(&data.touches[i].q).translation.vector);
+    let centre = |i: usize| data.touches[i].centre(chain);
     for &i in which {
         let t = &data.touches[i];
         let c = centre(i);
@@ -227,6 +228,7 @@ pub fn true_parameters(problem: &Problem, actual: &Chain, truth: &TruthSet) -> O
             Kind::Offset { joint: j, .. } => {
                 actual.joints[j].offset - problem.nominal.joints[j].offset
             }
+            Kind::Compliance { joint: j } => truth.compliance(&problem.nominal, j),
             Kind::PlaneOffset { plate: s } => {
                 truth.planes.get(s).copied().flatten()?.offset - problem.planes[s].offset
             }

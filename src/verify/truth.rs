@@ -38,6 +38,18 @@ impl TruthSet {
         Point3::from(arm.tip_pose(q).translation.vector)
     }
 
+    /// The true compliance of chain joint `j` of `nominal`, rad/(N·m).
+    pub fn compliance(&self, nominal: &Chain, j: usize) -> f64 {
+        let Some(d) = &self.deflection else {
+            return 0.0;
+        };
+        let k = (0..j).filter(|&i| nominal.joints[i].is_movable()).count();
+        match d.stiffness.get(k) {
+            Some(&s) if s > 0.0 => 1.0 / s,
+            _ => 0.0,
+        }
+    }
+
     /// No truth for `data` (a real cell's contacts, or planned poses).
     pub fn none(data: &Dataset) -> TruthSet {
         TruthSet {

@@ -1,0 +1,58 @@
+//! `[trigger]`: how the probe's trigger meets the controller. A real probe
+//! triggers at a contact force (which deflects a compliant arm and a
+//! compliant plate), and the controller latches the joints at its next tick
+//! after a latency, not at the instant of contact: the arm has moved on by
+//! the touch speed times that delay. Every key is off (0) by default.
+
+use super::SceneError;
+use super::raw::RawTrigger;
+use super::validate::Validator;
+
+/// The trigger in SI units.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Trigger {
+    /// Contact force at the trigger, N, along the surface normal onto the ball.
+    pub force: f64,
+    /// The controller's latch period, s (0: latched at the instant of contact).
+    pub period: f64,
+    /// Delay from contact to the latch, s.
+    pub latency: f64,
+    /// A plate's stiffness under the contact force, N/m (0: rigid).
+    pub plate_stiffness: f64,
+}
+
+impl Trigger {
+    /// Whether the latch waits for the controller (a period or a latency).
+    pub fn is_late(&self) -> bool {
+        self.period > 0.0 || self.latency > 0.0
+    }
+
+    /// How far a plate gives under the contact force, m.
+    pub fn plate_give(&self) -> f64 {
+        if self.plate_stiffness > 0.0 {
+            self.force / self.plate_stiffness
+        } else {
+            0.0
+        }
+    }
+}
+
+impl Validator<'_> {
+    /// `[trigger]`, each value checked.
+    pub(super) fn trigger(&self, raw: Option<&RawTrigger>) -> Result<Trigger, SceneError> {
+        let Some(t) = raw else {
+            return Ok(Trigger::default());
+        };
+        let num = |key: &str, v, hi| self.num(&format!("trigger.{key}"), v, 0.0, 0.0, hi, false);
+        let plate_stiffness = num("plate_stiffness_n_mm", t.plate_stiffness_n_mm, 1e9)? * 1e3;
+        if t.plate_stiffness_n_mm.is_some() && plate_stiffness == 0.0 {
+            return Err(self.err("trigger.plate_stiffness_n_mm", "must be > 0 (omit it: rigid)"));
+        }
+        Ok(Trigger {
+            force: num("force_n", t.force_n, 1e3)?,
+            period: num("period_ms", t.period_ms, 1e3)? / 1e3,
+            latency: num("latency_ms", t.latency_ms, 1e3)? / 1e3,
+            plate_stiffness,
+        })
+    }
+}

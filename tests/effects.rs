@@ -1,0 +1,127 @@
+//! Physics beyond geometry (issue 18): a compliant arm under a payload and
+//! the probe's trigger force. The geometric model cannot explain it and the
+//! fit test says so; the `compliance` group identifies the stiffnesses from
+//! the torques the stated loads put on the joints.
+
+use std::path::Path;
+
+use planecal::identify::{Scaling, Selection};
+use planecal::pipeline::{self, Options, Outcome, Status};
+use planecal::scene::Scene;
+use planecal::sim::Mode;
+use planecal::study::simulate_sessions;
+
+fn scene(seed: u64) -> Scene {
+    let mut s = Scene::load(Path::new("scenes/compliant_arm.toml")).unwrap();
+    s.seed = seed;
+    s
+}
+
+fn options(params: &str) -> Options {
+    let mut o = Options::new(Scaling {
+        length: 1e-3,
+        angle: 0.1f64.to_radians(),
+    });
+    o.selection = Selection::parse(params);
+    o
+}
+
+/// Plate-4 mean true 3-D error of the calibrated model, mm.
+fn plate4(o: &Outcome) -> f64 {
+    let v = o.verification.as_ref().unwrap();
+    v.calibrated.as_ref().unwrap().true_error.unwrap().mean_mm
+}
+
+/// The identified stiffness of a joint, N·m/rad.
+fn stiffness(o: &Outcome, joint: &str) -> f64 {
+    let cal = o.calibration.as_ref().unwrap();
+    let name = format!("{joint}.compliance");
+    let k = o.problem.model.params.iter().position(|p| p.name == name).unwrap();
+    1.0 / cal.x[k]
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Both sessions (2.5 kg tool; 6 kg with a weight) of seeds 1-5: geometric-only is
+/// flagged inadequate and worse; with the compliance group the fit is
+/// consistent, plate 4 ≤ 0.05 mm in the median and the soft joints'
+/// stiffnesses (20 kN·m/rad) within 5%.
+#[test]
+fn a_compliant_arm_is_flagged_and_identified_with_the_compliance_group() {
+    let (mut geometric, mut compliant) = (vec![], vec![]);
+    for seed in 1..=5 {
+        let s = scene(seed);
+        let sim = simulate_sessions(&s, Mode::Kinematic).unwrap();
+        let geo = pipeline::run(&sim.data, &sim.truth, &options("all")).unwrap();
+        let fit = geo.fit.as_ref().unwrap();
+        assert!(!fit.consistent, "seed {seed}: geometric fit {fit:?}");
+        let comp = pipeline::run(&sim.data, &sim.truth, &options("all,compliance")).unwrap();
+        let fit = comp.fit.as_ref().unwrap();
+        assert!(fit.consistent, "seed {seed}: with compliance {fit:?}");
+        assert_eq!(comp.decision.status, Status::Accepted, "seed {seed}");
+        // The sessions agree once the payload's torque is explained.
+        assert!(comp.sessions.as_ref().unwrap().test.unwrap().agree, "seed {seed}");
+        for joint in ["joint2", "joint3"] {
+            let k = stiffness(&comp, joint);
+            assert!(
+                (k / 20e3 - 1.0).abs() < 0.05,
+                "seed {seed}: {joint} stiffness {k:.0} N·m/rad against 20000"
+            );
+        }
+        eprintln!(
+            "seed {seed}: plate 4 geometric {:.4} ({:?}), with compliance {:.4} mm; stiffness {:.0}, {:.0} N·m/rad; variance factor {:.2} → {:.3}",
+            plate4(&geo),
+            geo.decision.status,
+            plate4(&comp),
+            stiffness(&comp, "joint2"),
+            stiffness(&comp, "joint3"),
+            geo.fit.as_ref().unwrap().variance_factor,
+            fit.variance_factor
+        );
+        geometric.push(plate4(&geo));
+        compliant.push(plate4(&comp));
+    }
+    let (g, c) = (median(geometric), median(compliant));
+    eprintln!("median plate 4: geometric {g:.4}, with compliance {c:.4} mm");
+    assert!(c <= 0.05, "{c}");
+    assert!(g > 2.0 * c, "geometric {g} against {c}");
+}
+
+/// Two sessions whose payloads differ (the tool, then the tool and a
+/// weight): pooled on the geometric model they disagree on the plates (the
+/// sessions test of issue 17); with the compliance group they agree, and the
+/// pooled result is as good as the tool's session alone.
+#[test]
+fn the_payloads_disagreement_shows_and_the_compliance_group_explains_it() {
+    let (mut pooled, mut alone, mut alone_geometric) = (vec![], vec![], vec![]);
+    for seed in 1..=5 {
+        let s = scene(seed);
+        let sim = simulate_sessions(&s, Mode::Kinematic).unwrap();
+        let geo = pipeline::run(&sim.data, &sim.truth, &options("all")).unwrap();
+        let t = geo.sessions.as_ref().unwrap().test.unwrap();
+        assert!(!t.agree, "seed {seed}: geometric, the sessions disagree: {t:?}");
+        let comp = pipeline::run(&sim.data, &sim.truth, &options("all,compliance")).unwrap();
+        assert!(comp.sessions.as_ref().unwrap().test.unwrap().agree, "seed {seed}");
+        let mut one = s.clone();
+        one.sessions.truncate(1);
+        let sim1 = simulate_sessions(&one, Mode::Kinematic).unwrap();
+        let c1 = pipeline::run(&sim1.data, &sim1.truth, &options("all,compliance")).unwrap();
+        let g1 = pipeline::run(&sim1.data, &sim1.truth, &options("all")).unwrap();
+        eprintln!(
+            "seed {seed}: plate 4 pooled with compliance {:.4}; the tool's session alone: with compliance {:.4}, geometric {:.4} mm",
+            plate4(&comp),
+            plate4(&c1),
+            plate4(&g1)
+        );
+        pooled.push(plate4(&comp));
+        alone.push(plate4(&c1));
+        alone_geometric.push(plate4(&g1));
+    }
+    let (p, a, g) = (median(pooled), median(alone), median(alone_geometric));
+    eprintln!("median plate 4: pooled {p:.4}, alone {a:.4}, alone geometric {g:.4} mm");
+    assert!(p <= a, "pooled {p} against one session's {a}");
+    assert!(p < g, "pooled {p} against one session's geometric {g}");
+}
