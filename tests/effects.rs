@@ -125,3 +125,83 @@ fn the_payloads_disagreement_shows_and_the_compliance_group_explains_it() {
     assert!(p <= a, "pooled {p} against one session's {a}");
     assert!(p < g, "pooled {p} against one session's geometric {g}");
 }
+
+/// The signed distance past the ball radius of each contact's true ball
+/// centre from its plate's actual plane, m (negative: into the plate).
+fn depths(s: &Scene) -> Vec<f64> {
+    let sim = planecal::study::simulate(s, Mode::Kinematic).unwrap();
+    let radius = s.load_robot().unwrap().ball_radius;
+    sim.contacts
+        .iter()
+        .map(|(c, t)| sim.truth.planes[c.plate].unwrap().residual(&t.tip_center, radius))
+        .collect()
+}
+
+/// A controller that latches the trigger once per 4 ms tick, the probe
+/// touching at 5 mm/s: the joints are read up to 20 µm past the contact
+/// (10 µm on average), and the true ball centre there is inside the plate.
+#[test]
+fn a_trigger_latched_per_tick_shows_in_the_true_contact() {
+    let mut s = Scene::load(Path::new("scenes/four_plates.toml")).unwrap();
+    s.noise.roughness = 0.0; // flat plates: the depth is the latch's alone
+    assert_eq!(s.probing.slow, 5e-3);
+    let exact = depths(&s);
+    assert!(exact.iter().all(|d| d.abs() < 1e-9), "{exact:?}");
+    s.trigger.period = 4e-3;
+    let late = depths(&s);
+    assert_eq!(late.len(), exact.len());
+    let mean = late.iter().sum::<f64>() / late.len() as f64;
+    let (lo, hi) = late.iter().fold((0.0f64, -1.0f64), |(a, b), d| (a.min(*d), b.max(*d)));
+    eprintln!(
+        "latched per 4 ms tick at 5 mm/s: true ball centre {:.2} µm into the plate on average, {:.2} to {:.2} µm",
+        -mean * 1e6,
+        -hi * 1e6,
+        -lo * 1e6
+    );
+    assert!((mean + 10e-6).abs() < 1.5e-6, "mean depth {mean}");
+    assert!(lo > -20.01e-6 && hi < 0.0, "{lo} {hi}");
+    // The spread is the tick's: uniform over 20 µm, not a constant.
+    assert!(hi - lo > 15e-6, "{lo} {hi}");
+}
+
+/// Backlash of 1 arcmin on joints 2 and 3: the link side lags each motor by
+/// half the band against the joint's last motion, and the identification's
+/// reading of that motion (the nominal model along the recorded approach)
+/// agrees with the simulator's on every contact. Printed: plate 4 with and
+/// without the `backlash` group.
+#[test]
+fn backlash_lags_against_the_motion_the_identification_reads() {
+    let mut s = Scene::load(Path::new("scenes/backlash_arm.toml")).unwrap();
+    s.noise.joint = 0.0; // readings are then the motor angles exactly
+    let robot = s.load_robot().unwrap();
+    let sim = planecal::study::simulate(&s, Mode::Kinematic).unwrap();
+    let half = 0.5 / 60.0 * std::f64::consts::PI / 180.0;
+    for (c, t) in &sim.contacts {
+        let motion = planecal::identify::motion::motion(&robot.chain, &c.readings, &c.approach);
+        for j in 0..6 {
+            let lag = c.readings[j] - t.joints[j];
+            let expected = if j == 1 || j == 2 { half * motion[j] } else { 0.0 };
+            assert!((lag - expected).abs() < 1e-12, "joint {j}: lag {lag} against {expected}");
+        }
+    }
+    let (mut geo, mut with) = (vec![], vec![]);
+    for seed in 1..=5 {
+        let mut s = Scene::load(Path::new("scenes/backlash_arm.toml")).unwrap();
+        s.seed = seed;
+        let sim = simulate_sessions(&s, Mode::Kinematic).unwrap();
+        let g = pipeline::run(&sim.data, &sim.truth, &options("all")).unwrap();
+        let b = pipeline::run(&sim.data, &sim.truth, &options("all,backlash")).unwrap();
+        eprintln!(
+            "seed {seed}: plate 4 geometric {:.4}, with backlash {:.4} mm",
+            plate4(&g),
+            plate4(&b)
+        );
+        geo.push(plate4(&g));
+        with.push(plate4(&b));
+    }
+    eprintln!(
+        "median plate 4: geometric {:.4}, with the backlash group {:.4} mm",
+        median(geo),
+        median(with)
+    );
+}

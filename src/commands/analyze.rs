@@ -24,6 +24,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
             q,
             session: 0,
             torque: vec![],
+            motion: vec![],
         })
         .collect();
     for (k, p) in scene.plates.iter().enumerate() {

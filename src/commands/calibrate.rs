@@ -212,6 +212,7 @@ fn csv_touches(
             q: c.q,
             session,
             torque: vec![],
+            motion: vec![],
         });
     }
     Ok((touches, sessions))
@@ -274,6 +275,7 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
                     q: c.q,
                     session: 0,
                     torque: vec![],
+                    motion: vec![],
                 });
             }
             sessions = vec![bag_src];

@@ -169,6 +169,7 @@ pub fn from_recordings(
             touches.push(Touch {
                 plate: local[c.plate],
                 torque: obs.loads.torque(&nominal, &q, Some(&normal)),
+                motion: super::motion::motion(&nominal, &q, &c.approach),
                 q,
                 session,
             });
@@ -319,6 +320,7 @@ mod tests {
             q: q.to_vec(),
             session: 0,
             torque: vec![],
+            motion: vec![],
         };
         let touches = [
             t(0, [0.1, 0.2]),

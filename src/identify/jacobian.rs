@@ -6,6 +6,7 @@
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 
 use super::model::{ErrorModel, Kind, tangents};
+use super::problem::Touch;
 use crate::robot::{Chain, JointKind};
 use crate::scene::Plane;
 
@@ -28,18 +29,18 @@ impl ErrorModel {
         dr
     }
 
-    /// Tip position at readings `q` (joint torques `torque`, N·m, empty
-    /// when none are known) of the robot `chain = apply(nominal, x)`, and
-    /// d(tip)/d(robot parameters) (3 × robot_count), exact at `x` (the
-    /// torques taken as given: a compliance acts to first order).
+    /// Tip position at touch `t` (its readings, and the torques and motion
+    /// that a compliance and a backlash act on) of the robot
+    /// `chain = apply(nominal, x)`, and d(tip)/d(robot parameters)
+    /// (3 × robot_count), exact at `x` (the torques taken as given: a
+    /// compliance acts to first order).
     pub fn tip_jacobian(
         &self,
         chain: &Chain,
         x: &[f64],
-        q: &[f64],
-        torque: &[f64],
+        t: &Touch,
     ) -> (Point3<f64>, Vec<Vector3<f64>>) {
-        self.tip_jacobian_at(chain, &self.at(chain.joints.len(), x), q, torque)
+        self.tip_jacobian_at(chain, &self.at(chain.joints.len(), x), t)
     }
 
     /// What [`Self::tip_jacobian`] needs of `x` alone, for many readings.
@@ -58,8 +59,8 @@ impl ErrorModel {
 
     /// The tip alone, as [`Self::tip_jacobian_at`] computes it (the same
     /// products in the same order, so the same bits).
-    pub fn tip(&self, chain: &Chain, q: &[f64], torque: &[f64]) -> Point3<f64> {
-        let q = &chain.loaded(q, torque);
+    pub fn tip(&self, chain: &Chain, t: &Touch) -> Point3<f64> {
+        let q = &t.link_side(chain);
         let mut t = Isometry3::identity();
         let mut qi = q.iter();
         for joint in &chain.joints {
@@ -79,15 +80,15 @@ impl ErrorModel {
         &self,
         chain: &Chain,
         at: &AtX,
-        q: &[f64],
-        torque: &[f64],
+        touch: &Touch,
     ) -> (Point3<f64>, Vec<Vector3<f64>>) {
-        let q = &chain.loaded(q, torque);
-        // Each movable joint's torque, by chain index (0 when none is known).
-        let mut tau = vec![0.0; chain.joints.len()];
+        let q = &touch.link_side(chain);
+        // Each movable joint's torque and motion, by chain index (0 when unknown).
+        let (mut tau, mut motion) = (vec![0.0; chain.joints.len()], vec![0.0; chain.joints.len()]);
         let movable = (0..chain.joints.len()).filter(|&j| chain.joints[j].is_movable());
-        for (j, t) in movable.zip(torque) {
-            tau[j] = *t;
+        for (k, j) in movable.enumerate() {
+            tau[j] = touch.torque.get(k).copied().unwrap_or(0.0);
+            motion[j] = touch.motion.get(k).copied().unwrap_or(0.0);
         }
         // World pose of each parent link and of each joint frame.
         let mut parent = Vec::with_capacity(chain.joints.len());
@@ -128,6 +129,8 @@ impl ErrorModel {
                 Kind::Offset { joint, .. } => Some(offset(joint)),
                 // A compliance moves the joint by its torque per unit.
                 Kind::Compliance { joint } => Some(offset(joint) * tau[joint]),
+                // A backlash takes the joint back against its motion.
+                Kind::Backlash { joint } => Some(offset(joint) * -motion[joint]),
                 // Robot parameters come first: none of these among them.
                 Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => None,
             })

@@ -155,7 +155,7 @@ pub(super) fn tip_columns(
     touches
         .iter()
         .map(|t| {
-            let (c, cols) = problem.model.tip_jacobian(&problem.nominal, &x0, &t.q, &t.torque);
+            let (c, cols) = problem.model.tip_jacobian(&problem.nominal, &x0, t);
             (cols, c)
         })
         .unzip()

@@ -15,6 +15,7 @@ pub mod cluster;
 pub mod lm;
 mod lost;
 pub mod model;
+pub mod motion;
 pub mod point;
 pub mod problem;
 pub mod quality;

@@ -26,6 +26,8 @@ pub enum Kind {
     Offset { joint: usize, prismatic: bool },
     /// Joint compliance, rad/(N·m) (m/N for a prismatic joint).
     Compliance { joint: usize },
+    /// Half a revolute joint's backlash band, rad.
+    Backlash { joint: usize },
     /// Plate normal tilt along one of two fixed tangents (0, 1) of the nominal plane (rad).
     PlaneTilt { plate: usize, tangent: usize },
     /// Plate offset d (m).
@@ -47,7 +49,8 @@ impl Param {
             Kind::Translation { joint, .. }
             | Kind::Rotation { joint, .. }
             | Kind::Offset { joint, .. }
-            | Kind::Compliance { joint } => Some(joint),
+            | Kind::Compliance { joint }
+            | Kind::Backlash { joint } => Some(joint),
             Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => None,
         }
     }
@@ -63,7 +66,7 @@ impl Param {
     /// Whether the parameter is an angle (rad) rather than a length (m).
     pub fn angular(&self) -> bool {
         match self.kind {
-            Kind::Rotation { .. } | Kind::PlaneTilt { .. } => true,
+            Kind::Rotation { .. } | Kind::PlaneTilt { .. } | Kind::Backlash { .. } => true,
             Kind::Offset { prismatic, .. } => !prismatic,
             Kind::Translation { .. } | Kind::PlaneOffset { .. } | Kind::Compliance { .. } => false,
         }
@@ -72,6 +75,11 @@ impl Param {
     /// Whether the parameter is a joint compliance (beyond geometry).
     pub fn is_compliance(&self) -> bool {
         matches!(self.kind, Kind::Compliance { .. })
+    }
+
+    /// Whether the parameter is beyond geometry (a compliance, a backlash).
+    pub fn is_effect(&self) -> bool {
+        matches!(self.kind, Kind::Compliance { .. } | Kind::Backlash { .. })
     }
 }
 
@@ -119,10 +127,11 @@ impl Selection {
             v.abs() > 1e-9
         };
         match self {
-            Selection::All => !p.is_compliance(),
+            Selection::All => !p.is_effect(),
             Selection::Some(items) => items.iter().any(|it| match it.as_str() {
-                "all" => !p.is_compliance(),
+                "all" => !p.is_effect(),
                 "compliance" => p.is_compliance(),
+                "backlash" => matches!(p.kind, Kind::Backlash { .. }),
                 "offsets" => matches!(p.kind, Kind::Offset { .. }),
                 "origins" => matches!(p.kind, Kind::Translation { .. } | Kind::Rotation { .. }),
                 "tip" => matches!(p.kind, Kind::Translation { joint, .. } if joint == tip_joint),
@@ -175,6 +184,12 @@ pub fn robot_params(chain: &Chain) -> Vec<Param> {
                 name: format!("{}.compliance", joint.name),
                 kind: Kind::Compliance { joint: j },
             });
+            if !prismatic {
+                out.push(Param {
+                    name: format!("{}.backlash", joint.name),
+                    kind: Kind::Backlash { joint: j },
+                });
+            }
         }
     }
     out
@@ -183,7 +198,7 @@ pub fn robot_params(chain: &Chain) -> Vec<Param> {
 /// An unknown name in `--params`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error(
-    "--params: `{0}` is neither a group (all, offsets, origins, tip, links, compliance) nor a parameter of this robot (e.g. joint2.dx, joint3.offset)"
+    "--params: `{0}` is neither a group (all, offsets, origins, tip, links, compliance, backlash) nor a parameter of this robot (e.g. joint2.dx, joint3.offset)"
 )]
 pub struct UnknownParam(pub String);
 
@@ -200,7 +215,7 @@ impl ErrorModel {
             for it in items {
                 let known = matches!(
                     it.as_str(),
-                    "all" | "offsets" | "origins" | "tip" | "links" | "compliance"
+                    "all" | "offsets" | "origins" | "tip" | "links" | "compliance" | "backlash"
                 )
                     || all.iter().any(|p| &p.name == it);
                 if !known {
@@ -253,6 +268,7 @@ impl ErrorModel {
                 Kind::Rotation { joint, axis } => dr[joint][axis] += v,
                 Kind::Offset { joint, .. } => chain.joints[joint].offset += v,
                 Kind::Compliance { joint } => chain.joints[joint].compliance += v,
+                Kind::Backlash { joint } => chain.joints[joint].backlash += v,
                 Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => {}
             }
         }

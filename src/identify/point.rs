@@ -173,7 +173,7 @@ impl Residuals for PointProblem<'_> {
         let mut jac = DMatrix::zeros(3 * p.rows(), n);
         let at = p.model.at(chain.joints.len(), x);
         for (i, t) in p.touches.iter().enumerate() {
-            let (c, cols) = p.model.tip_jacobian_at(&chain, &at, &t.q, &t.torque);
+            let (c, cols) = p.model.tip_jacobian_at(&chain, &at, t);
             let d = c - self.measured[i];
             for a in 0..3 {
                 let w = 1.0 / self.sigma[i][a];
@@ -210,6 +210,7 @@ mod tests {
                     .map(|i| ((k * 7 + i * 3 + k * i) % 17) as f64 * 0.11 - 0.9)
                     .collect(),
                 torque: vec![],
+                motion: vec![],
             })
             .collect();
         let measured = touches

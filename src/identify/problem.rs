@@ -20,13 +20,22 @@ pub struct Touch {
     /// (payload and trigger force), N·m, on the nominal model; empty when
     /// none are stated (a compliance then has nothing to act on).
     pub torque: Vec<f64>,
+    /// The sign (±1) of each movable joint's last motion into the contact,
+    /// on the nominal model along the recorded approach; empty when unknown
+    /// (a backlash then has nothing to act on).
+    pub motion: Vec<f64>,
 }
 
 impl Touch {
-    /// The ball centre `chain` predicts at this touch (its compliance acting
-    /// on the torque), m.
+    /// The link-side angles `chain` takes at this touch (its compliance on
+    /// the torque, its backlash against the motion).
+    pub fn link_side(&self, chain: &Chain) -> Vec<f64> {
+        chain.effective(&self.q, &self.torque, &self.motion)
+    }
+
+    /// The ball centre `chain` predicts at this touch, m.
     pub fn centre(&self, chain: &Chain) -> Point3<f64> {
-        Point3::from(chain.tip_pose(&chain.loaded(&self.q, &self.torque)).translation.vector)
+        Point3::from(chain.tip_pose(&self.link_side(chain)).translation.vector)
     }
 }
 
@@ -201,7 +210,7 @@ impl Problem {
         let mut r = DVector::from_iterator(
             self.rows(),
             self.touches.iter().zip(&self.sigma).map(|(t, s)| {
-                let c = self.model.tip(&chain, &t.q, &t.torque);
+                let c = self.model.tip(&chain, t);
                 planes[t.plate].residual(&c, self.ball_radius) * (1.0 / s)
             }),
         );
@@ -220,7 +229,7 @@ impl Problem {
         let mut jac = DMatrix::zeros(self.rows(), n);
         let at = self.model.at(chain.joints.len(), x);
         for (i, t) in self.touches.iter().enumerate() {
-            let (c, cols) = self.model.tip_jacobian_at(&chain, &at, &t.q, &t.torque);
+            let (c, cols) = self.model.tip_jacobian_at(&chain, &at, t);
             let plane = &planes[t.plate];
             let w = 1.0 / self.sigma[i];
             r[i] = plane.residual(&c, self.ball_radius) * w;
@@ -245,7 +254,7 @@ impl Problem {
         let mut jac = DMatrix::zeros(3 * self.rows(), n);
         let at = self.model.at(chain.joints.len(), x);
         for (i, t) in self.touches.iter().enumerate() {
-            let (_, cols) = self.model.tip_jacobian_at(&chain, &at, &t.q, &t.torque);
+            let (_, cols) = self.model.tip_jacobian_at(&chain, &at, t);
             let w = 1.0 / self.sigma[i];
             for (k, col) in cols.iter().enumerate() {
                 for a in 0..3 {
@@ -287,6 +296,7 @@ mod tests {
                     .map(|i| ((k * 7 + i * 3) % 13) as f64 * 0.15 - 0.9)
                     .collect(),
                 torque: (0..6).map(|i| ((k * 5 + i) % 7) as f64 * 2.0 - 6.0).collect(),
+                motion: vec![],
             })
             .collect();
         let noise = NoiseModel {

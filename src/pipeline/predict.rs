@@ -80,7 +80,7 @@ pub fn held_rms_mm(
     let x = vec![0.0; full.model.len()];
     let mut sum = 0.0;
     for t in touches {
-        let (_, cols) = full.model.tip_jacobian(&full.nominal, &x, &t.q, &t.torque);
+        let (_, cols) = full.model.tip_jacobian(&full.nominal, &x, t);
         sum += held
             .iter()
             .map(|&k| (cols[k] * scaling.of(&full.model.params[k]) / 3f64.sqrt()).norm_squared())

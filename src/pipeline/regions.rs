@@ -44,6 +44,7 @@ fn touches(r: &RegionPoses) -> Vec<Touch> {
             q: q.clone(),
             session: 0,
             torque: torque.clone(),
+            motion: vec![],
         })
         .collect()
 }
@@ -70,7 +71,7 @@ fn lost_worst_mm(problem: &Problem, d: &LostDirection, at: &[Touch], scaling: &S
     let mean: f64 = at
         .iter()
         .map(|t| {
-            let (_, cols) = model.tip_jacobian(&problem.nominal, &x0, &t.q, &t.torque);
+            let (_, cols) = model.tip_jacobian(&problem.nominal, &x0, t);
             cols.iter()
                 .zip(&phys[..nr])
                 .map(|(c, v)| c * *v)

@@ -45,6 +45,10 @@ pub struct Joint {
     /// link side lags the motor side by this times the joint's torque
     /// ([`Chain::deflected`]). Zero for a rigid joint, as a URDF gives it.
     pub compliance: f64,
+    /// Half the joint's backlash band, rad: the link side lags the motor
+    /// by it against the joint's last motion ([`Chain::effective`]). Zero
+    /// as a URDF gives it.
+    pub backlash: f64,
     /// The link this joint moves.
     pub child: String,
 }

@@ -74,12 +74,18 @@ impl Chain {
     /// Link-side angles of the motor-side readings `q` to first order in the
     /// compliance: q + C τ, with `torque` the joints' torques (empty: none).
     pub fn loaded(&self, q: &[f64], torque: &[f64]) -> Vec<f64> {
+        self.effective(q, torque, &[])
+    }
+
+    /// [`Self::loaded`], and each joint's backlash taken up against its last
+    /// motion `motion` (±1 a joint; empty: unknown, none taken up).
+    pub fn effective(&self, q: &[f64], torque: &[f64], motion: &[f64]) -> Vec<f64> {
         let mut out = q.to_vec();
-        if torque.is_empty() {
-            return out;
-        }
         for ((v, j), t) in out.iter_mut().zip(self.movable_joints()).zip(torque) {
             *v += j.compliance * t;
+        }
+        for ((v, j), s) in out.iter_mut().zip(self.movable_joints()).zip(motion) {
+            *v -= j.backlash * s;
         }
         out
     }

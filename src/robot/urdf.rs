@@ -182,6 +182,7 @@ fn convert_joint(src: &str, j: &urdf_rs::Joint) -> Result<Joint, RobotError> {
         },
         offset: 0.0,
         compliance: 0.0,
+        backlash: 0.0,
         child: j.child.link.clone(),
     })
 }

@@ -104,6 +104,17 @@ impl Scene {
                 .collect(),
         };
         self.check_compliance(&kinds)?;
+        if !self.backlash.is_empty() && self.backlash.len() != kinds.len() {
+            return Err(SceneError::Invalid {
+                src,
+                key: "backlash.band_arcmin".into(),
+                message: format!(
+                    "{} values for a robot with {} joints",
+                    self.backlash.len(),
+                    kinds.len()
+                ),
+            });
+        }
         if !chain.within_limits(&home) {
             return Err(SceneError::Invalid {
                 src,

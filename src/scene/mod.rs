@@ -316,6 +316,8 @@ pub struct Scene {
     pub compliance: Option<Compliance>,
     /// `[trigger]`: contact force and latch timing (all off by default).
     pub trigger: Trigger,
+    /// `[backlash]`: each movable joint's full dead band, rad (empty: none).
+    pub backlash: Vec<f64>,
 }
 
 /// `name` → `scenes/<name>.toml`; anything with a slash or a `.toml` suffix is a path.

@@ -33,6 +33,7 @@ pub struct RawScene {
     pub sessions: Vec<RawSession>,
     pub compliance: Option<RawCompliance>,
     pub trigger: Option<RawTrigger>,
+    pub backlash: Option<RawBacklash>,
 }
 
 /// `[probe]`: a touch probe on a link of the URDF (see `robot::ProbeSpec`).
@@ -206,4 +207,12 @@ pub struct RawTrigger {
     pub period_ms: Option<f64>,
     pub latency_ms: Option<f64>,
     pub plate_stiffness_n_mm: Option<f64>,
+}
+
+/// `[backlash]`: each joint's dead band.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBacklash {
+    /// Per movable joint, arcmin (full band; a prismatic joint's must be 0).
+    pub band_arcmin: Vec<f64>,
 }

@@ -2,10 +2,12 @@
 //! triggers at a contact force (which deflects a compliant arm and a
 //! compliant plate), and the controller latches the joints at its next tick
 //! after a latency, not at the instant of contact: the arm has moved on by
-//! the touch speed times that delay. Every key is off (0) by default.
+//! the touch speed times that delay. `[backlash]`: each joint's dead band,
+//! the link lagging the motor by half of it against the last motion. Every
+//! key is off (0) by default.
 
 use super::SceneError;
-use super::raw::RawTrigger;
+use super::raw::{RawBacklash, RawTrigger};
 use super::validate::Validator;
 
 /// The trigger in SI units.
@@ -54,5 +56,20 @@ impl Validator<'_> {
             latency: num("latency_ms", t.latency_ms, 1e3)? / 1e3,
             plate_stiffness,
         })
+    }
+
+    /// `[backlash]`: full bands in rad (length checked with the robot).
+    pub(super) fn backlash(&self, raw: Option<&RawBacklash>) -> Result<Vec<f64>, SceneError> {
+        let Some(b) = raw else {
+            return Ok(vec![]);
+        };
+        b.band_arcmin
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let key = format!("backlash.band_arcmin[{i}]");
+                Ok(self.num(&key, Some(*v), 0.0, 0.0, 600.0, false)? / 60.0 * std::f64::consts::PI / 180.0)
+            })
+            .collect()
     }
 }

@@ -235,6 +235,7 @@ impl Validator<'_> {
             session: 0,
             compliance,
             trigger: self.trigger(raw.trigger.as_ref())?,
+            backlash: self.backlash(raw.backlash.as_ref())?,
         })
     }
 

@@ -186,6 +186,7 @@ impl<'a> Cell<'a> {
                         point: hit.point,
                         time_ns: self.time_ns(),
                         force: None,
+                        lag: vec![],
                     }));
                 }
             }

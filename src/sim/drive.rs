@@ -204,8 +204,8 @@ impl Run<'_> {
             time_ns,
             plate: k,
             index,
-            tip_center: prober.arm().pressed_centre(&touch.q, touch.force),
-            joints: prober.arm().pressed(&touch.q, touch.force),
+            tip_center: prober.arm().pressed_centre(&touch.lagged(), touch.force),
+            joints: prober.arm().pressed(&touch.lagged(), touch.force),
             contact_point: touch.point,
             false_trigger,
         };
@@ -249,6 +249,7 @@ fn false_trigger(
                 point: touch.point,
                 time_ns: touch.time_ns,
                 force: touch.force,
+                lag: touch.lag.clone(),
             },
             Some(shift),
         ),

@@ -18,7 +18,7 @@ use super::Sink;
 use super::plan::Target;
 use super::prober::{Abort, Prober, Touch, track};
 use super::world::World;
-use crate::robot::Chain;
+use crate::robot::{Chain, JointKind};
 use crate::robot::ik::Goal;
 use crate::scene::{LoadedRobot, Probing, Trigger};
 
@@ -40,8 +40,12 @@ pub struct Exact<'a> {
     sink: &'a mut dyn Sink,
     stop: &'a AtomicBool,
     trigger: Trigger,
-    /// The latch's phase within the controller's period.
+    /// The latch's phase within the controller period.
     latch: ChaCha8Rng,
+    /// Half of each joint's backlash band, rad (empty: none).
+    backlash: Vec<f64>,
+    /// The link side's lag behind the motors on this approach, rad.
+    lag: Vec<f64>,
 }
 
 impl<'a> Exact<'a> {
@@ -66,7 +70,25 @@ impl<'a> Exact<'a> {
             stop,
             trigger: Trigger::default(),
             latch: super::rng(0, super::Stream::Latch),
+            backlash: vec![],
+            lag: vec![],
         }
+    }
+
+    /// Each revolute joint's backlash, full band (rad; empty: none): the
+    /// link lags the motor by half of it against the joint's last motion.
+    pub fn with_backlash(mut self, band: &[f64]) -> Self {
+        let revolute = self.nominal.movable_joints().map(|j| j.kind == JointKind::Revolute);
+        self.backlash = band.iter().zip(revolute).map(|(b, r)| if r { 0.5 * b } else { 0.0 }).collect();
+        self
+    }
+
+    /// The motor-side readings `q` with the backlash lag taken off.
+    fn lagged(&self, q: &[f64]) -> Vec<f64> {
+        if self.lag.is_empty() {
+            return q.to_vec();
+        }
+        q.iter().zip(&self.lag).map(|(v, l)| v - l).collect()
     }
 
     /// The scene's trigger, its latch phases drawn from `latch`.
@@ -106,7 +128,7 @@ impl<'a> Exact<'a> {
     /// Gap between the actual ball, pressed by the trigger force, and plate
     /// `plate`'s rough surface at `q` (given way under it), m.
     fn gap(&self, plate: usize, q: &[f64]) -> f64 {
-        let c = self.actual.pressed_centre(q, self.force(plate, q));
+        let c = self.actual.pressed_centre(&self.lagged(q), self.force(plate, q));
         self.world.surface_distance(plate, &c) - self.ball_radius + self.trigger.plate_give()
     }
 
@@ -173,9 +195,9 @@ impl<'a> Exact<'a> {
 }
 
 impl Exact<'_> {
-    /// The free (unpressed) actual ball centre at `q`.
+    /// The free (unpressed) actual ball centre at `q`, backlash taken up.
     fn ball_centre(&self, q: &[f64]) -> Point3<f64> {
-        Point3::from(self.actual.tip_pose(q).translation.vector)
+        Point3::from(self.actual.tip_pose(&self.lagged(q)).translation.vector)
     }
 }
 
@@ -207,6 +229,13 @@ impl Prober for Exact<'_> {
             &t.q_transit,
         )?;
         let mut sa = 0.0;
+        if !self.backlash.is_empty() {
+            // The joints' motion along the approach sets the lag's side.
+            let q = self.reach(&standoff, &down, MARCH, t.axis, &qa)?;
+            self.lag = (q.iter().zip(&qa).zip(&self.backlash))
+                .map(|((b, a), h)| if b > a { *h } else { -*h })
+                .collect();
+        }
         let mut sb = loop {
             if sa >= p.max_travel {
                 return Err(Abort::NoContact);
@@ -234,7 +263,7 @@ impl Prober for Exact<'_> {
         }
         let (mut sa, mut qa) = self.solve(plate, &standoff, &down, t.axis, (sa, qa), sb)?;
         let force = self.force(plate, &qa);
-        let centre = self.actual.pressed_centre(&qa, force);
+        let centre = self.actual.pressed_centre(&self.lagged(&qa), force);
         let point = self.world.surface_point(plate, &centre);
         if self.trigger.is_late() {
             sa += self.late_by();
@@ -247,6 +276,7 @@ impl Prober for Exact<'_> {
             point,
             time_ns: self.time_ns(),
             force,
+            lag: self.lag.clone(),
         })
     }
 

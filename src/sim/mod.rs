@@ -176,7 +176,9 @@ pub enum SimError {
         "link `{link}`: its collision mesh was not read (Scene::load_meshes before a physics run)"
     )]
     MeshNotRead { link: String },
-    #[error("[trigger] is simulated in kinematic mode only so far: run with --mode kinematic")]
+    #[error(
+        "[trigger] and [backlash] are simulated in kinematic mode only so far: run with --mode kinematic"
+    )]
     TriggerInPhysics,
 }
 
@@ -342,7 +344,8 @@ pub fn run_mode(
     progress: &mut dyn FnMut(Progress),
     stop: &AtomicBool,
 ) -> Result<SimSummary, SimError> {
-    if mode == Mode::Physics && scene.trigger != crate::scene::Trigger::default() {
+    let effects = scene.trigger != crate::scene::Trigger::default() || !scene.backlash.is_empty();
+    if mode == Mode::Physics && effects {
         return Err(SimError::TriggerInPhysics);
     }
     if mode == Mode::Physics {
@@ -384,7 +387,8 @@ pub fn run_mode(
         Mode::Kinematic => {
             let mut k =
                 kinematic::Exact::new(robot, setup.arm(), &scene.probing, world, sink, stop)
-                    .with_trigger(scene.trigger, session_rng(scene, Stream::Latch));
+                    .with_trigger(scene.trigger, session_rng(scene, Stream::Latch))
+                    .with_backlash(&scene.backlash);
             drive::drive(scene, robot, setup, &mut k, progress)
         }
     }

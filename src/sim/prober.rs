@@ -40,6 +40,19 @@ pub struct Touch {
     /// The contact force on the ball at the trigger, N, world frame
     /// (`[trigger] force_n`; None without one).
     pub force: Option<nalgebra::Vector3<f64>>,
+    /// How far each link side lags its motor at the touch (backlash), rad;
+    /// empty without.
+    pub lag: Vec<f64>,
+}
+
+impl Touch {
+    /// The motor-side angles with the backlash lag taken off.
+    pub fn lagged(&self) -> Vec<f64> {
+        if self.lag.is_empty() {
+            return self.q.clone();
+        }
+        self.q.iter().zip(&self.lag).map(|(v, l)| v - l).collect()
+    }
 }
 
 /// What carries out probing attempts: the physics cell or exact kinematics.

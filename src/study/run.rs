@@ -47,6 +47,7 @@ fn dataset(
             plate: c.plate,
             q: c.readings.clone(),
             torque: vec![],
+            motion: crate::identify::motion::motion(&robot.chain, &c.readings, &c.approach),
         })
         .collect();
     let data = crate::identify::data::from_scene(scene, robot, touches);
@@ -60,6 +61,7 @@ fn dataset(
             .collect(),
         problems: vec![],
         deflection: setup.deflection.clone(),
+        backlash: scene.backlash.clone(),
     };
     (data, truth)
 }

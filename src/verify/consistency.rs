@@ -71,7 +71,7 @@ fn rows(
     {
         let plane = &data.plates[t.plate].plane;
         let c = t.centre(&cal.chain);
-        let (_, cols) = model.tip_jacobian(&problem.nominal, &x0, &t.q, &t.torque);
+        let (_, cols) = model.tip_jacobian(&problem.nominal, &x0, t);
         out.g.push(DVector::from_iterator(
             cal.selected.len(),
             cal.selected.iter().map(|&p| {

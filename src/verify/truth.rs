@@ -26,6 +26,8 @@ pub struct TruthSet {
     /// What deflects the actual arm (`[compliance]`), in the first
     /// session's payload: the true tip at a region's configurations.
     pub deflection: Option<crate::sim::Deflection>,
+    /// Each movable joint's full backlash band (`[backlash]`), rad; empty: none.
+    pub backlash: Vec<f64>,
 }
 
 impl TruthSet {
@@ -58,6 +60,7 @@ impl TruthSet {
             planes: vec![None; data.plates.len()],
             problems: vec![],
             deflection: None,
+            backlash: vec![],
         }
     }
 
@@ -70,6 +73,7 @@ impl TruthSet {
             planes: vec![None; data.plates.len()],
             problems: vec![],
             deflection: None,
+            backlash: vec![],
         };
         let index: HashMap<&str, usize> = data
             .plates
@@ -99,6 +103,7 @@ impl TruthSet {
             );
             if truth.actual.is_none() {
                 truth.deflection = deflection(rec);
+                truth.backlash = scene_of(rec).map_or_else(Vec::new, |s| s.backlash);
             }
             if let (None, Some(a)) = (&truth.actual, &rec.truth.actual_urdf) {
                 let name = format!("{src}: actual.urdf");
@@ -114,8 +119,8 @@ impl TruthSet {
     }
 }
 
-/// The compliance of the recording's scene in its session, if any.
-fn deflection(rec: &Recording) -> Option<crate::sim::Deflection> {
+/// The recording's scene in its session (its truth: the simulator's effects).
+fn scene_of(rec: &Recording) -> Option<crate::scene::Scene> {
     let info = &rec.info;
     let mut scene =
         crate::scene::Scene::from_str(&info.scene_text, std::path::Path::new(&info.scene_path))
@@ -123,7 +128,12 @@ fn deflection(rec: &Recording) -> Option<crate::sim::Deflection> {
     if let Some(s) = &info.session {
         scene.select_session(s).ok()?;
     }
-    crate::sim::Deflection::of_scene(&scene)
+    Some(scene)
+}
+
+/// The compliance of the recording's scene in its session, if any.
+fn deflection(rec: &Recording) -> Option<crate::sim::Deflection> {
+    crate::sim::Deflection::of_scene(&scene_of(rec)?)
 }
 
 #[cfg(test)]
