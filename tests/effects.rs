@@ -205,3 +205,68 @@ fn backlash_lags_against_the_motion_the_identification_reads() {
         median(with)
     );
 }
+
+/// An arm warming up over the run, about 1 mm at the tip by its end: the fit
+/// test flags the geometric model, and the `thermal` group removes at least
+/// 80% of the heat's effect on plate 4 (against the same cell kept cold).
+#[test]
+fn a_warming_arm_is_flagged_and_the_thermal_group_removes_its_drift() {
+    for seed in 1..=5 {
+        let mut s = Scene::load(Path::new("scenes/warming_arm.toml")).unwrap();
+        s.seed = seed;
+        let sim = simulate_sessions(&s, Mode::Kinematic).unwrap();
+        // The drift at the tip by the last contact, m.
+        let last = sim.data.touches.iter().map(|t| t.time).fold(0.0, f64::max);
+        let reach = sim.truth.tips.iter().flatten().map(|c| c.coords.norm()).fold(0.0, f64::max);
+        let drift = s.heat.strain_per_s * last * reach;
+        assert!(drift > 0.8e-3 && drift < 1.3e-3, "seed {seed}: drift {drift}");
+        let geo = pipeline::run(&sim.data, &sim.truth, &options("all")).unwrap();
+        assert!(!geo.fit.as_ref().unwrap().consistent, "seed {seed}");
+        let th = pipeline::run(&sim.data, &sim.truth, &options("all,thermal")).unwrap();
+        assert!(th.fit.as_ref().unwrap().consistent, "seed {seed}");
+        let mut cold = s.clone();
+        cold.heat = Default::default();
+        let sim0 = simulate_sessions(&cold, Mode::Kinematic).unwrap();
+        let none = pipeline::run(&sim0.data, &sim0.truth, &options("all")).unwrap();
+        let (g, t, n) = (plate4(&geo), plate4(&th), plate4(&none));
+        let removed = 1.0 - (t - n) / (g - n);
+        eprintln!(
+            "seed {seed}: drift {:.3} mm; plate 4 cold {n:.4}, warming geometric {g:.4}, with thermal {t:.4} mm: {:.1}% of the effect removed",
+            drift * 1e3,
+            100.0 * removed
+        );
+        assert!(removed >= 0.8, "seed {seed}: {removed}");
+    }
+}
+
+/// Bad effect keys are one-line errors naming the key; a physics run of a
+/// scene with an effect simulated in kinematic mode only is refused.
+#[test]
+fn effect_keys_are_checked_and_physics_refuses_what_it_cannot_simulate() {
+    let base = std::fs::read_to_string("scenes/four_plates.toml").unwrap();
+    let path = Path::new("scenes/x.toml");
+    for (extra, key) in [
+        ("[trigger]\nforce_n = -1\n", "trigger.force_n"),
+        ("[trigger]\nplate_stiffness_n_mm = 0\n", "trigger.plate_stiffness_n_mm"),
+        ("[trigger]\nperiod_ms = nan\n", "trigger.period_ms"),
+        ("[heat]\nppm_per_k = 11.5\nk_per_min = inf\n", "heat.k_per_min"),
+        ("[backlash]\nband_arcmin = [0, -1, 0, 0, 0, 0]\n", "backlash.band_arcmin[1]"),
+        ("[trigger]\nforce_N = 1\n", "force_N"),
+    ] {
+        let text = format!("{base}\n{extra}");
+        let e = Scene::from_str(&text, path).unwrap_err().to_string();
+        assert!(e.contains(key), "{extra}: {e}");
+        assert!(!e.contains('\n'), "{e}");
+    }
+    let text = format!("{base}\n[backlash]\nband_arcmin = [1, 1]\n");
+    let s = Scene::from_str(&text, path).unwrap();
+    let e = s.load_robot().unwrap_err().to_string();
+    assert!(e.contains("backlash.band_arcmin") && e.contains("2 values"), "{e}");
+    for name in ["compliant_arm", "backlash_arm", "warming_arm"] {
+        let s = Scene::load(&Path::new("scenes").join(format!("{name}.toml"))).unwrap();
+        let robot = s.load_robot().unwrap();
+        let setup = planecal::sim::Setup::new(&s, &robot);
+        let e = setup.check_physics(&s).unwrap_err().to_string();
+        assert!(e.contains("--mode kinematic"), "{name}: {e}");
+    }
+}

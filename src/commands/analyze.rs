@@ -25,6 +25,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
             session: 0,
             torque: vec![],
             motion: vec![],
+            time: 0.0,
         })
         .collect();
     for (k, p) in scene.plates.iter().enumerate() {

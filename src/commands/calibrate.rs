@@ -213,6 +213,7 @@ fn csv_touches(
             session,
             torque: vec![],
             motion: vec![],
+            time: 0.0,
         });
     }
     Ok((touches, sessions))
@@ -276,6 +277,7 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
                     session: 0,
                     torque: vec![],
                     motion: vec![],
+                    time: 0.0,
                 });
             }
             sessions = vec![bag_src];

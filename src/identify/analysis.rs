@@ -29,10 +29,16 @@ pub struct Scaling {
 /// gravity torque of a payload on a metre-long arm's shoulder).
 pub const COMPLIANCE_TORQUE: f64 = 10.0;
 
+/// The time over which a thermal growth's bound strains the links by the
+/// angle bound (as ΔL/L), s: a warm-up is minutes to hours.
+pub const THERMAL_TIME: f64 = 600.0;
+
 impl Scaling {
     pub fn of(&self, p: &Param) -> f64 {
         if p.is_compliance() {
             self.angle / COMPLIANCE_TORQUE
+        } else if p.kind == super::model::Kind::Thermal {
+            self.angle / THERMAL_TIME
         } else if p.angular() {
             self.angle
         } else {

@@ -170,6 +170,7 @@ pub fn from_recordings(
                 plate: local[c.plate],
                 torque: obs.loads.torque(&nominal, &q, Some(&normal)),
                 motion: super::motion::motion(&nominal, &q, &c.approach),
+                time: c.time_ns as f64 * 1e-9,
                 q,
                 session,
             });
@@ -321,6 +322,7 @@ mod tests {
             session: 0,
             torque: vec![],
             motion: vec![],
+            time: 0.0,
         };
         let touches = [
             t(0, [0.1, 0.2]),

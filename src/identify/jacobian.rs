@@ -59,8 +59,8 @@ impl ErrorModel {
 
     /// The tip alone, as [`Self::tip_jacobian_at`] computes it (the same
     /// products in the same order, so the same bits).
-    pub fn tip(&self, chain: &Chain, t: &Touch) -> Point3<f64> {
-        let q = &t.link_side(chain);
+    pub fn tip(&self, chain: &Chain, touch: &Touch) -> Point3<f64> {
+        let q = &touch.link_side(chain);
         let mut t = Isometry3::identity();
         let mut qi = q.iter();
         for joint in &chain.joints {
@@ -72,7 +72,7 @@ impl ErrorModel {
             };
             t = f * joint.motion(v);
         }
-        Point3::from(t.translation.vector)
+        Point3::from(t.translation.vector * touch.growth(chain))
     }
 
     /// [`Self::tip_jacobian`] with the part that depends on `x` only done.
@@ -107,6 +107,7 @@ impl ErrorModel {
             t = f * joint.motion(v);
         }
         let c = Point3::from(t.translation.vector);
+        let g = touch.growth(chain);
         let lever = |j: usize| c - Point3::from(frame[j].translation.vector);
         let offset = |joint: usize| {
             let (f, joint_) = (&frame[joint], &chain.joints[joint]);
@@ -131,11 +132,14 @@ impl ErrorModel {
                 Kind::Compliance { joint } => Some(offset(joint) * tau[joint]),
                 // A backlash takes the joint back against its motion.
                 Kind::Backlash { joint } => Some(offset(joint) * -motion[joint]),
+                // The growth scales the tip about the base by its time.
+                Kind::Thermal => Some(c.coords * touch.time / g),
                 // Robot parameters come first: none of these among them.
                 Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => None,
             })
+            .map(|col: Vector3<f64>| col * g)
             .collect();
-        (c, cols)
+        (Point3::from(c.coords * g), cols)
     }
 
     /// d(plane distance of `c`)/d(plane parameters of plate `s`) at `x`, as

@@ -28,6 +28,8 @@ pub enum Kind {
     Compliance { joint: usize },
     /// Half a revolute joint's backlash band, rad.
     Backlash { joint: usize },
+    /// The chain's thermal growth rate, 1/s (positions × (1 + rate·t)).
+    Thermal,
     /// Plate normal tilt along one of two fixed tangents (0, 1) of the nominal plane (rad).
     PlaneTilt { plate: usize, tangent: usize },
     /// Plate offset d (m).
@@ -51,7 +53,7 @@ impl Param {
             | Kind::Offset { joint, .. }
             | Kind::Compliance { joint }
             | Kind::Backlash { joint } => Some(joint),
-            Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => None,
+            Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } | Kind::Thermal => None,
         }
     }
 
@@ -68,7 +70,10 @@ impl Param {
         match self.kind {
             Kind::Rotation { .. } | Kind::PlaneTilt { .. } | Kind::Backlash { .. } => true,
             Kind::Offset { prismatic, .. } => !prismatic,
-            Kind::Translation { .. } | Kind::PlaneOffset { .. } | Kind::Compliance { .. } => false,
+            Kind::Translation { .. }
+            | Kind::PlaneOffset { .. }
+            | Kind::Compliance { .. }
+            | Kind::Thermal => false,
         }
     }
 
@@ -79,7 +84,10 @@ impl Param {
 
     /// Whether the parameter is beyond geometry (a compliance, a backlash).
     pub fn is_effect(&self) -> bool {
-        matches!(self.kind, Kind::Compliance { .. } | Kind::Backlash { .. })
+        matches!(
+            self.kind,
+            Kind::Compliance { .. } | Kind::Backlash { .. } | Kind::Thermal
+        )
     }
 }
 
@@ -132,6 +140,7 @@ impl Selection {
                 "all" => !p.is_effect(),
                 "compliance" => p.is_compliance(),
                 "backlash" => matches!(p.kind, Kind::Backlash { .. }),
+                "thermal" => p.kind == Kind::Thermal,
                 "offsets" => matches!(p.kind, Kind::Offset { .. }),
                 "origins" => matches!(p.kind, Kind::Translation { .. } | Kind::Rotation { .. }),
                 "tip" => matches!(p.kind, Kind::Translation { joint, .. } if joint == tip_joint),
@@ -192,13 +201,17 @@ pub fn robot_params(chain: &Chain) -> Vec<Param> {
             }
         }
     }
+    out.push(Param {
+        name: "thermal.growth".into(),
+        kind: Kind::Thermal,
+    });
     out
 }
 
 /// An unknown name in `--params`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error(
-    "--params: `{0}` is neither a group (all, offsets, origins, tip, links, compliance, backlash) nor a parameter of this robot (e.g. joint2.dx, joint3.offset)"
+    "--params: `{0}` is neither a group (all, offsets, origins, tip, links, compliance, backlash, thermal) nor a parameter of this robot (e.g. joint2.dx, joint3.offset)"
 )]
 pub struct UnknownParam(pub String);
 
@@ -215,7 +228,14 @@ impl ErrorModel {
             for it in items {
                 let known = matches!(
                     it.as_str(),
-                    "all" | "offsets" | "origins" | "tip" | "links" | "compliance" | "backlash"
+                    "all"
+                        | "offsets"
+                        | "origins"
+                        | "tip"
+                        | "links"
+                        | "compliance"
+                        | "backlash"
+                        | "thermal"
                 )
                     || all.iter().any(|p| &p.name == it);
                 if !known {
@@ -269,6 +289,7 @@ impl ErrorModel {
                 Kind::Offset { joint, .. } => chain.joints[joint].offset += v,
                 Kind::Compliance { joint } => chain.joints[joint].compliance += v,
                 Kind::Backlash { joint } => chain.joints[joint].backlash += v,
+                Kind::Thermal => chain.growth += v,
                 Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => {}
             }
         }

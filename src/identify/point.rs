@@ -211,6 +211,7 @@ mod tests {
                     .collect(),
                 torque: vec![],
                 motion: vec![],
+                time: 0.0,
             })
             .collect();
         let measured = touches

@@ -24,6 +24,9 @@ pub struct Touch {
     /// on the nominal model along the recorded approach; empty when unknown
     /// (a backlash then has nothing to act on).
     pub motion: Vec<f64>,
+    /// When it was latched, s from its run's start (0 when unknown): the
+    /// time a thermal growth acts on.
+    pub time: f64,
 }
 
 impl Touch {
@@ -35,7 +38,13 @@ impl Touch {
 
     /// The ball centre `chain` predicts at this touch, m.
     pub fn centre(&self, chain: &Chain) -> Point3<f64> {
-        Point3::from(chain.tip_pose(&self.link_side(chain)).translation.vector)
+        let c = chain.tip_pose(&self.link_side(chain)).translation.vector;
+        Point3::from(c * self.growth(chain))
+    }
+
+    /// The scale of `chain`'s thermal growth at this touch's time.
+    pub fn growth(&self, chain: &Chain) -> f64 {
+        1.0 + chain.growth * self.time
     }
 }
 
@@ -285,9 +294,9 @@ mod tests {
         } else {
             vec![]
         };
-        // The geometric parameters and a compliance of each joint, acting on
-        // torques of a few N·m.
-        let model = ErrorModel::new(&chain, &Selection::parse("all,compliance"), &est).unwrap();
+        // The geometric parameters and the effects: a compliance of each
+        // joint on torques of a few N·m, backlash, a growth over minutes.
+        let model = ErrorModel::new(&chain, &Selection::parse("all,compliance,backlash,thermal"), &est).unwrap();
         let touches: Vec<Touch> = (0..12)
             .map(|k| Touch {
                 session: 0,
@@ -296,7 +305,8 @@ mod tests {
                     .map(|i| ((k * 7 + i * 3) % 13) as f64 * 0.15 - 0.9)
                     .collect(),
                 torque: (0..6).map(|i| ((k * 5 + i) % 7) as f64 * 2.0 - 6.0).collect(),
-                motion: vec![],
+                motion: (0..6).map(|i| if (k + i) % 3 == 0 { -1.0 } else { 1.0 }).collect(),
+                time: k as f64 * 30.0,
             })
             .collect();
         let noise = NoiseModel {

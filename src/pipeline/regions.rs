@@ -45,6 +45,7 @@ fn touches(r: &RegionPoses) -> Vec<Touch> {
             session: 0,
             torque: torque.clone(),
             motion: vec![],
+            time: 0.0,
         })
         .collect()
 }

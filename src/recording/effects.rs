@@ -76,6 +76,12 @@ pub fn metadata(scene: &Scene) -> Vec<(&'static str, String)> {
     if t.is_late() {
         on.push("trigger_latch");
     }
+    if !scene.backlash.is_empty() {
+        on.push("backlash");
+    }
+    if scene.heat.strain_per_s != 0.0 {
+        on.push("heat");
+    }
     if !on.is_empty() {
         out.push(("effects", on.join(",")));
     }

@@ -42,6 +42,9 @@ pub enum Unit {
     /// A joint compliance, mrad/(N·m) (its stiffness in kN·m/rad is 1 / value).
     #[serde(rename = "mrad/N·m")]
     MradPerNm,
+    /// A thermal growth rate, per 1000 s (× 60 000: ppm per minute).
+    #[serde(rename = "1/ks")]
+    PerKs,
 }
 
 /// One estimated parameter error: mm, or mrad for angles.
@@ -158,6 +161,8 @@ impl CalibrationReport {
                         standard_error: var.map(|v| v.sqrt() * bound * 1e3),
                         unit: if p.is_compliance() {
                             Unit::MradPerNm
+                        } else if p.kind == crate::identify::model::Kind::Thermal {
+                            Unit::PerKs
                         } else if p.angular() {
                             Unit::Mrad
                         } else {

@@ -114,14 +114,17 @@ fn corrections(r: &CalibrationReport, o: &mut String) {
     }
     super::compliance::render(r, o);
     o.push_str("  largest corrections:\n");
-    let mut ps: Vec<&ParameterValue> =
-        r.parameters.iter().filter(|p| p.unit != Unit::MradPerNm).collect();
+    let mut ps: Vec<&ParameterValue> = r
+        .parameters
+        .iter()
+        .filter(|p| !super::compliance::is_effect(p))
+        .collect();
     ps.sort_by(|a, b| b.value.abs().total_cmp(&a.value.abs()));
     for p in ps.iter().take(8) {
         // Lengths in mm, angles in µrad.
         let (k, d, unit) = match p.unit {
             Unit::Mrad => (1e3, 1, "µrad"),
-            Unit::Mm | Unit::MradPerNm => (1.0, 4, "mm"),
+            Unit::Mm | Unit::MradPerNm | Unit::PerKs => (1.0, 4, "mm"),
         };
         let se = p
             .standard_error

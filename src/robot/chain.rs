@@ -164,6 +164,10 @@ pub struct Chain {
     pub robot_name: String,
     pub links: Vec<Link>,
     pub joints: Vec<Joint>,
+    /// Thermal growth, 1/s: at time t of a run, positions scale by
+    /// (1 + growth·t) about the base (a uniform expansion of every link).
+    /// Zero as a URDF gives it; only a calibration's `thermal` group sets it.
+    pub growth: f64,
 }
 
 /// World-frame data of one movable joint at a configuration.

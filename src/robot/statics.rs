@@ -103,4 +103,14 @@ impl Chain {
         }
         ql
     }
+
+    /// The chain grown by `strain` (ΔL/L): every joint origin's translation
+    /// × (1 + strain), a uniform thermal expansion of links and probe.
+    pub fn heated(&self, strain: f64) -> Chain {
+        let mut c = self.clone();
+        for j in &mut c.joints {
+            j.origin.translation.vector *= 1.0 + strain;
+        }
+        c
+    }
 }

@@ -281,6 +281,7 @@ impl Chain {
             robot_name: robot.name.clone(),
             links: chain_links,
             joints,
+            growth: 0.0,
         })
     }
 

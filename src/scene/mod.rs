@@ -19,7 +19,7 @@ pub use plate::{Plane, PlateSpec, Role, relative_pose};
 use raw::RawScene;
 pub use region::{DEFAULT_GRID, Region, RegionShape};
 pub use session::{Compliance, Payload, PlateMove, Session};
-pub use trigger::Trigger;
+pub use trigger::{Heat, Trigger};
 use validate::{Validator, syntax_error};
 
 use crate::robot::{PerturbationBounds, ProbeSpec, RobotError};
@@ -318,6 +318,8 @@ pub struct Scene {
     pub trigger: Trigger,
     /// `[backlash]`: each movable joint's full dead band, rad (empty: none).
     pub backlash: Vec<f64>,
+    /// `[heat]`: the links growing over the run (off by default).
+    pub heat: Heat,
 }
 
 /// `name` → `scenes/<name>.toml`; anything with a slash or a `.toml` suffix is a path.

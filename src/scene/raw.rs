@@ -34,6 +34,7 @@ pub struct RawScene {
     pub compliance: Option<RawCompliance>,
     pub trigger: Option<RawTrigger>,
     pub backlash: Option<RawBacklash>,
+    pub heat: Option<RawHeat>,
 }
 
 /// `[probe]`: a touch probe on a link of the URDF (see `robot::ProbeSpec`).
@@ -215,4 +216,14 @@ pub struct RawTrigger {
 pub struct RawBacklash {
     /// Per movable joint, arcmin (full band; a prismatic joint's must be 0).
     pub band_arcmin: Vec<f64>,
+}
+
+/// `[heat]`: the arm warming up over the run.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawHeat {
+    /// Thermal expansion of the links, ppm/K (steel 11.5, aluminium 23).
+    pub ppm_per_k: f64,
+    /// Temperature rise, K per minute of the run's clock.
+    pub k_per_min: f64,
 }

@@ -7,7 +7,7 @@
 //! key is off (0) by default.
 
 use super::SceneError;
-use super::raw::{RawBacklash, RawTrigger};
+use super::raw::{RawBacklash, RawHeat, RawTrigger};
 use super::validate::Validator;
 
 /// The trigger in SI units.
@@ -39,7 +39,26 @@ impl Trigger {
     }
 }
 
+/// `[heat]`: the links grow by `strain_per_s` × t (ΔL/L; t in s from the
+/// run's start): a linear warm-up.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Heat {
+    pub strain_per_s: f64,
+}
+
 impl Validator<'_> {
+    /// `[heat]` as a strain rate.
+    pub(super) fn heat(&self, raw: Option<&RawHeat>) -> Result<Heat, SceneError> {
+        let Some(h) = raw else {
+            return Ok(Heat::default());
+        };
+        let ppm = self.num("heat.ppm_per_k", Some(h.ppm_per_k), 0.0, 0.0, 1e3, false)?;
+        let rate = self.num("heat.k_per_min", Some(h.k_per_min), 0.0, -1e3, 1e3, false)?;
+        Ok(Heat {
+            strain_per_s: ppm * 1e-6 * rate / 60.0,
+        })
+    }
+
     /// `[trigger]`, each value checked.
     pub(super) fn trigger(&self, raw: Option<&RawTrigger>) -> Result<Trigger, SceneError> {
         let Some(t) = raw else {

@@ -236,6 +236,7 @@ impl Validator<'_> {
             compliance,
             trigger: self.trigger(raw.trigger.as_ref())?,
             backlash: self.backlash(raw.backlash.as_ref())?,
+            heat: self.heat(raw.heat.as_ref())?,
         })
     }
 

@@ -20,7 +20,7 @@ use super::prober::{Abort, Prober, Touch, track};
 use super::world::World;
 use crate::robot::{Chain, JointKind};
 use crate::robot::ik::Goal;
-use crate::scene::{LoadedRobot, Probing, Trigger};
+use crate::scene::{Heat, LoadedRobot, Probing, Trigger};
 
 /// Step of the march along the approach line, m: well below the ball radius,
 /// so a bracketed contact is a shallow one.
@@ -46,6 +46,9 @@ pub struct Exact<'a> {
     backlash: Vec<f64>,
     /// The link side's lag behind the motors on this approach, rad.
     lag: Vec<f64>,
+    /// The links' growth, and the actual chain grown as it is now.
+    heat: Heat,
+    heated: Option<Chain>,
 }
 
 impl<'a> Exact<'a> {
@@ -72,6 +75,8 @@ impl<'a> Exact<'a> {
             latch: super::rng(0, super::Stream::Latch),
             backlash: vec![],
             lag: vec![],
+            heat: Heat::default(),
+            heated: None,
         }
     }
 
@@ -81,6 +86,20 @@ impl<'a> Exact<'a> {
         let revolute = self.nominal.movable_joints().map(|j| j.kind == JointKind::Revolute);
         self.backlash = band.iter().zip(revolute).map(|(b, r)| if r { 0.5 * b } else { 0.0 }).collect();
         self
+    }
+
+    /// The links growing with `heat` over the run.
+    pub fn with_heat(mut self, heat: Heat) -> Self {
+        self.heat = heat;
+        self
+    }
+
+    /// The actual arm now: grown by the heat so far.
+    fn arm_now(&self) -> super::Arm<'_> {
+        super::Arm {
+            chain: self.heated.as_ref().unwrap_or(self.actual.chain),
+            deflection: self.actual.deflection,
+        }
     }
 
     /// The motor-side readings `q` with the backlash lag taken off.
@@ -117,7 +136,7 @@ impl<'a> Exact<'a> {
     /// The trigger force on the ball at `q`: along the surface normal
     /// (from the nearest surface point to the free ball), N.
     fn force(&self, plate: usize, q: &[f64]) -> Option<Vector3<f64>> {
-        if self.trigger.force <= 0.0 || self.actual.deflection.is_none() {
+        if self.trigger.force <= 0.0 || self.arm_now().deflection.is_none() {
             return None;
         }
         let c = self.ball_centre(q);
@@ -128,7 +147,7 @@ impl<'a> Exact<'a> {
     /// Gap between the actual ball, pressed by the trigger force, and plate
     /// `plate`'s rough surface at `q` (given way under it), m.
     fn gap(&self, plate: usize, q: &[f64]) -> f64 {
-        let c = self.actual.pressed_centre(&self.lagged(q), self.force(plate, q));
+        let c = self.arm_now().pressed_centre(&self.lagged(q), self.force(plate, q));
         self.world.surface_distance(plate, &c) - self.ball_radius + self.trigger.plate_give()
     }
 
@@ -190,14 +209,14 @@ impl<'a> Exact<'a> {
     /// Whether the trigger needs more than the first touch of the free ball.
     fn loaded(&self) -> bool {
         self.trigger.plate_give() > 0.0
-            || (self.trigger.force > 0.0 && self.actual.deflection.is_some())
+            || (self.trigger.force > 0.0 && self.arm_now().deflection.is_some())
     }
 }
 
 impl Exact<'_> {
     /// The free (unpressed) actual ball centre at `q`, backlash taken up.
     fn ball_centre(&self, q: &[f64]) -> Point3<f64> {
-        Point3::from(self.actual.tip_pose(&self.lagged(q)).translation.vector)
+        Point3::from(self.arm_now().tip_pose(&self.lagged(q)).translation.vector)
     }
 }
 
@@ -216,6 +235,10 @@ impl Prober for Exact<'_> {
             return Err(Abort::Interrupted);
         }
         self.attempts += 1;
+        if self.heat.strain_per_s != 0.0 {
+            let strain = self.heat.strain_per_s * self.time();
+            self.heated = Some(self.actual.chain.heated(strain));
+        }
         let p = self.probing;
         let down = -t.normal;
         let transit = Point3::from(self.nominal.tip_pose(&t.q_transit).translation.vector);
@@ -263,7 +286,7 @@ impl Prober for Exact<'_> {
         }
         let (mut sa, mut qa) = self.solve(plate, &standoff, &down, t.axis, (sa, qa), sb)?;
         let force = self.force(plate, &qa);
-        let centre = self.actual.pressed_centre(&self.lagged(&qa), force);
+        let centre = self.arm_now().pressed_centre(&self.lagged(&qa), force);
         let point = self.world.surface_point(plate, &centre);
         if self.trigger.is_late() {
             sa += self.late_by();
@@ -299,7 +322,7 @@ impl Prober for Exact<'_> {
     }
 
     fn arm(&self) -> super::Arm<'_> {
-        self.actual
+        self.arm_now()
     }
 
     fn sink(&mut self) -> &mut dyn Sink {

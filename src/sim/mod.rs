@@ -177,7 +177,7 @@ pub enum SimError {
     )]
     MeshNotRead { link: String },
     #[error(
-        "[trigger] and [backlash] are simulated in kinematic mode only so far: run with --mode kinematic"
+        "[trigger], [backlash] and [heat] are simulated in kinematic mode only so far: run with --mode kinematic"
     )]
     TriggerInPhysics,
 }
@@ -344,24 +344,8 @@ pub fn run_mode(
     progress: &mut dyn FnMut(Progress),
     stop: &AtomicBool,
 ) -> Result<SimSummary, SimError> {
-    let effects = scene.trigger != crate::scene::Trigger::default() || !scene.backlash.is_empty();
-    if mode == Mode::Physics && effects {
-        return Err(SimError::TriggerInPhysics);
-    }
     if mode == Mode::Physics {
-        let unread = |c: &crate::robot::Collision| {
-            matches!(c.shape, crate::robot::Shape::Mesh { hull: None, .. })
-        };
-        if let Some(l) = setup
-            .actual
-            .links
-            .iter()
-            .find(|l| l.collisions.iter().any(unread))
-        {
-            return Err(SimError::MeshNotRead {
-                link: l.name.clone(),
-            });
-        }
+        setup.check_physics(scene)?;
     }
     let mut world = build_world(scene, robot, setup);
     let sequential = scene.layout == Layout::Sequential;
@@ -388,7 +372,8 @@ pub fn run_mode(
             let mut k =
                 kinematic::Exact::new(robot, setup.arm(), &scene.probing, world, sink, stop)
                     .with_trigger(scene.trigger, session_rng(scene, Stream::Latch))
-                    .with_backlash(&scene.backlash);
+                    .with_backlash(&scene.backlash)
+                    .with_heat(scene.heat);
             drive::drive(scene, robot, setup, &mut k, progress)
         }
     }

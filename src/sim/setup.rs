@@ -84,6 +84,26 @@ impl Setup {
         }
     }
 
+    /// What a physics run needs: every collision mesh read, and no effect
+    /// simulated in kinematic mode only.
+    pub fn check_physics(&self, scene: &Scene) -> Result<(), super::SimError> {
+        let kinematic_only = scene.trigger != crate::scene::Trigger::default()
+            || !scene.backlash.is_empty()
+            || scene.heat != crate::scene::Heat::default();
+        if kinematic_only {
+            return Err(super::SimError::TriggerInPhysics);
+        }
+        let unread = |c: &crate::robot::Collision| {
+            matches!(c.shape, crate::robot::Shape::Mesh { hull: None, .. })
+        };
+        match self.actual.links.iter().find(|l| l.collisions.iter().any(unread)) {
+            Some(l) => Err(super::SimError::MeshNotRead {
+                link: l.name.clone(),
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// The actual arm as the world sees it.
     pub fn arm(&self) -> Arm<'_> {
         Arm {

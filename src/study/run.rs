@@ -48,6 +48,7 @@ fn dataset(
             q: c.readings.clone(),
             torque: vec![],
             motion: crate::identify::motion::motion(&robot.chain, &c.readings, &c.approach),
+            time: c.time_ns as f64 * 1e-9,
         })
         .collect();
     let data = crate::identify::data::from_scene(scene, robot, touches);
@@ -62,6 +63,7 @@ fn dataset(
         problems: vec![],
         deflection: setup.deflection.clone(),
         backlash: scene.backlash.clone(),
+        growth: scene.heat.strain_per_s,
     };
     (data, truth)
 }

@@ -229,6 +229,7 @@ pub fn true_parameters(problem: &Problem, actual: &Chain, truth: &TruthSet) -> O
                 actual.joints[j].offset - problem.nominal.joints[j].offset
             }
             Kind::Compliance { joint: j } => truth.compliance(&problem.nominal, j),
+            Kind::Thermal => truth.growth,
             Kind::Backlash { joint: j } => {
                 let k = (0..j).filter(|&i| problem.nominal.joints[i].is_movable()).count();
                 0.5 * truth.backlash.get(k).copied().unwrap_or(0.0)

@@ -28,6 +28,8 @@ pub struct TruthSet {
     pub deflection: Option<crate::sim::Deflection>,
     /// Each movable joint's full backlash band (`[backlash]`), rad; empty: none.
     pub backlash: Vec<f64>,
+    /// The links' thermal growth (`[heat]`), 1/s.
+    pub growth: f64,
 }
 
 impl TruthSet {
@@ -61,6 +63,7 @@ impl TruthSet {
             problems: vec![],
             deflection: None,
             backlash: vec![],
+            growth: 0.0,
         }
     }
 
@@ -74,6 +77,7 @@ impl TruthSet {
             problems: vec![],
             deflection: None,
             backlash: vec![],
+            growth: 0.0,
         };
         let index: HashMap<&str, usize> = data
             .plates
@@ -103,7 +107,9 @@ impl TruthSet {
             );
             if truth.actual.is_none() {
                 truth.deflection = deflection(rec);
-                truth.backlash = scene_of(rec).map_or_else(Vec::new, |s| s.backlash);
+                let scene = scene_of(rec);
+                truth.backlash = scene.as_ref().map_or_else(Vec::new, |s| s.backlash.clone());
+                truth.growth = scene.map_or(0.0, |s| s.heat.strain_per_s);
             }
             if let (None, Some(a)) = (&truth.actual, &rec.truth.actual_urdf) {
                 let name = format!("{src}: actual.urdf");
