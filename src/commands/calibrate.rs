@@ -10,6 +10,7 @@ use crate::cli::CalibrateArgs;
 use planecal::identify::data::{check_limits, from_cell, from_recordings};
 use planecal::identify::{Dataset, Touch};
 use planecal::pipeline::{Status, Warning, WarningCode};
+use planecal::recording::effects::StatedLoads;
 use planecal::recording::{Recording, Scope, contacts_csv, rosbag};
 use planecal::report::{CalibrationReport, figures, plot};
 use planecal::robot::{Chain, patch};
@@ -189,12 +190,15 @@ enum Source<'a> {
 }
 
 /// The contacts of a CSV file, checked against the URDF's limits, and the
-/// sessions its `session` column names (else one, the file).
+/// sessions its `session` column names (else one, the file); each contact's
+/// torques under the `[tool]` loads (its own `payload_kg` if it gives one).
 fn csv_touches(
     path: &Path,
-    plates: &[String],
+    cell: &CellPlates,
     chain: &Chain,
 ) -> Result<(Vec<Touch>, Vec<String>), Failure> {
+    let plates: Vec<String> = cell.plates.iter().map(|p| p.name.clone()).collect();
+    let plates = &plates[..];
     let rows = contacts_csv::read_contacts(path, plates, &chain.joint_names())
         .map_err(|e| Failure::Input(e.into()))?;
     let mut sessions: Vec<String> = Vec::new();
@@ -207,13 +211,15 @@ fn csv_touches(
             sessions.push(name);
             sessions.len() - 1
         });
+        let loads = StatedLoads::of_tool(&cell.tool, c.payload_kg);
+        let normal = cell.plates[c.plate].plane().normal.into_inner();
         touches.push(Touch {
             plate: c.plate,
+            torque: loads.torque(chain, &c.q, Some(&normal)),
             q: c.q,
             session,
-            torque: vec![],
             motion: vec![],
-            time: 0.0,
+            time: c.time.unwrap_or(0.0),
         });
     }
     Ok((touches, sessions))
@@ -236,7 +242,6 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
     }
     let chain = Chain::from_urdf_str(&text, &src, &cell.base_link, &cell.tip_link)
         .map_err(|e| Failure::Input(e.into()))?;
-    let names: Vec<String> = cell.plates.iter().map(|p| p.name.clone()).collect();
     let joints = chain.joint_names();
     let input = match source {
         Source::Csv(p) | Source::Bag(p, _) => p,
@@ -244,7 +249,7 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
     let sessions: Vec<String>;
     let touches: Vec<Touch> = match source {
         Source::Csv(path) => {
-            let (touches, names) = csv_touches(path, &names, &chain)?;
+            let (touches, names) = csv_touches(path, &cell, &chain)?;
             sessions = names;
             touches
         }
@@ -271,11 +276,13 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
                     &format!("{bag_src}: trigger at {} ns", c.time_ns),
                 )
                 .map_err(|e| Failure::Input(e.into()))?;
+                let loads = StatedLoads::of_tool(&cell.tool, None);
+                let normal = cell.plates[plate].plane().normal.into_inner();
                 touches.push(Touch {
                     plate,
+                    torque: loads.torque(&chain, &c.q, Some(&normal)),
                     q: c.q,
                     session: 0,
-                    torque: vec![],
                     motion: vec![],
                     time: 0.0,
                 });

@@ -269,7 +269,7 @@ pub fn from_cell(
         noise: NoiseModel::stated(cell.noise.joint, cell.noise.roughness),
         touches,
         regions: cell.regions.clone(),
-        loads: vec![StatedLoads::default(); sessions.len()],
+        loads: vec![StatedLoads::of_tool(&cell.tool, None); sessions.len()],
         sessions,
     })
 }

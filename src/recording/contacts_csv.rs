@@ -19,6 +19,11 @@ pub struct CsvContact {
     pub q: Vec<f64>,
     /// The `session` column, when there is one.
     pub session: Option<String>,
+    /// `time_s`: when it was latched, s from its session's start.
+    pub time: Option<f64>,
+    /// `payload_kg`: the tool's payload at this contact, kg.
+    pub payload_kg: Option<f64>,
+
     /// Line of the file, from 1.
     pub line: u64,
 }
@@ -93,6 +98,8 @@ pub fn parse_contacts(
     let column = |name: &str| header.iter().position(|h| h == name);
     let plate_col = column("plate").ok_or_else(|| fail(1, "no `plate` column".into()))?;
     let session_col = column("session");
+    let (time_col, payload_col) = (column("time_s"), column("payload_kg"));
+    const OPTIONAL: [&str; 4] = ["plate", "session", "time_s", "payload_kg"];
     let joint_cols = joints
         .iter()
         .map(|j| {
@@ -106,7 +113,7 @@ pub fn parse_contacts(
         .collect::<Result<Vec<usize>, _>>()?;
     if let Some(extra) = header
         .iter()
-        .find(|h| *h != "plate" && *h != "session" && !joints.iter().any(|j| j == h))
+        .find(|h| !OPTIONAL.contains(h) && !joints.iter().any(|j| j == h))
     {
         return Err(fail(1, format!("unknown column `{extra}`")));
     }
@@ -145,11 +152,20 @@ pub fn parse_contacts(
             }
             s => s.map(str::to_string),
         };
+        let number = |col: Option<usize>, name: &str| match col {
+            None => Ok(None),
+            Some(c) => match record[c].parse::<f64>() {
+                Ok(v) if v.is_finite() && v >= 0.0 => Ok(Some(v)),
+                _ => Err(fail(line, format!("{name}: `{}` is not a number >= 0", &record[c]))),
+            },
+        };
         out.push(CsvContact {
             plate,
             q,
             line,
             session,
+            time: number(time_col, "time_s")?,
+            payload_kg: number(payload_col, "payload_kg")?,
         });
     }
     if out.is_empty() {
@@ -184,15 +200,30 @@ mod tests {
                     q: vec![-0.25, 0.5],
                     line: 3,
                     session: None,
+                    time: None,
+                    payload_kg: None,
                 },
                 CsvContact {
                     plate: 1,
                     q: vec![2.0, 1e-3],
                     line: 4,
                     session: None,
+                    time: None,
+                    payload_kg: None,
                 },
             ]
         );
+    }
+
+    #[test]
+    fn time_and_payload_columns_are_read_and_checked() {
+        let (plates, joints) = (names(&["floor"]), names(&["j1"]));
+        let text = "plate,j1,time_s,payload_kg\nfloor,0.5,12.5,2\n";
+        let c = parse_contacts(text, "c.csv", &plates, &joints).unwrap();
+        assert_eq!((c[0].time, c[0].payload_kg), (Some(12.5), Some(2.0)));
+        let bad = "plate,j1,time_s\nfloor,0.5,-1\n";
+        let e = parse_contacts(bad, "c.csv", &plates, &joints).unwrap_err().to_string();
+        assert!(e.contains("c.csv:2") && e.contains("time_s"), "{e}");
     }
 
     #[test]

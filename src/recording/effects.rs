@@ -32,6 +32,16 @@ impl StatedLoads {
         }
     }
 
+    /// The loads a plates file's `[tool]` states, with a contact's own
+    /// payload (`payload_kg` column) if it gives one.
+    pub fn of_tool(tool: &crate::scene::Tool, payload_kg: Option<f64>) -> StatedLoads {
+        StatedLoads {
+            payload_kg: payload_kg.unwrap_or(tool.payload.map_or(0.0, |p| p.mass)),
+            payload_com: tool.payload.map_or_else(Vector3::zeros, |p| p.com),
+            trigger_force: tool.trigger_force,
+        }
+    }
+
     /// Whether nothing loads the arm.
     pub fn is_none(&self) -> bool {
         self.payload_kg == 0.0 && self.trigger_force == 0.0

@@ -10,24 +10,43 @@ use std::fmt::Write;
 use super::Observed;
 use crate::scene::{Region, RegionShape};
 
-/// contacts.csv: `plate,<joint names>[,session]`, one row a contact,
-/// readings in radians (metres for prismatic joints) at full precision.
+/// contacts.csv: `plate,<joint names>[,session][,time_s,payload_kg]`, one
+/// row a contact, readings in radians (metres for prismatic joints) at full
+/// precision; the time and the tool's payload when the recording states
+/// loads (for the `compliance` and `thermal` groups).
 pub fn contacts_csv(obs: &Observed, session: Option<&str>) -> String {
+    let loads = !obs.loads.is_none();
     let mut o = format!(
-        "# contacts: plate name, joint readings latched at the trigger (rad; m for prismatic joints){}\nplate,{}{}\n",
+        "# contacts: plate name, joint readings latched at the trigger (rad; m for prismatic joints){}{}\nplate,{}{}{}\n",
+        if loads { ", time (s), payload (kg)" } else { "" },
         if session.is_some() { ", session" } else { "" },
         obs.joint_names.join(","),
+        if loads { ",time_s,payload_kg" } else { "" },
         if session.is_some() { ",session" } else { "" },
     );
     for c in &obs.contacts {
         let q: Vec<String> = c.readings.iter().map(|v| format!("{v:?}")).collect();
         let _ = write!(o, "{},{}", obs.plates[c.plate].name, q.join(","));
+        if loads {
+            let _ = write!(o, ",{:?},{:?}", c.time_ns as f64 * 1e-9, obs.loads.payload_kg);
+        }
         let _ = match session {
             Some(s) => writeln!(o, ",{s}"),
             None => writeln!(o),
         };
     }
     o
+}
+
+/// `[tool]`, when the recording states loads.
+fn tool_toml(obs: &Observed, o: &mut String) {
+    if obs.loads.is_none() {
+        return;
+    }
+    let (l, c) = (&obs.loads, obs.loads.payload_com * 1e3);
+    let _ = writeln!(o, "\n[tool]\npayload_kg = {:?}", l.payload_kg);
+    let _ = writeln!(o, "payload_com_mm = [{:?}, {:?}, {:?}]", c.x, c.y, c.z);
+    let _ = writeln!(o, "trigger_force_n = {:?}", l.trigger_force);
 }
 
 /// plates.toml: every plate as a centre and a tilt (rotation about x, then
@@ -43,6 +62,7 @@ pub fn plates_toml(obs: &Observed, regions: &[Region]) -> String {
     let _ = writeln!(o, "\n[noise]");
     let _ = writeln!(o, "joint_urad = {:?}", obs.joint_noise * 1e6);
     let _ = writeln!(o, "roughness_um = {:?}", obs.roughness * 1e6);
+    tool_toml(obs, &mut o);
     for p in &obs.plates {
         let n = p.plane.normal;
         // Ry(ry)·Rx(rx)·z = (sin ry cos rx, −sin rx, cos ry cos rx).

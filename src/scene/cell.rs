@@ -27,6 +27,26 @@ struct RawCell {
     probe: Option<RawProbe>,
     #[serde(default)]
     regions: Vec<super::raw::RawRegion>,
+    tool: Option<RawTool>,
+}
+
+/// `[tool]`: what the user knows of the tool's loads on the arm.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTool {
+    payload_kg: Option<f64>,
+    #[serde(default, deserialize_with = "exactly_opt")]
+    payload_com_mm: Option<[f64; 3]>,
+    trigger_force_n: Option<f64>,
+}
+
+/// The tool's stated loads (for the `compliance` group): a payload (its
+/// centre of mass in the tip frame) and the probe's trigger force.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Tool {
+    pub payload: Option<super::Payload>,
+    /// N.
+    pub trigger_force: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -57,6 +77,8 @@ pub struct CellPlates {
     pub probe: Option<ProbeSpec>,
     /// `[[regions]]`, as in a scene.
     pub regions: Vec<super::Region>,
+    /// `[tool]` (none: no loads stated).
+    pub tool: Tool,
 }
 
 impl CellPlates {
@@ -108,6 +130,13 @@ impl CellPlates {
             plates: v.plates(&plates)?,
             probe,
             regions: v.regions(&raw.regions)?,
+            tool: match &raw.tool {
+                None => Tool::default(),
+                Some(t) => Tool {
+                    payload: v.payload("tool.", t.payload_kg, t.payload_com_mm)?,
+                    trigger_force: v.num("tool.trigger_force_n", t.trigger_force_n, 0.0, 0.0, 1e3, false)?,
+                },
+            },
         })
     }
 

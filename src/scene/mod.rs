@@ -13,7 +13,7 @@ mod validate_plates;
 
 use std::path::{Path, PathBuf};
 
-pub use cell::CellPlates;
+pub use cell::{CellPlates, Tool};
 pub use load::LoadedRobot;
 pub use plate::{Plane, PlateSpec, Role, relative_pose};
 use raw::RawScene;

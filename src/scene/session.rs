@@ -52,7 +52,7 @@ pub struct Compliance {
 }
 
 impl Validator<'_> {
-    fn payload(
+    pub(super) fn payload(
         &self,
         key: &str,
         kg: Option<f64>,
