@@ -36,7 +36,13 @@ fn plate4(o: &Outcome) -> f64 {
 fn stiffness(o: &Outcome, joint: &str) -> f64 {
     let cal = o.calibration.as_ref().unwrap();
     let name = format!("{joint}.compliance");
-    let k = o.problem.model.params.iter().position(|p| p.name == name).unwrap();
+    let k = o
+        .problem
+        .model
+        .params
+        .iter()
+        .position(|p| p.name == name)
+        .unwrap();
     1.0 / cal.x[k]
 }
 
@@ -63,7 +69,10 @@ fn a_compliant_arm_is_flagged_and_identified_with_the_compliance_group() {
         assert!(fit.consistent, "seed {seed}: with compliance {fit:?}");
         assert_eq!(comp.decision.status, Status::Accepted, "seed {seed}");
         // The sessions agree once the payload's torque is explained.
-        assert!(comp.sessions.as_ref().unwrap().test.unwrap().agree, "seed {seed}");
+        assert!(
+            comp.sessions.as_ref().unwrap().test.unwrap().agree,
+            "seed {seed}"
+        );
         for joint in ["joint2", "joint3"] {
             let k = stiffness(&comp, joint);
             assert!(
@@ -102,9 +111,15 @@ fn the_payloads_disagreement_shows_and_the_compliance_group_explains_it() {
         let sim = simulate_sessions(&s, Mode::Kinematic).unwrap();
         let geo = pipeline::run(&sim.data, &sim.truth, &options("all")).unwrap();
         let t = geo.sessions.as_ref().unwrap().test.unwrap();
-        assert!(!t.agree, "seed {seed}: geometric, the sessions disagree: {t:?}");
+        assert!(
+            !t.agree,
+            "seed {seed}: geometric, the sessions disagree: {t:?}"
+        );
         let comp = pipeline::run(&sim.data, &sim.truth, &options("all,compliance")).unwrap();
-        assert!(comp.sessions.as_ref().unwrap().test.unwrap().agree, "seed {seed}");
+        assert!(
+            comp.sessions.as_ref().unwrap().test.unwrap().agree,
+            "seed {seed}"
+        );
         let mut one = s.clone();
         one.sessions.truncate(1);
         let sim1 = simulate_sessions(&one, Mode::Kinematic).unwrap();
@@ -133,7 +148,11 @@ fn depths(s: &Scene) -> Vec<f64> {
     let radius = s.load_robot().unwrap().ball_radius;
     sim.contacts
         .iter()
-        .map(|(c, t)| sim.truth.planes[c.plate].unwrap().residual(&t.tip_center, radius))
+        .map(|(c, t)| {
+            sim.truth.planes[c.plate]
+                .unwrap()
+                .residual(&t.tip_center, radius)
+        })
         .collect()
 }
 
@@ -151,7 +170,9 @@ fn a_trigger_latched_per_tick_shows_in_the_true_contact() {
     let late = depths(&s);
     assert_eq!(late.len(), exact.len());
     let mean = late.iter().sum::<f64>() / late.len() as f64;
-    let (lo, hi) = late.iter().fold((0.0f64, -1.0f64), |(a, b), d| (a.min(*d), b.max(*d)));
+    let (lo, hi) = late
+        .iter()
+        .fold((0.0f64, -1.0f64), |(a, b), d| (a.min(*d), b.max(*d)));
     eprintln!(
         "latched per 4 ms tick at 5 mm/s: true ball centre {:.2} µm into the plate on average, {:.2} to {:.2} µm",
         -mean * 1e6,
@@ -180,8 +201,15 @@ fn backlash_lags_against_the_motion_the_identification_reads() {
         let motion = planecal::identify::motion::motion(&robot.chain, &c.readings, &c.approach);
         for j in 0..6 {
             let lag = c.readings[j] - t.joints[j];
-            let expected = if j == 1 || j == 2 { half * motion[j] } else { 0.0 };
-            assert!((lag - expected).abs() < 1e-12, "joint {j}: lag {lag} against {expected}");
+            let expected = if j == 1 || j == 2 {
+                half * motion[j]
+            } else {
+                0.0
+            };
+            assert!(
+                (lag - expected).abs() < 1e-12,
+                "joint {j}: lag {lag} against {expected}"
+            );
         }
     }
     let (mut geo, mut with) = (vec![], vec![]);
@@ -217,9 +245,18 @@ fn a_warming_arm_is_flagged_and_the_thermal_group_removes_its_drift() {
         let sim = simulate_sessions(&s, Mode::Kinematic).unwrap();
         // The drift at the tip by the last contact, m.
         let last = sim.data.touches.iter().map(|t| t.time).fold(0.0, f64::max);
-        let reach = sim.truth.tips.iter().flatten().map(|c| c.coords.norm()).fold(0.0, f64::max);
+        let reach = sim
+            .truth
+            .tips
+            .iter()
+            .flatten()
+            .map(|c| c.coords.norm())
+            .fold(0.0, f64::max);
         let drift = s.heat.strain_per_s * last * reach;
-        assert!(drift > 0.8e-3 && drift < 1.3e-3, "seed {seed}: drift {drift}");
+        assert!(
+            drift > 0.8e-3 && drift < 1.3e-3,
+            "seed {seed}: drift {drift}"
+        );
         let geo = pipeline::run(&sim.data, &sim.truth, &options("all")).unwrap();
         assert!(!geo.fit.as_ref().unwrap().consistent, "seed {seed}");
         let th = pipeline::run(&sim.data, &sim.truth, &options("all,thermal")).unwrap();
@@ -247,10 +284,19 @@ fn effect_keys_are_checked_and_physics_refuses_what_it_cannot_simulate() {
     let path = Path::new("scenes/x.toml");
     for (extra, key) in [
         ("[trigger]\nforce_n = -1\n", "trigger.force_n"),
-        ("[trigger]\nplate_stiffness_n_mm = 0\n", "trigger.plate_stiffness_n_mm"),
+        (
+            "[trigger]\nplate_stiffness_n_mm = 0\n",
+            "trigger.plate_stiffness_n_mm",
+        ),
         ("[trigger]\nperiod_ms = nan\n", "trigger.period_ms"),
-        ("[heat]\nppm_per_k = 11.5\nk_per_min = inf\n", "heat.k_per_min"),
-        ("[backlash]\nband_arcmin = [0, -1, 0, 0, 0, 0]\n", "backlash.band_arcmin[1]"),
+        (
+            "[heat]\nppm_per_k = 11.5\nk_per_min = inf\n",
+            "heat.k_per_min",
+        ),
+        (
+            "[backlash]\nband_arcmin = [0, -1, 0, 0, 0, 0]\n",
+            "backlash.band_arcmin[1]",
+        ),
         ("[trigger]\nforce_N = 1\n", "force_N"),
     ] {
         let text = format!("{base}\n{extra}");
@@ -261,7 +307,10 @@ fn effect_keys_are_checked_and_physics_refuses_what_it_cannot_simulate() {
     let text = format!("{base}\n[backlash]\nband_arcmin = [1, 1]\n");
     let s = Scene::from_str(&text, path).unwrap();
     let e = s.load_robot().unwrap_err().to_string();
-    assert!(e.contains("backlash.band_arcmin") && e.contains("2 values"), "{e}");
+    assert!(
+        e.contains("backlash.band_arcmin") && e.contains("2 values"),
+        "{e}"
+    );
     for name in ["compliant_arm", "backlash_arm", "warming_arm"] {
         let s = Scene::load(&Path::new("scenes").join(format!("{name}.toml"))).unwrap();
         let robot = s.load_robot().unwrap();

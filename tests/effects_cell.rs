@@ -29,14 +29,30 @@ fn exported_files_carry_the_loads_and_calibrate_as_the_recordings() {
         let rec = dir.path().join(format!("{session}.mcap"));
         let files = dir.path().join(session);
         for args in [
-            vec!["sim", "--quiet", "--mode", "kinematic", "--scene", scene.to_str().unwrap()]
-                .into_iter()
-                .chain(["--session", session, "--out", rec.to_str().unwrap()])
-                .collect::<Vec<_>>(),
-            vec!["export", "--out", files.to_str().unwrap(), rec.to_str().unwrap()],
+            vec![
+                "sim",
+                "--quiet",
+                "--mode",
+                "kinematic",
+                "--scene",
+                scene.to_str().unwrap(),
+            ]
+            .into_iter()
+            .chain(["--session", session, "--out", rec.to_str().unwrap()])
+            .collect::<Vec<_>>(),
+            vec![
+                "export",
+                "--out",
+                files.to_str().unwrap(),
+                rec.to_str().unwrap(),
+            ],
         ] {
             let o = bin().args(&args).output().unwrap();
-            assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+            assert!(
+                o.status.success(),
+                "{args:?}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
         }
         let csv = std::fs::read_to_string(files.join("contacts.csv")).unwrap();
         assert!(csv.contains(",time_s,payload_kg"), "{}", &csv[..300]);
@@ -56,7 +72,12 @@ fn exported_files_carry_the_loads_and_calibrate_as_the_recordings() {
     let params = ["--params", "all,compliance"];
     let (_, _, from_recs) = calibrate(
         dir.path(),
-        &[recs[0].to_str().unwrap(), recs[1].to_str().unwrap(), params[0], params[1]],
+        &[
+            recs[0].to_str().unwrap(),
+            recs[1].to_str().unwrap(),
+            params[0],
+            params[1],
+        ],
     );
     let urdf = dir.path().join("tool/robot.urdf");
     let (_, _, from_files) = calibrate(

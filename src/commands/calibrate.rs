@@ -7,11 +7,10 @@ use anyhow::anyhow;
 use super::Failure;
 use super::model;
 use crate::cli::CalibrateArgs;
-use planecal::identify::data::{check_limits, from_cell, from_recordings};
-use planecal::identify::{Dataset, Touch};
+use planecal::identify::Dataset;
+use planecal::identify::data::{from_cell, from_recordings};
 use planecal::pipeline::{Status, Warning, WarningCode};
-use planecal::recording::effects::StatedLoads;
-use planecal::recording::{Recording, Scope, contacts_csv, rosbag};
+use planecal::recording::{Recording, Scope};
 use planecal::report::{CalibrationReport, figures, plot};
 use planecal::robot::{Chain, patch};
 use planecal::scene::{CellPlates, Scene};
@@ -189,42 +188,6 @@ enum Source<'a> {
     Bag(&'a Path, &'a str),
 }
 
-/// The contacts of a CSV file, checked against the URDF's limits, and the
-/// sessions its `session` column names (else one, the file); each contact's
-/// torques under the `[tool]` loads (its own `payload_kg` if it gives one).
-fn csv_touches(
-    path: &Path,
-    cell: &CellPlates,
-    chain: &Chain,
-) -> Result<(Vec<Touch>, Vec<String>), Failure> {
-    let plates: Vec<String> = cell.plates.iter().map(|p| p.name.clone()).collect();
-    let plates = &plates[..];
-    let rows = contacts_csv::read_contacts(path, plates, &chain.joint_names())
-        .map_err(|e| Failure::Input(e.into()))?;
-    let mut sessions: Vec<String> = Vec::new();
-    let mut touches = Vec::with_capacity(rows.len());
-    for c in rows {
-        check_limits(chain, &c.q, &format!("{}:{}", path.display(), c.line))
-            .map_err(|e| Failure::Input(e.into()))?;
-        let name = c.session.unwrap_or_else(|| path.display().to_string());
-        let session = sessions.iter().position(|s| *s == name).unwrap_or_else(|| {
-            sessions.push(name);
-            sessions.len() - 1
-        });
-        let loads = StatedLoads::of_tool(&cell.tool, c.payload_kg);
-        let normal = cell.plates[c.plate].plane().normal.into_inner();
-        touches.push(Touch {
-            plate: c.plate,
-            torque: loads.torque(chain, &c.q, Some(&normal)),
-            q: c.q,
-            session,
-            motion: vec![],
-            time: c.time.unwrap_or(0.0),
-        });
-    }
-    Ok((touches, sessions))
-}
-
 /// `--contacts` or `--bag`, with `--plates` and `--urdf` (clap requires them).
 fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
     let (Some(plates), Some(urdf)) = (&args.plates, &args.urdf) else {
@@ -242,57 +205,24 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
     }
     let chain = Chain::from_urdf_str(&text, &src, &cell.base_link, &cell.tip_link)
         .map_err(|e| Failure::Input(e.into()))?;
-    let joints = chain.joint_names();
     let input = match source {
         Source::Csv(p) | Source::Bag(p, _) => p,
     };
-    let sessions: Vec<String>;
-    let touches: Vec<Touch> = match source {
-        Source::Csv(path) => {
-            let (touches, names) = csv_touches(path, &cell, &chain)?;
-            sessions = names;
-            touches
-        }
-        Source::Bag(path, topic) => {
-            let bag_src = path.display().to_string();
-            let bytes = std::fs::read(path)
-                .map_err(|e| Failure::Input(anyhow!("{bag_src}: cannot read: {e}")))?;
-            let found =
-                rosbag::read_contacts(&bytes, &bag_src, topic, &args.joint_states_topic, &joints)
-                    .map_err(|e| Failure::Input(e.into()))?;
-            let mut touches = Vec::with_capacity(found.len());
-            for c in found {
-                let plate = cell.index(&c.plate).ok_or_else(|| {
-                    Failure::Input(anyhow!(
-                        "{bag_src}: trigger at {} ns names plate `{}`, which is not in {}",
-                        c.time_ns,
-                        c.plate,
-                        plates.display()
-                    ))
-                })?;
-                check_limits(
-                    &chain,
-                    &c.q,
-                    &format!("{bag_src}: trigger at {} ns", c.time_ns),
-                )
-                .map_err(|e| Failure::Input(e.into()))?;
-                let loads = StatedLoads::of_tool(&cell.tool, None);
-                let normal = cell.plates[plate].plane().normal.into_inner();
-                touches.push(Touch {
-                    plate,
-                    torque: loads.torque(&chain, &c.q, Some(&normal)),
-                    q: c.q,
-                    session: 0,
-                    motion: vec![],
-                    time: 0.0,
-                });
-            }
-            sessions = vec![bag_src];
-            touches
-        }
+    // Each source's touches, its sessions and their stated loads.
+    let (touches, sessions, loads) = match source {
+        Source::Csv(path) => super::cell_input::csv_touches(path, &cell, &chain)?,
+        Source::Bag(path, topic) => super::cell_input::bag_touches(
+            path,
+            topic,
+            &args.joint_states_topic,
+            (&cell, plates),
+            &chain,
+        )?,
     };
     let data =
         from_cell((&text, &src), &cell, touches, sessions).map_err(|e| Failure::Input(e.into()))?;
+    // A contacts file's sessions may state their own payloads.
+    let data = Dataset { loads, ..data };
     Ok(Loaded {
         truth: TruthSet::none(&data),
         data,

@@ -2,6 +2,7 @@
 
 pub mod analyze;
 pub mod calibrate;
+mod cell_input;
 pub mod export;
 pub mod fk;
 mod model;

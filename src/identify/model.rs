@@ -82,7 +82,8 @@ impl Param {
         matches!(self.kind, Kind::Compliance { .. })
     }
 
-    /// Whether the parameter is beyond geometry (a compliance, a backlash).
+    /// Whether the parameter is beyond geometry (a compliance, a backlash,
+    /// the thermal growth).
     pub fn is_effect(&self) -> bool {
         matches!(
             self.kind,
@@ -94,13 +95,25 @@ impl Param {
 const TRANSLATION: [&str; 3] = ["dx", "dy", "dz"];
 const ROTATION: [&str; 3] = ["drx", "dry", "drz"];
 
+/// The groups `--params` takes (what [`Selection::keeps`] matches).
+const GROUPS: [&str; 8] = [
+    "all",
+    "offsets",
+    "origins",
+    "tip",
+    "links",
+    "compliance",
+    "backlash",
+    "thermal",
+];
+
 /// Which robot parameters take part (`--params`).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Selection {
     /// Every origin error and zero offset.
     All,
     /// A list of groups (`all`, `offsets`, `origins`, `tip`, `links`,
-    /// `compliance`) and parameter
+    /// `compliance`, `backlash`, `thermal`) and parameter
     /// names. `links`: the link lengths and twists, the origin components
     /// the nominal geometry has (a translation or rotation component that
     /// is not zero in the URDF).
@@ -226,18 +239,7 @@ impl ErrorModel {
         let all = robot_params(chain);
         if let Selection::Some(items) = selection {
             for it in items {
-                let known = matches!(
-                    it.as_str(),
-                    "all"
-                        | "offsets"
-                        | "origins"
-                        | "tip"
-                        | "links"
-                        | "compliance"
-                        | "backlash"
-                        | "thermal"
-                )
-                    || all.iter().any(|p| &p.name == it);
+                let known = GROUPS.contains(&it.as_str()) || all.iter().any(|p| &p.name == it);
                 if !known {
                     return Err(UnknownParam(it.clone()));
                 }

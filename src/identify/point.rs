@@ -214,10 +214,7 @@ mod tests {
                 time: 0.0,
             })
             .collect();
-        let measured = touches
-            .iter()
-            .map(|t| t.centre(&actual))
-            .collect();
+        let measured = touches.iter().map(|t| t.centre(&actual)).collect();
         let plane = Plane::of_pose(&relative_pose(0.0, 0.0, Vector3::new(0.0, 0.0, -0.74)));
         let noise = NoiseModel {
             joint: 50e-6,

@@ -296,7 +296,12 @@ mod tests {
         };
         // The geometric parameters and the effects: a compliance of each
         // joint on torques of a few N·m, backlash, a growth over minutes.
-        let model = ErrorModel::new(&chain, &Selection::parse("all,compliance,backlash,thermal"), &est).unwrap();
+        let model = ErrorModel::new(
+            &chain,
+            &Selection::parse("all,compliance,backlash,thermal"),
+            &est,
+        )
+        .unwrap();
         let touches: Vec<Touch> = (0..12)
             .map(|k| Touch {
                 session: 0,
@@ -304,8 +309,12 @@ mod tests {
                 q: (0..6)
                     .map(|i| ((k * 7 + i * 3) % 13) as f64 * 0.15 - 0.9)
                     .collect(),
-                torque: (0..6).map(|i| ((k * 5 + i) % 7) as f64 * 2.0 - 6.0).collect(),
-                motion: (0..6).map(|i| if (k + i) % 3 == 0 { -1.0 } else { 1.0 }).collect(),
+                torque: (0..6)
+                    .map(|i| ((k * 5 + i) % 7) as f64 * 2.0 - 6.0)
+                    .collect(),
+                motion: (0..6)
+                    .map(|i| if (k + i) % 3 == 0 { -1.0 } else { 1.0 })
+                    .collect(),
                 time: k as f64 * 30.0,
             })
             .collect();

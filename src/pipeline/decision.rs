@@ -153,11 +153,7 @@ impl Decision {
 
 /// RMS distance (m) of the ball centres of `chain` at the contacts from their centroid.
 fn spread(problem: &Problem, chain: &crate::robot::Chain) -> f64 {
-    let pts: Vec<Point3<f64>> = problem
-        .touches
-        .iter()
-        .map(|t| t.centre(&chain))
-        .collect();
+    let pts: Vec<Point3<f64>> = problem.touches.iter().map(|t| t.centre(&chain)).collect();
     let n = pts.len().max(1) as f64;
     let mean = pts.iter().map(|p| p.coords).sum::<nalgebra::Vector3<f64>>() / n;
     (pts.iter()

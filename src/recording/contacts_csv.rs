@@ -156,7 +156,10 @@ pub fn parse_contacts(
             None => Ok(None),
             Some(c) => match record[c].parse::<f64>() {
                 Ok(v) if v.is_finite() && v >= 0.0 => Ok(Some(v)),
-                _ => Err(fail(line, format!("{name}: `{}` is not a number >= 0", &record[c]))),
+                _ => Err(fail(
+                    line,
+                    format!("{name}: `{}` is not a number >= 0", &record[c]),
+                )),
             },
         };
         out.push(CsvContact {
@@ -222,7 +225,9 @@ mod tests {
         let c = parse_contacts(text, "c.csv", &plates, &joints).unwrap();
         assert_eq!((c[0].time, c[0].payload_kg), (Some(12.5), Some(2.0)));
         let bad = "plate,j1,time_s\nfloor,0.5,-1\n";
-        let e = parse_contacts(bad, "c.csv", &plates, &joints).unwrap_err().to_string();
+        let e = parse_contacts(bad, "c.csv", &plates, &joints)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("c.csv:2") && e.contains("time_s"), "{e}");
     }
 

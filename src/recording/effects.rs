@@ -73,7 +73,10 @@ pub fn metadata(scene: &Scene) -> Vec<(&'static str, String)> {
         on.push("compliance");
         out.push(("payload_kg", format!("{:e}", p.mass)));
         let com: [f64; 3] = p.com.into();
-        out.push(("payload_com_m", serde_json::to_string(&com).expect("numbers")));
+        out.push((
+            "payload_com_m",
+            serde_json::to_string(&com).expect("numbers"),
+        ));
     }
     let t = &scene.trigger;
     if t.force > 0.0 {

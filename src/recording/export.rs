@@ -18,7 +18,11 @@ pub fn contacts_csv(obs: &Observed, session: Option<&str>) -> String {
     let loads = !obs.loads.is_none();
     let mut o = format!(
         "# contacts: plate name, joint readings latched at the trigger (rad; m for prismatic joints){}{}\nplate,{}{}{}\n",
-        if loads { ", time (s), payload (kg)" } else { "" },
+        if loads {
+            ", time (s), payload (kg)"
+        } else {
+            ""
+        },
         if session.is_some() { ", session" } else { "" },
         obs.joint_names.join(","),
         if loads { ",time_s,payload_kg" } else { "" },
@@ -28,7 +32,12 @@ pub fn contacts_csv(obs: &Observed, session: Option<&str>) -> String {
         let q: Vec<String> = c.readings.iter().map(|v| format!("{v:?}")).collect();
         let _ = write!(o, "{},{}", obs.plates[c.plate].name, q.join(","));
         if loads {
-            let _ = write!(o, ",{:?},{:?}", c.time_ns as f64 * 1e-9, obs.loads.payload_kg);
+            let _ = write!(
+                o,
+                ",{:?},{:?}",
+                c.time_ns as f64 * 1e-9,
+                obs.loads.payload_kg
+            );
         }
         let _ = match session {
             Some(s) => writeln!(o, ",{s}"),

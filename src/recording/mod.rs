@@ -4,9 +4,9 @@
 
 mod assemble;
 mod cell_at;
-pub mod effects;
 pub mod clock;
 pub mod contacts_csv;
+pub mod effects;
 pub mod export;
 pub mod foxglove;
 mod foxglove_schema;

@@ -60,6 +60,10 @@ pub struct ParameterValue {
     /// With the prior: how much of its prior variance the data removed
     /// (0 = the data say nothing, 1 = fully determined by the data).
     pub determined: Option<f64>,
+    /// Beyond geometry (a compliance, a backlash, the thermal growth): the
+    /// text report lists it apart.
+    #[serde(skip)]
+    pub effect: bool,
 }
 
 /// Everything `calibrate` (or `analyze`) found.
@@ -172,6 +176,7 @@ impl CalibrationReport {
                         determined: var
                             .filter(|_| with_prior)
                             .map(|v| (1.0 - v / (o.prior_sigma * o.prior_sigma)).clamp(0.0, 1.0)),
+                        effect: p.is_effect(),
                     }
                 })
                 .collect()

@@ -8,7 +8,7 @@ use super::calibrate::{CalibrationReport, ParameterValue, Unit};
 /// Whether a reported parameter is an effect's (listed here, not among the
 /// geometric corrections).
 pub fn is_effect(p: &ParameterValue) -> bool {
-    matches!(p.unit, Unit::MradPerNm | Unit::PerKs) || p.name.ends_with(".backlash")
+    p.effect
 }
 
 /// "± s" in the value's scale `k`, `d` decimals.

@@ -43,7 +43,7 @@ pub struct Joint {
     pub offset: f64,
     /// Torsional compliance, rad/(N·m) (m/N for a prismatic joint): the
     /// link side lags the motor side by this times the joint's torque
-    /// ([`Chain::deflected`]). Zero for a rigid joint, as a URDF gives it.
+    /// ([`Chain::effective`]). Zero for a rigid joint, as a URDF gives it.
     pub compliance: f64,
     /// Half the joint's backlash band, rad: the link side lags the motor
     /// by it against the joint's last motion ([`Chain::effective`]). Zero

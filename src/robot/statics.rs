@@ -1,6 +1,6 @@
 //! Static loads on a chain: the torque each movable joint carries under
 //! gravity (the links' URDF inertials and a payload at the tool) and a force
-//! on the probe ball, and the joints' compliance under them. Base z is up;
+//! on the probe ball, and the joints' compliance and backlash under them. Base z is up;
 //! torques in N·m (N for a prismatic joint), compliance in rad/(N·m).
 
 use nalgebra::{Point3, Vector3};
@@ -9,10 +9,6 @@ use super::{Chain, JointKind};
 
 /// Standard gravity, m/s², along −z of the base frame.
 pub const GRAVITY: f64 = 9.80665;
-
-/// Fixed-point rounds of [`Chain::deflected`]: deflections of mrad converge
-/// to 1e-15 rad in a few.
-const ROUNDS: usize = 8;
 
 /// What loads the arm at one configuration.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -66,19 +62,10 @@ impl Chain {
             .collect()
     }
 
-    /// Whether any joint gives under load.
-    pub fn is_compliant(&self) -> bool {
-        self.joints.iter().any(|j| j.compliance != 0.0)
-    }
-
     /// Link-side angles of the motor-side readings `q` to first order in the
-    /// compliance: q + C τ, with `torque` the joints' torques (empty: none).
-    pub fn loaded(&self, q: &[f64], torque: &[f64]) -> Vec<f64> {
-        self.effective(q, torque, &[])
-    }
-
-    /// [`Self::loaded`], and each joint's backlash taken up against its last
-    /// motion `motion` (±1 a joint; empty: unknown, none taken up).
+    /// compliance, q + C τ (`torque` the joints' torques; empty: none), with
+    /// each joint's backlash taken up against its last motion `motion` (±1
+    /// a joint; empty: unknown, none taken up).
     pub fn effective(&self, q: &[f64], torque: &[f64], motion: &[f64]) -> Vec<f64> {
         let mut out = q.to_vec();
         for ((v, j), t) in out.iter_mut().zip(self.movable_joints()).zip(torque) {
@@ -88,20 +75,6 @@ impl Chain {
             *v -= j.backlash * s;
         }
         out
-    }
-
-    /// Link-side angles of the motor-side readings `q` under `load`: the
-    /// static equilibrium q_l = q + C τ(q_l) of each joint's torsional
-    /// spring, by fixed-point iteration (`q` itself when rigid).
-    pub fn deflected(&self, q: &[f64], load: &Load) -> Vec<f64> {
-        if !self.is_compliant() {
-            return q.to_vec();
-        }
-        let mut ql = q.to_vec();
-        for _ in 0..ROUNDS {
-            ql = self.loaded(q, &self.torques(&ql, load));
-        }
-        ql
     }
 
     /// The chain grown by `strain` (ΔL/L): every joint origin's translation

@@ -134,7 +134,14 @@ impl CellPlates {
                 None => Tool::default(),
                 Some(t) => Tool {
                     payload: v.payload("tool.", t.payload_kg, t.payload_com_mm)?,
-                    trigger_force: v.num("tool.trigger_force_n", t.trigger_force_n, 0.0, 0.0, 1e3, false)?,
+                    trigger_force: v.num(
+                        "tool.trigger_force_n",
+                        t.trigger_force_n,
+                        0.0,
+                        0.0,
+                        1e3,
+                        false,
+                    )?,
                 },
             },
         })

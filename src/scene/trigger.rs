@@ -67,7 +67,10 @@ impl Validator<'_> {
         let num = |key: &str, v, hi| self.num(&format!("trigger.{key}"), v, 0.0, 0.0, hi, false);
         let plate_stiffness = num("plate_stiffness_n_mm", t.plate_stiffness_n_mm, 1e9)? * 1e3;
         if t.plate_stiffness_n_mm.is_some() && plate_stiffness == 0.0 {
-            return Err(self.err("trigger.plate_stiffness_n_mm", "must be > 0 (omit it: rigid)"));
+            return Err(self.err(
+                "trigger.plate_stiffness_n_mm",
+                "must be > 0 (omit it: rigid)",
+            ));
         }
         Ok(Trigger {
             force: num("force_n", t.force_n, 1e3)?,
@@ -87,7 +90,10 @@ impl Validator<'_> {
             .enumerate()
             .map(|(i, v)| {
                 let key = format!("backlash.band_arcmin[{i}]");
-                Ok(self.num(&key, Some(*v), 0.0, 0.0, 600.0, false)? / 60.0 * std::f64::consts::PI / 180.0)
+                Ok(
+                    self.num(&key, Some(*v), 0.0, 0.0, 600.0, false)? / 60.0 * std::f64::consts::PI
+                        / 180.0,
+                )
             })
             .collect()
     }

@@ -89,7 +89,12 @@ impl Arm<'_> {
 
     /// Ball centre (tip frame origin) at `q` with `force` on the ball, m.
     pub fn pressed_centre(&self, q: &[f64], force: Option<Vector3<f64>>) -> Point3<f64> {
-        Point3::from(self.chain.tip_pose(&self.pressed(q, force)).translation.vector)
+        Point3::from(
+            self.chain
+                .tip_pose(&self.pressed(q, force))
+                .translation
+                .vector,
+        )
     }
 
     /// Tip pose at the motor-side angles `q`.

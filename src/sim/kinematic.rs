@@ -18,8 +18,8 @@ use super::Sink;
 use super::plan::Target;
 use super::prober::{Abort, Prober, Touch, track};
 use super::world::World;
-use crate::robot::{Chain, JointKind};
 use crate::robot::ik::Goal;
+use crate::robot::{Chain, JointKind};
 use crate::scene::{Heat, LoadedRobot, Probing, Trigger};
 
 /// Step of the march along the approach line, m: well below the ball radius,
@@ -83,8 +83,15 @@ impl<'a> Exact<'a> {
     /// Each revolute joint's backlash, full band (rad; empty: none): the
     /// link lags the motor by half of it against the joint's last motion.
     pub fn with_backlash(mut self, band: &[f64]) -> Self {
-        let revolute = self.nominal.movable_joints().map(|j| j.kind == JointKind::Revolute);
-        self.backlash = band.iter().zip(revolute).map(|(b, r)| if r { 0.5 * b } else { 0.0 }).collect();
+        let revolute = self
+            .nominal
+            .movable_joints()
+            .map(|j| j.kind == JointKind::Revolute);
+        self.backlash = band
+            .iter()
+            .zip(revolute)
+            .map(|(b, r)| if r { 0.5 * b } else { 0.0 })
+            .collect();
         self
     }
 
@@ -104,10 +111,7 @@ impl<'a> Exact<'a> {
 
     /// The motor-side readings `q` with the backlash lag taken off.
     fn lagged(&self, q: &[f64]) -> Vec<f64> {
-        if self.lag.is_empty() {
-            return q.to_vec();
-        }
-        q.iter().zip(&self.lag).map(|(v, l)| v - l).collect()
+        super::prober::take_up(q, &self.lag)
     }
 
     /// The scene's trigger, its latch phases drawn from `latch`.
@@ -147,7 +151,9 @@ impl<'a> Exact<'a> {
     /// Gap between the actual ball, pressed by the trigger force, and plate
     /// `plate`'s rough surface at `q` (given way under it), m.
     fn gap(&self, plate: usize, q: &[f64]) -> f64 {
-        let c = self.arm_now().pressed_centre(&self.lagged(q), self.force(plate, q));
+        let c = self
+            .arm_now()
+            .pressed_centre(&self.lagged(q), self.force(plate, q));
         self.world.surface_distance(plate, &c) - self.ball_radius + self.trigger.plate_give()
     }
 

@@ -179,7 +179,7 @@ pub enum SimError {
     #[error(
         "[trigger], [backlash] and [heat] are simulated in kinematic mode only so far: run with --mode kinematic"
     )]
-    TriggerInPhysics,
+    KinematicOnly,
 }
 
 /// A run in progress, for the caller's progress display.

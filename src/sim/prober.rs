@@ -48,11 +48,16 @@ pub struct Touch {
 impl Touch {
     /// The motor-side angles with the backlash lag taken off.
     pub fn lagged(&self) -> Vec<f64> {
-        if self.lag.is_empty() {
-            return self.q.clone();
-        }
-        self.q.iter().zip(&self.lag).map(|(v, l)| v - l).collect()
+        take_up(&self.q, &self.lag)
     }
+}
+
+/// Motor-side angles `q` with a backlash `lag` (rad; empty: none) taken off.
+pub fn take_up(q: &[f64], lag: &[f64]) -> Vec<f64> {
+    if lag.is_empty() {
+        return q.to_vec();
+    }
+    q.iter().zip(lag).map(|(v, l)| v - l).collect()
 }
 
 /// What carries out probing attempts: the physics cell or exact kinematics.

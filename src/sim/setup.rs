@@ -91,12 +91,17 @@ impl Setup {
             || !scene.backlash.is_empty()
             || scene.heat != crate::scene::Heat::default();
         if kinematic_only {
-            return Err(super::SimError::TriggerInPhysics);
+            return Err(super::SimError::KinematicOnly);
         }
         let unread = |c: &crate::robot::Collision| {
             matches!(c.shape, crate::robot::Shape::Mesh { hull: None, .. })
         };
-        match self.actual.links.iter().find(|l| l.collisions.iter().any(unread)) {
+        match self
+            .actual
+            .links
+            .iter()
+            .find(|l| l.collisions.iter().any(unread))
+        {
             Some(l) => Err(super::SimError::MeshNotRead {
                 link: l.name.clone(),
             }),

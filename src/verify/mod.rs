@@ -50,7 +50,10 @@ pub fn regions(
             let true_tips: Vec<Point3<f64>> = r.q.iter().map(|q| truth.tip(actual, q)).collect();
             let of = |c: &Chain| {
                 let poses: Vec<_> =
-                    r.q.iter().zip(&r.torque).map(|(q, t)| c.tip_pose(&c.loaded(q, t))).collect();
+                    r.q.iter()
+                        .zip(&r.torque)
+                        .map(|(q, t)| c.tip_pose(&c.effective(q, t, &[])))
+                        .collect();
                 tracker::score(&true_tips, &poses)
             };
             RegionTruth {
@@ -231,7 +234,9 @@ pub fn true_parameters(problem: &Problem, actual: &Chain, truth: &TruthSet) -> O
             Kind::Compliance { joint: j } => truth.compliance(&problem.nominal, j),
             Kind::Thermal => truth.growth,
             Kind::Backlash { joint: j } => {
-                let k = (0..j).filter(|&i| problem.nominal.joints[i].is_movable()).count();
+                let k = (0..j)
+                    .filter(|&i| problem.nominal.joints[i].is_movable())
+                    .count();
                 0.5 * truth.backlash.get(k).copied().unwrap_or(0.0)
             }
             Kind::PlaneOffset { plate: s } => {

@@ -1,0 +1,102 @@
+//! A real cell's contacts for `calibrate`: a CSV file or a ROS 2 bag, each
+//! contact checked against the URDF's limits and given its joint torques
+//! under the loads the plates file's `[tool]` states (for `compliance`).
+
+use std::path::Path;
+
+use anyhow::anyhow;
+
+use super::Failure;
+use planecal::identify::Touch;
+use planecal::identify::data::check_limits;
+use planecal::recording::effects::StatedLoads;
+use planecal::recording::{contacts_csv, rosbag};
+use planecal::robot::Chain;
+use planecal::scene::CellPlates;
+
+/// Touches, the sessions they name, and each session's stated loads.
+pub type CellTouches = (Vec<Touch>, Vec<String>, Vec<StatedLoads>);
+
+/// The contacts of a CSV file, checked against the URDF's limits, and the
+/// sessions its `session` column names (else one, the file); each contact's
+/// torques under the `[tool]` loads (its own `payload_kg` if it gives one),
+/// and each session's loads (its first contact's).
+pub fn csv_touches(path: &Path, cell: &CellPlates, chain: &Chain) -> Result<CellTouches, Failure> {
+    let plates: Vec<String> = cell.plates.iter().map(|p| p.name.clone()).collect();
+    let plates = &plates[..];
+    let rows = contacts_csv::read_contacts(path, plates, &chain.joint_names())
+        .map_err(|e| Failure::Input(e.into()))?;
+    let (mut sessions, mut session_loads) = (Vec::<String>::new(), Vec::new());
+    let mut touches = Vec::with_capacity(rows.len());
+    for c in rows {
+        check_limits(chain, &c.q, &format!("{}:{}", path.display(), c.line))
+            .map_err(|e| Failure::Input(e.into()))?;
+        let name = c.session.unwrap_or_else(|| path.display().to_string());
+        let loads = StatedLoads::of_tool(&cell.tool, c.payload_kg);
+        let session = sessions.iter().position(|s| *s == name).unwrap_or_else(|| {
+            sessions.push(name);
+            session_loads.push(loads);
+            sessions.len() - 1
+        });
+        let normal = cell.plates[c.plate].plane().normal.into_inner();
+        touches.push(Touch {
+            plate: c.plate,
+            torque: loads.torque(chain, &c.q, Some(&normal)),
+            q: c.q,
+            session,
+            motion: vec![],
+            time: c.time.unwrap_or(0.0),
+        });
+    }
+    Ok((touches, sessions, session_loads))
+}
+
+/// The triggers of a ROS 2 bag (one session, the file), under `[tool]`'s
+/// loads; `cell` comes with its path (named in errors).
+pub fn bag_touches(
+    path: &Path,
+    topic: &str,
+    joint_states_topic: &str,
+    (cell, plates): (&CellPlates, &Path),
+    chain: &Chain,
+) -> Result<CellTouches, Failure> {
+    let bag_src = path.display().to_string();
+    let bytes =
+        std::fs::read(path).map_err(|e| Failure::Input(anyhow!("{bag_src}: cannot read: {e}")))?;
+    let found = rosbag::read_contacts(
+        &bytes,
+        &bag_src,
+        topic,
+        joint_states_topic,
+        &chain.joint_names(),
+    )
+    .map_err(|e| Failure::Input(e.into()))?;
+    let loads = StatedLoads::of_tool(&cell.tool, None);
+    let mut touches = Vec::with_capacity(found.len());
+    for c in found {
+        let plate = cell.index(&c.plate).ok_or_else(|| {
+            Failure::Input(anyhow!(
+                "{bag_src}: trigger at {} ns names plate `{}`, which is not in {}",
+                c.time_ns,
+                c.plate,
+                plates.display()
+            ))
+        })?;
+        check_limits(
+            chain,
+            &c.q,
+            &format!("{bag_src}: trigger at {} ns", c.time_ns),
+        )
+        .map_err(|e| Failure::Input(e.into()))?;
+        let normal = cell.plates[plate].plane().normal.into_inner();
+        touches.push(Touch {
+            plate,
+            torque: loads.torque(chain, &c.q, Some(&normal)),
+            q: c.q,
+            session: 0,
+            motion: vec![],
+            time: 0.0,
+        });
+    }
+    Ok((touches, vec![bag_src], vec![loads]))
+}
