@@ -3,10 +3,12 @@
 //! fit test says so; the `compliance` group identifies the stiffnesses from
 //! the torques the stated loads put on the joints.
 
+mod common;
+
 use std::path::Path;
 
-use planecal::identify::{Scaling, Selection};
-use planecal::pipeline::{self, Options, Outcome, Status};
+use common::{median, options, plate4};
+use planecal::pipeline::{self, Outcome, Status};
 use planecal::scene::Scene;
 use planecal::sim::Mode;
 use planecal::study::simulate_sessions;
@@ -15,21 +17,6 @@ fn scene(seed: u64) -> Scene {
     let mut s = Scene::load(Path::new("scenes/compliant_arm.toml")).unwrap();
     s.seed = seed;
     s
-}
-
-fn options(params: &str) -> Options {
-    let mut o = Options::new(Scaling {
-        length: 1e-3,
-        angle: 0.1f64.to_radians(),
-    });
-    o.selection = Selection::parse(params);
-    o
-}
-
-/// Plate-4 mean true 3-D error of the calibrated model, mm.
-fn plate4(o: &Outcome) -> f64 {
-    let v = o.verification.as_ref().unwrap();
-    v.calibrated.as_ref().unwrap().true_error.unwrap().mean_mm
 }
 
 /// The identified stiffness of a joint, N·m/rad.
@@ -44,11 +31,6 @@ fn stiffness(o: &Outcome, joint: &str) -> f64 {
         .position(|p| p.name == name)
         .unwrap();
     1.0 / cal.x[k]
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 /// Both sessions (2.5 kg tool; 6 kg with a weight) of seeds 1-5: geometric-only is
@@ -298,6 +280,15 @@ fn effect_keys_are_checked_and_physics_refuses_what_it_cannot_simulate() {
             "backlash.band_arcmin[1]",
         ),
         ("[trigger]\nforce_N = 1\n", "force_N"),
+        ("[trigger]\npretravel_um = -1\n", "trigger.pretravel_um"),
+        (
+            "[trigger]\nlobing_phase_deg = 400\n",
+            "trigger.lobing_phase_deg",
+        ),
+        (
+            "[[sessions]]\nname = \"a\"\ntouch_speed_mm_s = 0\n",
+            "sessions[0] (`a`).touch_speed_mm_s",
+        ),
     ] {
         let text = format!("{base}\n{extra}");
         let e = Scene::from_str(&text, path).unwrap_err().to_string();
@@ -311,7 +302,12 @@ fn effect_keys_are_checked_and_physics_refuses_what_it_cannot_simulate() {
         e.contains("backlash.band_arcmin") && e.contains("2 values"),
         "{e}"
     );
-    for name in ["compliant_arm", "backlash_arm", "warming_arm"] {
+    for name in [
+        "compliant_arm",
+        "backlash_arm",
+        "warming_arm",
+        "latched_arm",
+    ] {
         let s = Scene::load(&Path::new("scenes").join(format!("{name}.toml"))).unwrap();
         let robot = s.load_robot().unwrap();
         let setup = planecal::sim::Setup::new(&s, &robot);

@@ -26,6 +26,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
             torque: vec![],
             motion: vec![],
             time: 0.0,
+            approach: Default::default(),
         })
         .collect();
     for (k, p) in scene.plates.iter().enumerate() {

@@ -1,14 +1,17 @@
 //! A real cell's contacts for `calibrate`: a CSV file or a ROS 2 bag, each
 //! contact checked against the URDF's limits and given its joint torques
-//! under the loads the plates file's `[tool]` states (for `compliance`).
+//! under the loads the plates file's `[tool]` states (for `compliance`),
+//! and the approach along the plate's normal (for `backlash`, `pretravel`).
 
 use std::path::Path;
 
 use anyhow::anyhow;
+use nalgebra::Vector3;
 
 use super::Failure;
 use planecal::identify::Touch;
 use planecal::identify::data::check_limits;
+use planecal::identify::motion::{self, Approach};
 use planecal::recording::effects::StatedLoads;
 use planecal::recording::{contacts_csv, rosbag};
 use planecal::robot::Chain;
@@ -39,13 +42,16 @@ pub fn csv_touches(path: &Path, cell: &CellPlates, chain: &Chain) -> Result<Cell
             sessions.len() - 1
         });
         let normal = cell.plates[c.plate].plane().normal.into_inner();
+        // Approached along the plate's normal, as a touch probe is.
+        let (motion, approach) = along_normal(chain, &c.q, &normal, &loads);
         touches.push(Touch {
             plate: c.plate,
             torque: loads.torque(chain, &c.q, Some(&normal)),
             q: c.q,
             session,
-            motion: vec![],
+            motion,
             time: c.time.unwrap_or(0.0),
+            approach,
         });
     }
     Ok((touches, sessions, session_loads))
@@ -89,14 +95,33 @@ pub fn bag_touches(
         )
         .map_err(|e| Failure::Input(e.into()))?;
         let normal = cell.plates[plate].plane().normal.into_inner();
+        // Approached along the plate's normal, as a touch probe is.
+        let (motion, approach) = along_normal(chain, &c.q, &normal, &loads);
         touches.push(Touch {
             plate,
             torque: loads.torque(chain, &c.q, Some(&normal)),
             q: c.q,
             session: 0,
-            motion: vec![],
+            motion,
             time: 0.0,
+            approach,
         });
     }
     Ok((touches, vec![bag_src], vec![loads]))
+}
+
+/// A contact file's touch, taken as approached along −`normal` (the stated
+/// plate's) at the tool's touch speed: each joint's last motion (for a
+/// backlash) and the approach (for a pretravel and a latency).
+fn along_normal(
+    chain: &Chain,
+    q: &[f64],
+    normal: &Vector3<f64>,
+    loads: &StatedLoads,
+) -> (Vec<f64>, Approach) {
+    let dir = -normal;
+    (
+        motion::motion(chain, q, &dir),
+        Approach::new(chain, q, &dir, loads.touch_speed, loads.latch_period),
+    )
 }

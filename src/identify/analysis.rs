@@ -10,42 +10,12 @@ use serde::Serialize;
 pub use super::conditions::necessary_conditions;
 use super::lost;
 pub use super::lost::{LostDirection, PlateEffect};
-use super::model::Param;
 use super::problem::{Problem, Touch};
+pub use super::scaling::{
+    COMPLIANCE_TORQUE, LATENCY_SPEED, PRETRAVEL_SHARE, Scaling, THERMAL_TIME,
+};
 pub use super::select::Thresholds;
 use super::select::{self, pivot, rank, row_space, scaled, singular_values};
-
-/// Column scale: the stated error bounds.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Scaling {
-    /// m, for length parameters.
-    pub length: f64,
-    /// rad, for angle parameters.
-    pub angle: f64,
-}
-
-/// The torque at which a compliance's bound deflects a joint by the angle
-/// bound, N·m (a compliance has no bound of its own: 10 N·m is a typical
-/// gravity torque of a payload on a metre-long arm's shoulder).
-pub const COMPLIANCE_TORQUE: f64 = 10.0;
-
-/// The time over which a thermal growth's bound strains the links by the
-/// angle bound (as ΔL/L), s: a warm-up is minutes to hours.
-pub const THERMAL_TIME: f64 = 600.0;
-
-impl Scaling {
-    pub fn of(&self, p: &Param) -> f64 {
-        if p.is_compliance() {
-            self.angle / COMPLIANCE_TORQUE
-        } else if p.kind == super::model::Kind::Thermal {
-            self.angle / THERMAL_TIME
-        } else if p.angular() {
-            self.angle
-        } else {
-            self.length
-        }
-    }
-}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]

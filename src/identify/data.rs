@@ -171,6 +171,13 @@ pub fn from_recordings(
                 torque: obs.loads.torque(&nominal, &q, Some(&normal)),
                 motion: super::motion::motion(&nominal, &q, &c.approach),
                 time: c.time_ns as f64 * 1e-9,
+                approach: super::motion::Approach::new(
+                    &nominal,
+                    &q,
+                    &c.approach,
+                    obs.loads.touch_speed,
+                    obs.loads.latch_period,
+                ),
                 q,
                 session,
             });
@@ -323,6 +330,7 @@ mod tests {
             torque: vec![],
             motion: vec![],
             time: 0.0,
+            approach: Default::default(),
         };
         let touches = [
             t(0, [0.1, 0.2]),

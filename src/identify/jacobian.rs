@@ -72,10 +72,11 @@ impl ErrorModel {
             };
             t = f * joint.motion(v);
         }
-        Point3::from(t.translation.vector * touch.growth(chain))
+        Point3::from(t.translation.vector * touch.growth(chain) - touch.approach.shift(chain))
     }
 
-    /// [`Self::tip_jacobian`] with the part that depends on `x` only done.
+    /// [`Self::tip_jacobian`] with the part that depends on `x` only done:
+    /// the ball centre at the instant of touch (`Touch::touching`).
     pub fn tip_jacobian_at(
         &self,
         chain: &Chain,
@@ -108,6 +109,7 @@ impl ErrorModel {
         }
         let c = Point3::from(t.translation.vector);
         let g = touch.growth(chain);
+        let w = touch.approach.weights();
         let lever = |j: usize| c - Point3::from(frame[j].translation.vector);
         let offset = |joint: usize| {
             let (f, joint_) = (&frame[joint], &chain.joints[joint]);
@@ -120,26 +122,34 @@ impl ErrorModel {
         };
         let cols = self.params[..self.robot_count]
             .iter()
-            .filter_map(|p| match p.kind {
-                Kind::Translation { joint, axis } => {
-                    Some(parent[joint].rotation * Vector3::<f64>::ith(axis, 1.0))
-                }
-                Kind::Rotation { joint, axis } => Some(
-                    (frame[joint].rotation * at.rotation_columns[joint][axis]).cross(&lever(joint)),
-                ),
-                Kind::Offset { joint, .. } => Some(offset(joint)),
-                // A compliance moves the joint by its torque per unit.
-                Kind::Compliance { joint } => Some(offset(joint) * tau[joint]),
-                // A backlash takes the joint back against its motion.
-                Kind::Backlash { joint } => Some(offset(joint) * -motion[joint]),
-                // The growth scales the tip about the base by its time.
-                Kind::Thermal => Some(c.coords * touch.time / g),
-                // Robot parameters come first: none of these among them.
-                Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => None,
+            .filter_map(|p| {
+                let col = match p.kind {
+                    Kind::Translation { joint, axis } => {
+                        parent[joint].rotation * Vector3::<f64>::ith(axis, 1.0)
+                    }
+                    Kind::Rotation { joint, axis } => (frame[joint].rotation
+                        * at.rotation_columns[joint][axis])
+                        .cross(&lever(joint)),
+                    Kind::Offset { joint, .. } => offset(joint),
+                    // A compliance moves the joint by its torque per unit.
+                    Kind::Compliance { joint } => offset(joint) * tau[joint],
+                    // A backlash takes the joint back against its motion.
+                    Kind::Backlash { joint } => offset(joint) * -motion[joint],
+                    // The growth scales the tip about the base by its time.
+                    Kind::Thermal => c.coords * touch.time / g,
+                    // A pretravel takes the touch back along the approach
+                    // (not grown: the probe's, not the links').
+                    Kind::Pretravel { term } => return Some(-touch.approach.dir * w[term]),
+                    // Robot parameters come first: none of these among them.
+                    Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => return None,
+                };
+                Some(col * g)
             })
-            .map(|col: Vector3<f64>| col * g)
             .collect();
-        (Point3::from(c.coords * g), cols)
+        (
+            Point3::from(c.coords * g - touch.approach.shift(chain)),
+            cols,
+        )
     }
 
     /// d(plane distance of `c`)/d(plane parameters of plate `s`) at `x`, as

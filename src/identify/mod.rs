@@ -21,6 +21,7 @@ pub mod problem;
 pub mod quality;
 pub mod region;
 pub mod robust;
+mod scaling;
 pub mod solve;
 
 pub use analysis::{Identifiability, LostDirection, Scaling, Thresholds, Verdict};

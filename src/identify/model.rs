@@ -30,6 +30,9 @@ pub enum Kind {
     Backlash { joint: usize },
     /// The chain's thermal growth rate, 1/s (positions × (1 + rate·t)).
     Thermal,
+    /// The probe's trigger (`Chain::pretravel[term]`): 0 pretravel, 1 and 2
+    /// its three-lobe cos and sin amplitudes (m), 3 the latch latency (s).
+    Pretravel { term: usize },
     /// Plate normal tilt along one of two fixed tangents (0, 1) of the nominal plane (rad).
     PlaneTilt { plate: usize, tangent: usize },
     /// Plate offset d (m).
@@ -53,7 +56,10 @@ impl Param {
             | Kind::Offset { joint, .. }
             | Kind::Compliance { joint }
             | Kind::Backlash { joint } => Some(joint),
-            Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } | Kind::Thermal => None,
+            Kind::PlaneTilt { .. }
+            | Kind::PlaneOffset { .. }
+            | Kind::Thermal
+            | Kind::Pretravel { .. } => None,
         }
     }
 
@@ -73,7 +79,8 @@ impl Param {
             Kind::Translation { .. }
             | Kind::PlaneOffset { .. }
             | Kind::Compliance { .. }
-            | Kind::Thermal => false,
+            | Kind::Thermal
+            | Kind::Pretravel { .. } => false,
         }
     }
 
@@ -83,20 +90,24 @@ impl Param {
     }
 
     /// Whether the parameter is beyond geometry (a compliance, a backlash,
-    /// the thermal growth).
+    /// the thermal growth, the probe's trigger).
     pub fn is_effect(&self) -> bool {
         matches!(
             self.kind,
-            Kind::Compliance { .. } | Kind::Backlash { .. } | Kind::Thermal
+            Kind::Compliance { .. }
+                | Kind::Backlash { .. }
+                | Kind::Thermal
+                | Kind::Pretravel { .. }
         )
     }
 }
 
 const TRANSLATION: [&str; 3] = ["dx", "dy", "dz"];
 const ROTATION: [&str; 3] = ["drx", "dry", "drz"];
+const PRETRAVEL: [&str; 4] = ["pretravel", "lobing_cos", "lobing_sin", "latency"];
 
 /// The groups `--params` takes (what [`Selection::keeps`] matches).
-const GROUPS: [&str; 8] = [
+const GROUPS: [&str; 10] = [
     "all",
     "offsets",
     "origins",
@@ -105,6 +116,8 @@ const GROUPS: [&str; 8] = [
     "compliance",
     "backlash",
     "thermal",
+    "pretravel",
+    "latency",
 ];
 
 /// Which robot parameters take part (`--params`).
@@ -113,8 +126,8 @@ pub enum Selection {
     /// Every origin error and zero offset.
     All,
     /// A list of groups (`all`, `offsets`, `origins`, `tip`, `links`,
-    /// `compliance`, `backlash`, `thermal`) and parameter
-    /// names. `links`: the link lengths and twists, the origin components
+    /// `compliance`, `backlash`, `thermal`, `pretravel`, `latency`) and
+    /// parameter names. `links`: the link lengths and twists, the origin components
     /// the nominal geometry has (a translation or rotation component that
     /// is not zero in the URDF).
     Some(Vec<String>),
@@ -154,6 +167,8 @@ impl Selection {
                 "compliance" => p.is_compliance(),
                 "backlash" => matches!(p.kind, Kind::Backlash { .. }),
                 "thermal" => p.kind == Kind::Thermal,
+                "pretravel" => matches!(p.kind, Kind::Pretravel { term } if term < 3),
+                "latency" => p.kind == Kind::Pretravel { term: 3 },
                 "offsets" => matches!(p.kind, Kind::Offset { .. }),
                 "origins" => matches!(p.kind, Kind::Translation { .. } | Kind::Rotation { .. }),
                 "tip" => matches!(p.kind, Kind::Translation { joint, .. } if joint == tip_joint),
@@ -218,13 +233,19 @@ pub fn robot_params(chain: &Chain) -> Vec<Param> {
         name: "thermal.growth".into(),
         kind: Kind::Thermal,
     });
+    for (term, n) in PRETRAVEL.iter().enumerate() {
+        out.push(Param {
+            name: format!("probe.{n}"),
+            kind: Kind::Pretravel { term },
+        });
+    }
     out
 }
 
 /// An unknown name in `--params`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error(
-    "--params: `{0}` is neither a group (all, offsets, origins, tip, links, compliance, backlash, thermal) nor a parameter of this robot (e.g. joint2.dx, joint3.offset)"
+    "--params: `{0}` is neither a group (all, offsets, origins, tip, links, compliance, backlash, thermal, pretravel, latency) nor a parameter of this robot (e.g. joint2.dx, joint3.offset)"
 )]
 pub struct UnknownParam(pub String);
 
@@ -292,6 +313,7 @@ impl ErrorModel {
                 Kind::Compliance { joint } => chain.joints[joint].compliance += v,
                 Kind::Backlash { joint } => chain.joints[joint].backlash += v,
                 Kind::Thermal => chain.growth += v,
+                Kind::Pretravel { term } => chain.pretravel[term] += v,
                 Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => {}
             }
         }

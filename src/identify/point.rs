@@ -212,6 +212,7 @@ mod tests {
                 torque: vec![],
                 motion: vec![],
                 time: 0.0,
+                approach: Default::default(),
             })
             .collect();
         let measured = touches.iter().map(|t| t.centre(&actual)).collect();

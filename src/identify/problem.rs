@@ -27,6 +27,8 @@ pub struct Touch {
     /// When it was latched, s from its run's start (0 when unknown): the
     /// time a thermal growth acts on.
     pub time: f64,
+    /// How it was approached (what a pretravel and a latency act on).
+    pub approach: super::motion::Approach,
 }
 
 impl Touch {
@@ -36,10 +38,18 @@ impl Touch {
         chain.effective(&self.q, &self.torque, &self.motion)
     }
 
-    /// The ball centre `chain` predicts at this touch, m.
+    /// The ball centre `chain` predicts at this touch's readings, m: where
+    /// the arm is (what a tracker would measure).
     pub fn centre(&self, chain: &Chain) -> Point3<f64> {
         let c = chain.tip_pose(&self.link_side(chain)).translation.vector;
         Point3::from(c * self.growth(chain))
+    }
+
+    /// The ball centre `chain` predicts at the instant of touch, m: the
+    /// arm's, its probe's pretravel and latency taken back along the
+    /// approach (what lies on the plate).
+    pub fn touching(&self, chain: &Chain) -> Point3<f64> {
+        self.centre(chain) - self.approach.shift(chain)
     }
 
     /// The scale of `chain`'s thermal growth at this touch's time.
@@ -127,7 +137,11 @@ impl Problem {
         let sigma = touches
             .iter()
             .map(|t| match &noise {
-                Some(n) => residual_sigma(&nominal, &planes[t.plate], &t.q, n).max(1e-12),
+                Some(n) => {
+                    let s = residual_sigma(&nominal, &planes[t.plate], &t.q, n);
+                    let j = t.approach.jitter * t.approach.dir.dot(&planes[t.plate].normal);
+                    (s * s + j * j / 12.0).sqrt().max(1e-12)
+                }
                 None => 1.0,
             })
             .collect();
@@ -206,7 +220,7 @@ impl Problem {
         DVector::from_iterator(
             self.rows(),
             self.touches.iter().map(|t| {
-                let c = t.centre(&chain);
+                let c = t.touching(&chain);
                 planes[t.plate].residual(&c, self.ball_radius)
             }),
         )
@@ -276,119 +290,5 @@ impl Problem {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::identify::model::Selection;
-    use crate::scene::relative_pose;
-
-    use crate::robot::chain::tests::puma;
-
-    fn problem(x_planes: bool) -> (Problem, Vec<f64>) {
-        let chain = puma();
-        let planes: Vec<Plane> = [(0.0, 0.0, -0.74), (0.17, 0.0, -0.44), (-0.17, 0.09, -0.24)]
-            .iter()
-            .map(|&(a, b, z)| Plane::of_pose(&relative_pose(a, b, Vector3::new(0.0, 0.0, z))))
-            .collect();
-        let est: Vec<(usize, String)> = if x_planes {
-            vec![(1, "p1".into()), (2, "p2".into())]
-        } else {
-            vec![]
-        };
-        // The geometric parameters and the effects: a compliance of each
-        // joint on torques of a few N·m, backlash, a growth over minutes.
-        let model = ErrorModel::new(
-            &chain,
-            &Selection::parse("all,compliance,backlash,thermal"),
-            &est,
-        )
-        .unwrap();
-        let touches: Vec<Touch> = (0..12)
-            .map(|k| Touch {
-                session: 0,
-                plate: k % 3,
-                q: (0..6)
-                    .map(|i| ((k * 7 + i * 3) % 13) as f64 * 0.15 - 0.9)
-                    .collect(),
-                torque: (0..6)
-                    .map(|i| ((k * 5 + i) % 7) as f64 * 2.0 - 6.0)
-                    .collect(),
-                motion: (0..6)
-                    .map(|i| if (k + i) % 3 == 0 { -1.0 } else { 1.0 })
-                    .collect(),
-                time: k as f64 * 30.0,
-            })
-            .collect();
-        let noise = NoiseModel {
-            joint: 50e-6,
-            roughness: 10e-6,
-        };
-        let names = vec!["a".into(), "b".into(), "c".into()];
-        let n = model.len();
-        let x: Vec<f64> = (0..n)
-            .map(|k| ((k * 37 % 19) as f64 - 9.0) * 1e-4)
-            .collect();
-        (
-            Problem::new(chain, planes, names, 0.0015, model, touches, Some(noise)),
-            x,
-        )
-    }
-
-    #[test]
-    fn jacobian_matches_central_differences_away_from_nominal() {
-        for (planes, form) in [(false, false), (true, false), (false, true), (true, true)] {
-            let (p, x) = problem(planes);
-            // A plate form random effect whitens residuals and rows alike.
-            let p = if form { p.with_form(1e-4) } else { p };
-            let (_, jac) = p.evaluate(&x);
-            // Residuals carry ~1e-16 m of rounding, ×1e5 by the weights: a step of
-            // 1e-5 keeps both rounding and truncation near 1e-6.
-            let h = 1e-5;
-            for k in 0..p.model.len() {
-                let (mut xp, mut xm) = (x.clone(), x.clone());
-                xp[k] += h;
-                xm[k] -= h;
-                let fd = (p.evaluate(&xp).0 - p.evaluate(&xm).0) / (2.0 * h);
-                let err = (jac.column(k) - &fd).amax();
-                let scale = fd.amax().max(1.0);
-                assert!(
-                    err / scale < 1e-5,
-                    "{}: {err} vs {scale}",
-                    p.model.params[k].name
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn point_jacobian_rows_project_onto_plane_rows() {
-        let (p, x) = problem(false);
-        let (_, jac) = p.evaluate(&x);
-        let jp = p.point_jacobian(&x);
-        let planes = p.model.planes(&p.planes, &x);
-        for (i, t) in p.touches.iter().enumerate() {
-            let n = planes[t.plate].normal;
-            for k in 0..p.model.robot_count {
-                let v = n.x * jp[(3 * i, k)] + n.y * jp[(3 * i + 1, k)] + n.z * jp[(3 * i + 2, k)];
-                assert!((v - jac[(i, k)]).abs() < 1e-9 * jac[(i, k)].abs().max(1.0));
-            }
-        }
-    }
-
-    #[test]
-    fn weights_follow_the_stated_noise() {
-        let (p, _) = problem(false);
-        for s in &p.sigma {
-            // Roughness alone gives 10/√3 µm; joint noise through a ~1 m arm adds tens.
-            assert!(*s > 10e-6 / 3f64.sqrt() && *s < 200e-6, "{s}");
-        }
-    }
-
-    #[test]
-    fn residuals_alone_are_the_bits_evaluate_gives() {
-        for (planes, form) in [(false, false), (true, true)] {
-            let (p, x) = problem(planes);
-            let p = if form { p.with_form(1e-4) } else { p };
-            assert_eq!(p.weighted_residuals(&x), p.evaluate(&x).0);
-        }
-    }
-}
+#[path = "problem_tests.rs"]
+mod tests;

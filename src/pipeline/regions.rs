@@ -46,6 +46,7 @@ fn touches(r: &RegionPoses) -> Vec<Touch> {
             torque: torque.clone(),
             motion: vec![],
             time: 0.0,
+            approach: Default::default(),
         })
         .collect()
 }

@@ -1,8 +1,8 @@
 //! What a run says of the effects beyond geometry (`run.*` metadata, each
 //! written only when on, so a recording without them stays byte for byte
 //! what it was): the encoders' resolution, the payload the tool carried and
-//! the trigger force, as a cell's user knows them (the identification may
-//! use them), and `run.effects`, which effects the simulator had on.
+//! the trigger force and the touch speed, as a cell's user knows them (the
+//! identification may use them), and `run.effects`, which effects the simulator had on.
 
 use std::collections::BTreeMap;
 
@@ -19,6 +19,11 @@ pub struct StatedLoads {
     pub payload_com: Vector3<f64>,
     /// The probe's trigger force, N (along the plate normal onto the ball).
     pub trigger_force: f64,
+    /// The touch speed, m/s (0: not stated): what a latency acts on.
+    pub touch_speed: f64,
+    /// The controller's latch period, s (0: not stated): a noise of the
+    /// touch speed × it (uniform span) on each contact.
+    pub latch_period: f64,
 }
 
 impl StatedLoads {
@@ -29,6 +34,12 @@ impl StatedLoads {
             payload_kg: p.map_or(0.0, |p| p.mass),
             payload_com: p.map_or_else(Vector3::zeros, |p| p.com),
             trigger_force: scene.trigger.force,
+            touch_speed: if scene.states_touch_speed() {
+                scene.probing_now().slow
+            } else {
+                0.0
+            },
+            latch_period: scene.trigger.period,
         }
     }
 
@@ -39,6 +50,8 @@ impl StatedLoads {
             payload_kg: payload_kg.unwrap_or(tool.payload.map_or(0.0, |p| p.mass)),
             payload_com: tool.payload.map_or_else(Vector3::zeros, |p| p.com),
             trigger_force: tool.trigger_force,
+            touch_speed: tool.touch_speed,
+            latch_period: tool.latch_period,
         }
     }
 
@@ -89,6 +102,15 @@ pub fn metadata(scene: &Scene) -> Vec<(&'static str, String)> {
     if t.is_late() {
         on.push("trigger_latch");
     }
+    if t.has_pretravel() {
+        on.push("pretravel");
+    }
+    if t.period > 0.0 {
+        out.push(("latch_period_s", format!("{:e}", t.period)));
+    }
+    if scene.states_touch_speed() {
+        out.push(("touch_speed_m_s", format!("{:e}", scene.probing_now().slow)));
+    }
     if !scene.backlash.is_empty() {
         on.push("backlash");
     }
@@ -125,5 +147,30 @@ pub fn stated(run: &BTreeMap<String, String>) -> Result<StatedLoads, String> {
         payload_kg: num("payload_kg")?,
         payload_com,
         trigger_force: num("trigger_force_n")?,
+        touch_speed: num("touch_speed_m_s")?,
+        latch_period: num("latch_period_s")?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What `metadata` writes of the controller, `stated` reads back; a
+    /// scene without effects writes nothing.
+    #[test]
+    fn the_touch_speed_and_latch_period_round_trip() {
+        let mut s = Scene::load(std::path::Path::new("scenes/latched_arm.toml")).unwrap();
+        s.session = 1;
+        let run: BTreeMap<String, String> = metadata(&s)
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v))
+            .collect();
+        let l = stated(&run).unwrap();
+        assert_eq!((l.touch_speed, l.latch_period), (10e-3, 4e-3));
+        assert_eq!(l, StatedLoads::of_scene(&s));
+        assert_eq!(run["effects"], "trigger_latch");
+        let plain = Scene::load(std::path::Path::new("scenes/four_plates.toml")).unwrap();
+        assert!(metadata(&plain).is_empty());
+    }
 }

@@ -45,6 +45,8 @@ pub enum Unit {
     /// A thermal growth rate, per 1000 s (× 60 000: ppm per minute).
     #[serde(rename = "1/ks")]
     PerKs,
+    /// A latch latency, ms.
+    Ms,
 }
 
 /// One estimated parameter error: mm, or mrad for angles.
@@ -167,6 +169,8 @@ impl CalibrationReport {
                             Unit::MradPerNm
                         } else if p.kind == crate::identify::model::Kind::Thermal {
                             Unit::PerKs
+                        } else if p.kind == (crate::identify::model::Kind::Pretravel { term: 3 }) {
+                            Unit::Ms
                         } else if p.angular() {
                             Unit::Mrad
                         } else {

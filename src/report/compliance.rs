@@ -1,7 +1,8 @@
 //! The effects a calibration identified beyond geometry (`--params
-//! …,compliance,backlash,thermal`), apart from the geometric corrections:
-//! other units, and each read as a real arm's data sheet gives it (a
-//! stiffness, a backlash band, a growth per minute).
+//! …,compliance,backlash,thermal,pretravel,latency`), apart from the
+//! geometric corrections: other units, and each read as a real arm's data
+//! sheet gives it (a stiffness, a backlash band, a growth per minute, a
+//! probe's pretravel in µm, a latency in ms).
 
 use super::calibrate::{CalibrationReport, ParameterValue, Unit};
 
@@ -44,7 +45,26 @@ pub fn render(r: &CalibrationReport, o: &mut String) {
                 format!("{:+.2}{} ppm/min", p.value * 6e4, se(p, 6e4, 2)),
                 "the links' growth over the run".into(),
             ),
-            _ => (
+            Unit::Mm => (
+                format!("{:+.2}{} µm", p.value * 1e3, se(p, 1e3, 2)),
+                format!(
+                    "the probe's {}{}",
+                    if p.name.ends_with("pretravel") {
+                        "pretravel"
+                    } else {
+                        "lobing amplitude (part)"
+                    },
+                    if resolved(p) { "" } else { " (not resolved)" }
+                ),
+            ),
+            Unit::Ms => (
+                format!("{:+.3}{} ms", p.value, se(p, 1.0, 3)),
+                format!(
+                    "the latch's latency (with half a control period){}",
+                    if resolved(p) { "" } else { " (not resolved)" }
+                ),
+            ),
+            Unit::Mrad => (
                 format!("{:+.1}{} µrad", p.value * 1e3, se(p, 1e3, 1)),
                 format!(
                     "half the backlash band: {:.2} arcmin full{}",

@@ -14,7 +14,7 @@ fn residuals(data: &Dataset, chain: &Chain, plane: &Plane, plate: usize) -> Vec<
         .iter()
         .filter(|t| t.plate == plate)
         .map(|t| {
-            let c = t.centre(&chain);
+            let c = t.touching(chain);
             plane.residual(&c, data.ball_radius) * 1e6
         })
         .collect()

@@ -124,7 +124,7 @@ fn corrections(r: &CalibrationReport, o: &mut String) {
         // Lengths in mm, angles in µrad.
         let (k, d, unit) = match p.unit {
             Unit::Mrad => (1e3, 1, "µrad"),
-            Unit::Mm | Unit::MradPerNm | Unit::PerKs => (1.0, 4, "mm"),
+            Unit::Mm | Unit::MradPerNm | Unit::PerKs | Unit::Ms => (1.0, 4, "mm"),
         };
         let se = p
             .standard_error

@@ -168,6 +168,12 @@ pub struct Chain {
     /// (1 + growth·t) about the base (a uniform expansion of every link).
     /// Zero as a URDF gives it; only a calibration's `thermal` group sets it.
     pub growth: f64,
+    /// The probe's trigger, as the `pretravel` and `latency` groups model
+    /// it: pretravel (m), its three-lobe cos and sin amplitudes (m), and the
+    /// latch latency (s); how far past the touch, along the approach, the
+    /// arm is when the readings are latched (see `identify::Approach`).
+    /// Zero as a URDF gives it.
+    pub pretravel: [f64; 4],
 }
 
 /// World-frame data of one movable joint at a configuration.

@@ -8,7 +8,7 @@ mod mesh;
 pub mod nearest;
 pub mod patch;
 mod perturb;
-mod probe;
+pub mod probe;
 pub mod statics;
 mod urdf;
 mod xacro;

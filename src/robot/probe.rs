@@ -211,3 +211,11 @@ mod tests {
         assert!(p.check().unwrap_err().contains("length_mm must exceed"));
     }
 }
+
+/// The three-lobe terms (s³·cos 3θ, s³·sin 3θ) of unit direction `m` in a
+/// probe's frame (z its axis; s, θ: m's sine from the axis and azimuth):
+/// what a kinematic touch probe's pretravel varies with.
+pub fn lobe_terms(m: &nalgebra::Vector3<f64>) -> [f64; 2] {
+    let (x, y) = (m.x, m.y);
+    [x * x * x - 3.0 * x * y * y, 3.0 * x * x * y - y * y * y]
+}

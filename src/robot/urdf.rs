@@ -282,6 +282,7 @@ impl Chain {
             links: chain_links,
             joints,
             growth: 0.0,
+            pretravel: [0.0; 4],
         })
     }
 

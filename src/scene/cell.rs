@@ -38,6 +38,8 @@ struct RawTool {
     #[serde(default, deserialize_with = "exactly_opt")]
     payload_com_mm: Option<[f64; 3]>,
     trigger_force_n: Option<f64>,
+    touch_speed_mm_s: Option<f64>,
+    latch_period_ms: Option<f64>,
 }
 
 /// The tool's stated loads (for the `compliance` group): a payload (its
@@ -47,6 +49,10 @@ pub struct Tool {
     pub payload: Option<super::Payload>,
     /// N.
     pub trigger_force: f64,
+    /// The touch speed, m/s (0: not stated).
+    pub touch_speed: f64,
+    /// The controller's latch period, s (0: not stated).
+    pub latch_period: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -142,6 +148,22 @@ impl CellPlates {
                         1e3,
                         false,
                     )?,
+                    touch_speed: v.num(
+                        "tool.touch_speed_mm_s",
+                        t.touch_speed_mm_s,
+                        0.0,
+                        0.0,
+                        1e4,
+                        false,
+                    )? / 1e3,
+                    latch_period: v.num(
+                        "tool.latch_period_ms",
+                        t.latch_period_ms,
+                        0.0,
+                        0.0,
+                        1e3,
+                        false,
+                    )? / 1e3,
                 },
             },
         })

@@ -350,47 +350,6 @@ impl Scene {
         v.scene(raw, text, path)
     }
 
-    /// The session this scene runs, if it declares any.
-    pub fn active_session(&self) -> Option<&Session> {
-        self.sessions.get(self.session)
-    }
-
-    /// Runs session `name` from now on; an error names the sessions there are.
-    pub fn select_session(&mut self, name: &str) -> Result<(), SceneError> {
-        match self.sessions.iter().position(|s| s.name == name) {
-            Some(k) => {
-                self.session = k;
-                Ok(())
-            }
-            None => Err(SceneError::Invalid {
-                src: self.path.display().to_string(),
-                key: "sessions".into(),
-                message: if self.sessions.is_empty() {
-                    format!("no session `{name}`: the scene declares no [[sessions]]")
-                } else {
-                    format!(
-                        "no session `{name}` (the scene has {})",
-                        self.sessions
-                            .iter()
-                            .map(|s| format!("`{}`", s.name))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )
-                },
-            }),
-        }
-    }
-
-    /// The payload the tool carries in the active session (with `[compliance]`).
-    pub fn payload(&self) -> Option<Payload> {
-        let c = self.compliance.as_ref()?;
-        Some(
-            self.active_session()
-                .and_then(|s| s.payload)
-                .unwrap_or(c.payload),
-        )
-    }
-
     pub fn calibration_plates(&self) -> impl Iterator<Item = &PlateSpec> {
         self.plates.iter().filter(|p| p.role == Role::Calibration)
     }

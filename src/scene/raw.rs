@@ -176,6 +176,8 @@ pub struct RawSession {
     pub payload_kg: Option<f64>,
     #[serde(default, deserialize_with = "exactly_opt")]
     pub payload_com_mm: Option<[f64; 3]>,
+    /// Replaces `[probing] slow_mm_s` in this session.
+    pub touch_speed_mm_s: Option<f64>,
 }
 
 /// A plate moved in one session: where it really is, in its own frame.
@@ -208,6 +210,9 @@ pub struct RawTrigger {
     pub period_ms: Option<f64>,
     pub latency_ms: Option<f64>,
     pub plate_stiffness_n_mm: Option<f64>,
+    pub pretravel_um: Option<f64>,
+    pub lobing_um: Option<f64>,
+    pub lobing_phase_deg: Option<f64>,
 }
 
 /// `[backlash]`: each joint's dead band.

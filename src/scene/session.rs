@@ -39,6 +39,8 @@ pub struct Session {
     pub moves: Vec<PlateMove>,
     /// Replaces the `[compliance]` payload in this session.
     pub payload: Option<Payload>,
+    /// Replaces `[probing] slow_mm_s` (the touch speed) in this session, m/s.
+    pub touch_speed: Option<f64>,
 }
 
 /// The actual arm's joint compliance.
@@ -127,6 +129,11 @@ impl Validator<'_> {
                 name: s.name.clone(),
                 moves,
                 payload: self.payload(&key(""), s.payload_kg, s.payload_com_mm)?,
+                touch_speed: s
+                    .touch_speed_mm_s
+                    .map(|v| self.num(&key("touch_speed_mm_s"), Some(v), 0.0, 0.0, 1e4, true))
+                    .transpose()?
+                    .map(|v| v / 1e3),
             });
         }
         Ok(out)
@@ -176,5 +183,67 @@ impl Validator<'_> {
                 com: Vector3::zeros(),
             });
         Ok(Compliance { stiffness, payload })
+    }
+}
+
+impl super::Scene {
+    /// The session this scene runs, if it declares any.
+    pub fn active_session(&self) -> Option<&Session> {
+        self.sessions.get(self.session)
+    }
+
+    /// Runs session `name` from now on; an error names the sessions there are.
+    pub fn select_session(&mut self, name: &str) -> Result<(), SceneError> {
+        match self.sessions.iter().position(|s| s.name == name) {
+            Some(k) => {
+                self.session = k;
+                Ok(())
+            }
+            None => Err(SceneError::Invalid {
+                src: self.path.display().to_string(),
+                key: "sessions".into(),
+                message: if self.sessions.is_empty() {
+                    format!("no session `{name}`: the scene declares no [[sessions]]")
+                } else {
+                    format!(
+                        "no session `{name}` (the scene has {})",
+                        self.sessions
+                            .iter()
+                            .map(|s| format!("`{}`", s.name))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                },
+            }),
+        }
+    }
+
+    /// `[probing]` as the active session runs it (its own touch speed).
+    pub fn probing_now(&self) -> super::Probing {
+        let mut p = self.probing.clone();
+        if let Some(v) = self.active_session().and_then(|s| s.touch_speed) {
+            p.slow = v;
+        }
+        p
+    }
+
+    /// Whether a run states its touch speed (`run.touch_speed_m_s`): when a
+    /// latch, a pretravel or a session's own speed makes it matter.
+    pub fn states_touch_speed(&self) -> bool {
+        self.trigger.is_late()
+            || self.trigger.has_pretravel()
+            || self
+                .active_session()
+                .is_some_and(|s| s.touch_speed.is_some())
+    }
+
+    /// The payload the tool carries in the active session (with `[compliance]`).
+    pub fn payload(&self) -> Option<Payload> {
+        let c = self.compliance.as_ref()?;
+        Some(
+            self.active_session()
+                .and_then(|s| s.payload)
+                .unwrap_or(c.payload),
+        )
     }
 }

@@ -3,8 +3,10 @@
 //! compliant plate), and the controller latches the joints at its next tick
 //! after a latency, not at the instant of contact: the arm has moved on by
 //! the touch speed times that delay. `[backlash]`: each joint's dead band,
-//! the link lagging the motor by half of it against the last motion. Every
-//! key is off (0) by default.
+//! the link lagging the motor by half of it against the last motion. A
+//! touch probe also triggers only once its stylus has deflected by its
+//! pretravel, which varies with the direction of the touch in three lobes
+//! (a kinematic probe's three contacts). Every key is off (0) by default.
 
 use super::SceneError;
 use super::raw::{RawBacklash, RawHeat, RawTrigger};
@@ -21,12 +23,44 @@ pub struct Trigger {
     pub latency: f64,
     /// A plate's stiffness under the contact force, N/m (0: rigid).
     pub plate_stiffness: f64,
+    /// The stylus deflection at the trigger, m, for a touch along the probe
+    /// axis; a side touch adds `lobing` × cos 3(θ − `lobing_phase`) (θ the
+    /// touch's azimuth in the tip frame, rad), in between × sin³ of its
+    /// angle from the axis (see `robot::probe::lobe_terms`).
+    pub pretravel: f64,
+    pub lobing: f64,
+    pub lobing_phase: f64,
 }
 
 impl Trigger {
     /// Whether the latch waits for the controller (a period or a latency).
     pub fn is_late(&self) -> bool {
         self.period > 0.0 || self.latency > 0.0
+    }
+
+    /// Whether the probe triggers past the touch (a pretravel or a lobing).
+    pub fn has_pretravel(&self) -> bool {
+        self.pretravel > 0.0 || self.lobing > 0.0
+    }
+
+    /// The pretravel for a touch whose contact direction is `lobe`'s (its
+    /// three-lobe terms in the tip frame), m.
+    pub fn pretravel_at(&self, lobe: [f64; 2]) -> f64 {
+        let (s, c) = self.lobing_phase.sin_cos();
+        self.pretravel + self.lobing * (c * lobe[0] + s * lobe[1])
+    }
+
+    /// The trigger as `Chain::pretravel` models it: pretravel, lobing cos
+    /// and sin amplitudes (m), and the mean latency (s: the latency and half
+    /// the latch period, the phase's mean).
+    pub fn pretravel_terms(&self) -> [f64; 4] {
+        let (s, c) = self.lobing_phase.sin_cos();
+        [
+            self.pretravel,
+            self.lobing * c,
+            self.lobing * s,
+            self.latency + 0.5 * self.period,
+        ]
     }
 
     /// How far a plate gives under the contact force, m.
@@ -77,6 +111,18 @@ impl Validator<'_> {
             period: num("period_ms", t.period_ms, 1e3)? / 1e3,
             latency: num("latency_ms", t.latency_ms, 1e3)? / 1e3,
             plate_stiffness,
+            pretravel: num("pretravel_um", t.pretravel_um, 1e4)? / 1e6,
+            lobing: num("lobing_um", t.lobing_um, 1e4)? / 1e6,
+            lobing_phase: self
+                .num(
+                    "trigger.lobing_phase_deg",
+                    t.lobing_phase_deg,
+                    0.0,
+                    -360.0,
+                    360.0,
+                    false,
+                )?
+                .to_radians(),
         })
     }
 

@@ -6,7 +6,8 @@
 //! control tick). With `[trigger]`, the touch is where the ball, pressed by
 //! the trigger force (which deflects a compliant arm and plate), meets the
 //! surface, and the joints are latched a latency and a random part of the
-//! latch period later, the arm moving on at the touch speed.
+//! latch period later, the arm moving on at the touch speed; and a
+//! pretravel later still (the stylus deflecting before the probe triggers).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -212,6 +213,18 @@ impl<'a> Exact<'a> {
         self.probing.slow * (tr.latency + phase)
     }
 
+    /// The probe's pretravel at `q` for a touch whose contact normal (onto
+    /// the ball, world) is `normal`: the lobes in the actual tip's frame, m.
+    fn pretravel(&self, q: &[f64], normal: &Vector3<f64>) -> f64 {
+        if !self.trigger.has_pretravel() {
+            return 0.0;
+        }
+        let r = self.arm_now().tip_pose(&self.lagged(q)).rotation;
+        let m = r.inverse() * normal.normalize();
+        self.trigger
+            .pretravel_at(crate::robot::probe::lobe_terms(&m))
+    }
+
     /// Whether the trigger needs more than the first touch of the free ball.
     fn loaded(&self) -> bool {
         self.trigger.plate_give() > 0.0
@@ -294,8 +307,8 @@ impl Prober for Exact<'_> {
         let force = self.force(plate, &qa);
         let centre = self.arm_now().pressed_centre(&self.lagged(&qa), force);
         let point = self.world.surface_point(plate, &centre);
-        if self.trigger.is_late() {
-            sa += self.late_by();
+        if self.trigger.is_late() || self.trigger.has_pretravel() {
+            sa += self.late_by() + self.pretravel(&qa, &(centre - point));
             qa = self.reach(&standoff, &down, sa, t.axis, &qa)?;
         }
         let retract = self.reach(&standoff, &down, sa - p.transit, t.axis, &qa)?;

@@ -348,6 +348,7 @@ pub fn run_mode(
         setup.check_physics(scene)?;
     }
     let mut world = build_world(scene, robot, setup);
+    let probing = scene.probing_now();
     let sequential = scene.layout == Layout::Sequential;
     for k in 0..setup.plates.len() {
         world.set_plate_present(k, !sequential);
@@ -357,7 +358,7 @@ pub fn run_mode(
             let mut cell = Cell::new(
                 &robot.chain,
                 setup.arm(),
-                &scene.probing,
+                &probing,
                 world,
                 robot.home.clone(),
                 sink,
@@ -369,11 +370,10 @@ pub fn run_mode(
             drive::drive(scene, robot, setup, &mut cell, progress)
         }
         Mode::Kinematic => {
-            let mut k =
-                kinematic::Exact::new(robot, setup.arm(), &scene.probing, world, sink, stop)
-                    .with_trigger(scene.trigger, session_rng(scene, Stream::Latch))
-                    .with_backlash(&scene.backlash)
-                    .with_heat(scene.heat);
+            let mut k = kinematic::Exact::new(robot, setup.arm(), &probing, world, sink, stop)
+                .with_trigger(scene.trigger, session_rng(scene, Stream::Latch))
+                .with_backlash(&scene.backlash)
+                .with_heat(scene.heat);
             drive::drive(scene, robot, setup, &mut k, progress)
         }
     }

@@ -40,6 +40,7 @@ fn dataset(
     setup: &Setup,
     contacts: &[(Contact, TruthContact)],
 ) -> (Dataset, TruthSet) {
+    let loads = crate::recording::effects::StatedLoads::of_scene(scene);
     let touches = contacts
         .iter()
         .map(|(c, _)| Touch {
@@ -49,6 +50,13 @@ fn dataset(
             torque: vec![],
             motion: crate::identify::motion::motion(&robot.chain, &c.readings, &c.approach),
             time: c.time_ns as f64 * 1e-9,
+            approach: crate::identify::motion::Approach::new(
+                &robot.chain,
+                &c.readings,
+                &c.approach,
+                loads.touch_speed,
+                loads.latch_period,
+            ),
         })
         .collect();
     let data = crate::identify::data::from_scene(scene, robot, touches);
@@ -64,6 +72,7 @@ fn dataset(
         deflection: setup.deflection.clone(),
         backlash: scene.backlash.clone(),
         growth: scene.heat.strain_per_s,
+        pretravel: scene.trigger.pretravel_terms(),
     };
     (data, truth)
 }

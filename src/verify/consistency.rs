@@ -70,7 +70,7 @@ fn rows(
         .filter(|t| data.plates[t.plate].role == Role::Verification)
     {
         let plane = &data.plates[t.plate].plane;
-        let c = t.centre(&cal.chain);
+        let c = t.touching(&cal.chain);
         let (_, cols) = model.tip_jacobian(&problem.nominal, &x0, t);
         out.g.push(DVector::from_iterator(
             cal.selected.len(),

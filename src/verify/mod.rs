@@ -168,20 +168,20 @@ fn check(
 ) -> ModelCheck {
     let mut plane = Vec::new();
     let mut true_err = Vec::new();
-    let centre = |i: usize| data.touches[i].centre(chain);
+    // The plates see the ball at the touch; the truth is the arm's.
+    let touching = |i: usize| data.touches[i].touching(chain);
     for &i in which {
         let t = &data.touches[i];
-        let c = centre(i);
         if !refit {
             plane.push(
                 data.plates[t.plate]
                     .plane
-                    .residual(&c, data.ball_radius)
+                    .residual(&touching(i), data.ball_radius)
                     .abs(),
             );
         }
         if let Some(Some(tip)) = truth.tips.get(i) {
-            true_err.push((c - tip).norm());
+            true_err.push((t.centre(chain) - tip).norm());
         }
     }
     if refit {
@@ -192,7 +192,7 @@ fn check(
             let pts: Vec<Point3<f64>> = which
                 .iter()
                 .filter(|&&i| data.touches[i].plate == s)
-                .map(|&i| centre(i))
+                .map(|&i| touching(i))
                 .collect();
             plane.extend(plane_fit_distances(&pts).unwrap_or_default());
         }
@@ -233,6 +233,7 @@ pub fn true_parameters(problem: &Problem, actual: &Chain, truth: &TruthSet) -> O
             }
             Kind::Compliance { joint: j } => truth.compliance(&problem.nominal, j),
             Kind::Thermal => truth.growth,
+            Kind::Pretravel { term } => truth.pretravel[term],
             Kind::Backlash { joint: j } => {
                 let k = (0..j)
                     .filter(|&i| problem.nominal.joints[i].is_movable())

@@ -30,6 +30,8 @@ pub struct TruthSet {
     pub backlash: Vec<f64>,
     /// The links' thermal growth (`[heat]`), 1/s.
     pub growth: f64,
+    /// The probe's trigger as `Chain::pretravel` models it (`[trigger]`).
+    pub pretravel: [f64; 4],
 }
 
 impl TruthSet {
@@ -64,6 +66,7 @@ impl TruthSet {
             deflection: None,
             backlash: vec![],
             growth: 0.0,
+            pretravel: [0.0; 4],
         }
     }
 
@@ -78,6 +81,7 @@ impl TruthSet {
             deflection: None,
             backlash: vec![],
             growth: 0.0,
+            pretravel: [0.0; 4],
         };
         let index: HashMap<&str, usize> = data
             .plates
@@ -109,7 +113,8 @@ impl TruthSet {
                 truth.deflection = deflection(rec);
                 let scene = scene_of(rec);
                 truth.backlash = scene.as_ref().map_or_else(Vec::new, |s| s.backlash.clone());
-                truth.growth = scene.map_or(0.0, |s| s.heat.strain_per_s);
+                truth.growth = scene.as_ref().map_or(0.0, |s| s.heat.strain_per_s);
+                truth.pretravel = scene.map_or([0.0; 4], |s| s.trigger.pretravel_terms());
             }
             if let (None, Some(a)) = (&truth.actual, &rec.truth.actual_urdf) {
                 let name = format!("{src}: actual.urdf");

@@ -201,3 +201,25 @@ pub fn no_run() -> planecal::sim::SimSummary {
         warnings: vec![],
     }
 }
+
+/// Pipeline options at the default bounds (1 mm, 0.1°) with `--params`.
+pub fn options(params: &str) -> planecal::pipeline::Options {
+    let mut o = planecal::pipeline::Options::new(planecal::identify::Scaling {
+        length: 1e-3,
+        angle: 0.1f64.to_radians(),
+    });
+    o.selection = planecal::identify::Selection::parse(params);
+    o
+}
+
+/// Plate-4 mean true 3-D error of the calibrated model, mm.
+pub fn plate4(o: &planecal::pipeline::Outcome) -> f64 {
+    let v = o.verification.as_ref().unwrap();
+    v.calibrated.as_ref().unwrap().true_error.unwrap().mean_mm
+}
+
+/// The upper median.
+pub fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
