@@ -132,12 +132,13 @@ pub struct StudyArgs {
     /// Parts to run, comma-separated: table (Table 4, one and two plates),
     /// methods (unknown planes, point measurement), measurements, angles,
     /// realism (bowed plates, false triggers, misstated noise, loose bounds,
-    /// the real_cell scene).
+    /// the real_cell scene), effects (compliance, backlash, heat, a latch,
+    /// all four; geometric against the effects' parameter groups).
     #[arg(
         long,
         value_name = "PART,...",
         value_delimiter = ',',
-        default_value = "table,methods,measurements,angles,realism",
+        default_value = "table,methods,measurements,angles,realism,effects",
         value_enum
     )]
     pub parts: Vec<planecal::study::Part>,

@@ -161,3 +161,38 @@ fn bad_shard_specs_are_rejected() {
         assert!(String::from_utf8_lossy(&o.stderr).contains("--shard"));
     }
 }
+
+/// The effects part: on four_plates each effect's cell is its scene's
+/// magnitude; for compliance and heat the geometric model is flagged by the
+/// fit test (variance factor ≫ 1) and worse on plate 4 than the model with
+/// the effect's groups, which fits the stated noise.
+#[test]
+fn the_effects_part_tells_the_geometric_model_from_the_one_with_the_groups() {
+    use planecal::sim::Mode;
+    use planecal::study::{Fault, Method, Preset, RunKey, run_one, spec};
+    let s = spec(2, Mode::Kinematic, &[planecal::study::Part::Effects]);
+    // Two scenes (the PUMA's, the Panda's), two models, two seeds.
+    assert_eq!(s.runs.len(), Fault::EFFECTS.len() * 2 * 2 * 2);
+    let scenes = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    for fault in [Fault::Compliance, Fault::Heat] {
+        let key = |method| RunKey {
+            preset: Preset::Realistic,
+            setup: "four_plates".into(),
+            noise: planecal::scene::NoiseType::I,
+            seed: 1,
+            method,
+            measurements: None,
+            angle_deg: None,
+            fault: Some(fault),
+        };
+        let g = run_one(&key(Method::KnownPlanes), Mode::Kinematic, &scenes).unwrap();
+        let e = run_one(&key(Method::WithEffects), Mode::Kinematic, &scenes).unwrap();
+        let (vg, ve) = (g.variance_factor.unwrap(), e.variance_factor.unwrap());
+        let (pg, pe) = (g.calibrated_mean_mm.unwrap(), e.calibrated_mean_mm.unwrap());
+        eprintln!(
+            "{fault:?}: geometric {pg:.4} mm (vf {vg:.1}), with groups {pe:.4} mm (vf {ve:.2})"
+        );
+        assert!(vg > 3.0 && ve < 1.3, "{fault:?}: {vg} {ve}");
+        assert!(pe < 0.2 * pg && pe < 0.06, "{fault:?}: {pg} {pe}");
+    }
+}

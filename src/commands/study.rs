@@ -92,6 +92,7 @@ fn csv(runs: &[RunResult]) -> String {
         "calibrated_mean_mm",
         "calibrated_rms_mm",
         "predicted_rms_mm",
+        "fault",
     ])
     .expect("in memory");
     for r in runs {
@@ -115,6 +116,9 @@ fn csv(runs: &[RunResult]) -> String {
             opt(r.calibrated_mean_mm),
             opt(r.calibrated_rms_mm),
             opt(r.predicted_rms_mm),
+            r.key.fault.map_or(String::new(), |f| {
+                name(serde_json::to_value(f).expect("enum"))
+            }),
         ])
         .expect("in memory");
     }

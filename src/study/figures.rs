@@ -231,6 +231,10 @@ pub fn figures(cells: &[Cell]) -> Vec<Figure> {
         measurements(cells, (0, u32::MAX), "measurements.png"),
         angles(cells),
         methods(cells),
+        super::effects_report::chart(cells).map(|chart| Figure {
+            file: "effects.png",
+            chart,
+        }),
     ]
     .into_iter()
     .flatten()

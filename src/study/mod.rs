@@ -3,6 +3,8 @@
 //! verify, deterministic per seed; runs are independent, so they go in
 //! parallel and split into shards.
 
+mod effects;
+mod effects_report;
 pub mod figures;
 mod render;
 mod run;
@@ -124,15 +126,19 @@ pub enum Part {
     /// Real cells' faults: bowed plates, false triggers, a misstated noise,
     /// loose bounds, and the real_cell scene; accepted and rejected runs.
     Realism,
+    /// Effects beyond geometry, each alone and all together on four_plates:
+    /// the geometric model against the one with the effect's groups.
+    Effects,
 }
 
 impl Part {
-    pub const ALL: [Part; 5] = [
+    pub const ALL: [Part; 6] = [
         Part::Table,
         Part::Methods,
         Part::Measurements,
         Part::Angles,
         Part::Realism,
+        Part::Effects,
     ];
 
     pub fn as_str(self) -> &'static str {
@@ -142,6 +148,7 @@ impl Part {
             Part::Measurements => "measurements",
             Part::Angles => "angles",
             Part::Realism => "realism",
+            Part::Effects => "effects",
         }
     }
 }
@@ -230,6 +237,18 @@ pub fn spec(seeds: u64, mode: Mode, parts: &[Part]) -> Spec {
                     cell(Preset::Paper, "three_plates", &all, &|k| {
                         k.angle_deg = Some(a)
                     });
+                }
+            }
+            Part::Effects => {
+                for setup in ["four_plates", "panda_four_plates"] {
+                    for f in Fault::EFFECTS {
+                        for method in [Method::KnownPlanes, Method::WithEffects] {
+                            cell(Preset::Realistic, setup, &[NoiseType::I], &|k| {
+                                k.fault = Some(f);
+                                k.method = method;
+                            });
+                        }
+                    }
                 }
             }
             Part::Realism => {

@@ -124,7 +124,7 @@ fn realism(cells: &[Cell]) -> String {
     let mut rows: Vec<&Cell> = cells
         .iter()
         .filter(|c| {
-            c.fault.is_some()
+            c.fault.is_some_and(|f| !f.is_effect())
                 || [
                     "real_cell",
                     "two_sessions",
@@ -379,6 +379,7 @@ pub fn render_markdown(cells: &[Cell]) -> String {
     let mut o = table4(cells);
     o += &methods(cells);
     o += &realism(cells);
+    o += &super::effects_report::render(cells);
     o += &sweep(
         cells,
         "Error against the number of calibration measurements (Figs 6-8 and wider)",

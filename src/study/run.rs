@@ -188,6 +188,9 @@ pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult,
         options.rules = crate::pipeline::Rules::before_issue_17();
         options.sessions = crate::pipeline::sessions::SessionPolicy::Pool;
     }
+    if let (Method::WithEffects, Some(f)) = (key.method, key.fault) {
+        options.selection = Selection::parse(&format!("all,{}", f.groups()));
+    }
     if key.method == Method::UnknownPlanes {
         options.planes = Planes::Unknown {
             known: data

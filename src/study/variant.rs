@@ -26,6 +26,9 @@ pub enum Method {
     /// Known planes, decided as before issue 17: sessions pooled, the
     /// cross-validation rule alone (`Rules::before_issue_17`).
     BeforeIssue17,
+    /// Known planes, the geometric model and the run's effect's groups
+    /// (`--params all,<groups>`; see [`Fault::groups`]).
+    WithEffects,
 }
 
 impl Method {
@@ -35,6 +38,7 @@ impl Method {
             Method::UnknownPlanes => "unknown planes",
             Method::Points => "point measurement",
             Method::BeforeIssue17 => "known planes, the decision before issue 17",
+            Method::WithEffects => "known planes, with the effect's groups",
         }
     }
 }
@@ -55,6 +59,20 @@ pub enum Fault {
     /// A better arm than the bounds say: errors a tenth of the error bounds
     /// the calibration is given (as a user who states 1 mm for a 0.1 mm arm).
     LooseBounds,
+    /// The effects part: joints 2-3 at 20 kN·m/rad under a 2.5 kg tool and
+    /// a 1 N trigger force, a second session with 6 kg (`compliant_arm`'s).
+    Compliance,
+    /// The same arm with the 2.5 kg tool alone (one session): the torques
+    /// vary only with the pose.
+    ComplianceOneTool,
+    /// 1 arcmin of backlash on joints 2-3 (a cycloidal reducer's).
+    Backlash,
+    /// Steel warming 31 K over the run (11.5 ppm/K): about 1 mm of growth.
+    Heat,
+    /// The trigger latched at the next 4 ms tick, sessions at 5 and 10 mm/s.
+    Latch,
+    /// All four at once (the payload and speed sessions one and the same).
+    Effects,
 }
 
 impl Fault {
@@ -66,8 +84,53 @@ impl Fault {
         Fault::LooseBounds,
     ];
 
+    /// The effects part's cells, each alone and all together.
+    pub const EFFECTS: [Fault; 6] = [
+        Fault::Compliance,
+        Fault::ComplianceOneTool,
+        Fault::Backlash,
+        Fault::Heat,
+        Fault::Latch,
+        Fault::Effects,
+    ];
+
+    /// Whether it is an effect beyond geometry (the effects part's).
+    pub fn is_effect(self) -> bool {
+        Fault::EFFECTS.contains(&self)
+    }
+
+    /// The parameter groups that model it (`--params all,<these>`).
+    pub fn groups(self) -> &'static str {
+        match self {
+            Fault::Compliance | Fault::ComplianceOneTool => "compliance",
+            Fault::Backlash => "backlash",
+            Fault::Heat => "thermal",
+            Fault::Latch => "latency",
+            Fault::Effects => "compliance,backlash,thermal,latency",
+            _ => "",
+        }
+    }
+
+    /// A word for a figure's axis (effects only).
+    pub fn short(self) -> &'static str {
+        match self {
+            Fault::Compliance => "compliance",
+            Fault::ComplianceOneTool => "one tool",
+            Fault::Backlash => "backlash",
+            Fault::Heat => "heat",
+            Fault::Latch => "latch",
+            _ => "all four",
+        }
+    }
+
     pub fn as_str(self) -> &'static str {
         match self {
+            Fault::Compliance => "compliance: shoulder and elbow at 20 kN·m/rad, 2.5 / 6 kg",
+            Fault::ComplianceOneTool => "compliance, the 2.5 kg tool alone",
+            Fault::Backlash => "backlash: 1 arcmin on the shoulder and elbow",
+            Fault::Heat => "heat: 11.5 ppm/K × 31 K over the run",
+            Fault::Latch => "latch: 4 ms tick, 5 / 10 mm/s",
+            Fault::Effects => "all four",
             Fault::Bow => "300 µm bow",
             Fault::Outliers => "5% false triggers, 1-5 mm",
             Fault::Misstated => "noise stated 10× too small",
@@ -103,6 +166,7 @@ impl Fault {
                 scene.perturbation.robot.length /= 10.0;
                 scene.perturbation.robot.angle /= 10.0;
             }
+            f => super::effects::apply(f, scene),
         }
     }
 }
