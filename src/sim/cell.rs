@@ -2,7 +2,11 @@
 //! the clock and the joint-state log, and the controller's moves in it.
 //! One [`Cell::tick`] = one control period: it poses the actual arm in the
 //! world, steps it, logs the joint state and checks for collisions. Paths
-//! are planned with the NOMINAL model.
+//! are planned with the NOMINAL model. The effects of `[trigger]` timing,
+//! `[backlash]` and `[heat]` act here tick by tick (see [`Effects`]): the
+//! readings are latched where the stepped arm is at the controller's tick,
+//! each link sits where its gear's dead band leaves it, and the links are
+//! as long as the run's clock has grown them.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -18,6 +22,10 @@ use super::world::World;
 use crate::robot::Chain;
 use crate::robot::ik::Goal;
 use crate::scene::Probing;
+
+#[path = "cell_effects.rs"]
+mod effects;
+pub use effects::Effects;
 
 pub struct Cell<'a> {
     pub nominal: &'a Chain,
@@ -37,6 +45,11 @@ pub struct Cell<'a> {
     js_every: u64,
     js_noise: ChaCha8Rng,
     encoders: Encoders,
+    effects: Effects,
+    /// Each link's angle on its side of the gear's dead band (backlash).
+    link: Vec<f64>,
+    /// The actual chain grown by the heat at the current probe.
+    heated: Option<Chain>,
 }
 
 impl<'a> Cell<'a> {
@@ -68,6 +81,9 @@ impl<'a> Cell<'a> {
             js_every,
             js_noise,
             encoders,
+            effects: Effects::default(),
+            link: vec![],
+            heated: None,
         }
     }
 
@@ -81,9 +97,9 @@ impl<'a> Cell<'a> {
         (self.ticks as f64 * 1e9 / self.probing.rate).round() as u64
     }
 
-    /// Actual ball centre at true joint angles `q`, world m.
+    /// Actual ball centre once the motors reach `q`, world m.
     pub fn ball_centre(&self, q: &[f64]) -> Point3<f64> {
-        Point3::from(self.actual.tip_pose(q).translation.vector)
+        Point3::from(self.arm_now().tip_pose(&self.link_at(q)).translation.vector)
     }
 
     /// One control period: pose the actual arm at `q`, step the world, log,
@@ -103,7 +119,10 @@ impl<'a> Cell<'a> {
 
     /// Poses the arm at `q`, steps the world and logs the joint state when due.
     fn advance(&mut self, q: Vec<f64>) -> Result<(), Abort> {
-        self.world.step_to(&self.actual.link_poses(&q));
+        self.grow();
+        self.link = self.link_at(&q);
+        let poses = self.arm_now().link_poses(&self.link);
+        self.world.step_to(&poses);
         self.ticks += 1;
         self.q = q;
         if self.ticks.is_multiple_of(self.js_every) {
@@ -172,7 +191,7 @@ impl<'a> Cell<'a> {
                 let c0 = self.ball_centre(&self.q.clone());
                 let c1 = self.ball_centre(&q);
                 if let Some(hit) = self.world.cast_ball(plate, &c0, &c1) {
-                    // The trigger latches mid-tick: interpolate the joints to it.
+                    // The touch mid-tick: interpolate the joints to it.
                     let f = hit.fraction;
                     let qt: Vec<f64> = self
                         .q
@@ -180,14 +199,17 @@ impl<'a> Cell<'a> {
                         .zip(&q)
                         .map(|(a, b)| a + f * (b - a))
                         .collect();
+                    let late = self.latch_delay(&qt, &hit.point, f, speed);
+                    if late > 0.0 {
+                        // The arm moves on (the stylus deflecting) to the latch.
+                        let prev = ((k - 1) as f64 * step).min(distance);
+                        let s_hit = prev + f * (travelled - prev);
+                        let to = s_hit + speed * late;
+                        let q = self.move_on(from, dir, axis, prev, to, step, plate)?;
+                        return Ok(Some(self.latched(q, hit.point)));
+                    }
                     self.tick(qt.clone(), Some(plate))?;
-                    return Ok(Some(Touch {
-                        q: qt,
-                        point: hit.point,
-                        time_ns: self.time_ns(),
-                        force: None,
-                        lag: vec![],
-                    }));
+                    return Ok(Some(self.latched(qt, hit.point)));
                 }
             }
             self.tick(q, armed.or(touching))?;
@@ -310,7 +332,7 @@ impl Prober for Cell<'_> {
     }
 
     fn arm(&self) -> Arm<'_> {
-        self.actual
+        self.arm_now()
     }
 
     fn sink(&mut self) -> &mut dyn Sink {

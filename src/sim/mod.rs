@@ -177,7 +177,7 @@ pub enum SimError {
     )]
     MeshNotRead { link: String },
     #[error(
-        "[trigger], [backlash] and [heat] are simulated in kinematic mode only so far: run with --mode kinematic"
+        "[trigger] force_n and plate_stiffness_n_mm are simulated in kinematic mode only so far: run with --mode kinematic"
     )]
     KinematicOnly,
 }
@@ -367,6 +367,11 @@ pub fn run_mode(
                 prober::Encoders::of(&scene.noise, &robot.chain),
             );
             cell.sequential = sequential;
+            let mut cell = cell.with_effects(cell::Effects {
+                trigger: scene.trigger,
+                backlash: scene.backlash.iter().map(|b| 0.5 * b).collect(),
+                heat: scene.heat,
+            });
             drive::drive(scene, robot, setup, &mut cell, progress)
         }
         Mode::Kinematic => {

@@ -87,9 +87,7 @@ impl Setup {
     /// What a physics run needs: every collision mesh read, and no effect
     /// simulated in kinematic mode only.
     pub fn check_physics(&self, scene: &Scene) -> Result<(), super::SimError> {
-        let kinematic_only = scene.trigger != crate::scene::Trigger::default()
-            || !scene.backlash.is_empty()
-            || scene.heat != crate::scene::Heat::default();
+        let kinematic_only = scene.trigger.force > 0.0 || scene.trigger.plate_stiffness > 0.0;
         if kinematic_only {
             return Err(super::SimError::KinematicOnly);
         }
