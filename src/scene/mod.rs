@@ -4,6 +4,7 @@
 mod cell;
 mod load;
 mod plate;
+mod preset;
 mod raw;
 mod region;
 mod session;

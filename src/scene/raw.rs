@@ -35,6 +35,14 @@ pub struct RawScene {
     pub trigger: Option<RawTrigger>,
     pub backlash: Option<RawBacklash>,
     pub heat: Option<RawHeat>,
+    pub effects: Option<RawEffects>,
+}
+
+/// `[effects]`: a preset for the effects' keys a scene leaves out.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawEffects {
+    pub preset: String,
 }
 
 /// `[probe]`: a touch probe on a link of the URDF (see `robot::ProbeSpec`).

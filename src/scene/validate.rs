@@ -95,10 +95,11 @@ impl Validator<'_> {
     /// Long: one check a key of the scene, in file order, two or three lines each.
     pub(super) fn scene(
         &self,
-        raw: RawScene,
+        mut raw: RawScene,
         text: &str,
         path: &Path,
     ) -> Result<Scene, SceneError> {
+        self.preset(&mut raw)?;
         let name = raw.name.clone().unwrap_or_else(|| {
             path.file_stem()
                 .map_or("scene".into(), |s| s.to_string_lossy().into_owned())
