@@ -258,11 +258,10 @@ fn a_warming_arm_is_flagged_and_the_thermal_group_removes_its_drift() {
     }
 }
 
-/// Bad effect keys are one-line errors naming the key; a physics run of a
-/// scene with an effect simulated in kinematic mode only (the trigger
-/// force) is refused.
+/// Bad effect keys are one-line errors naming the key; every effect scene
+/// passes the physics checks.
 #[test]
-fn effect_keys_are_checked_and_physics_refuses_what_it_cannot_simulate() {
+fn effect_keys_are_checked_and_every_effect_scene_can_run_in_physics() {
     let base = std::fs::read_to_string("scenes/four_plates.toml").unwrap();
     let path = Path::new("scenes/x.toml");
     for (extra, key) in [
@@ -303,8 +302,7 @@ fn effect_keys_are_checked_and_physics_refuses_what_it_cannot_simulate() {
         e.contains("backlash.band_arcmin") && e.contains("2 values"),
         "{e}"
     );
-    // The trigger force (and a plate's give under it) is kinematic only;
-    // the latch, the backlash and the heat act in physics mode too.
+    // Every effect acts in physics mode too (tests/effects_physics.rs).
     for name in [
         "compliant_arm",
         "backlash_arm",
@@ -314,12 +312,6 @@ fn effect_keys_are_checked_and_physics_refuses_what_it_cannot_simulate() {
         let s = Scene::load(&Path::new("scenes").join(format!("{name}.toml"))).unwrap();
         let robot = s.load_robot().unwrap();
         let setup = planecal::sim::Setup::new(&s, &robot);
-        match setup.check_physics(&s) {
-            Err(e) => {
-                assert_eq!(name, "compliant_arm");
-                assert!(e.to_string().contains("--mode kinematic"), "{name}: {e}");
-            }
-            Ok(()) => assert_ne!(name, "compliant_arm"),
-        }
+        setup.check_physics(&s).unwrap();
     }
 }

@@ -127,3 +127,40 @@ fn heat_in_physics_grows_the_arm_with_the_clock() {
         plate4(&g)
     );
 }
+
+/// The compliant arm pressed by its 1 N trigger force on plates that give
+/// 1 µm under it: in physics as in kinematic mode the readings are latched
+/// where the pressed ball meets the given surface, so every true (pressed)
+/// ball centre lies the give into the undeflected plate.
+#[test]
+fn the_trigger_force_presses_the_arm_and_the_plate_in_physics() {
+    let mut s = Scene::load(Path::new("scenes/compliant_arm.toml")).unwrap();
+    s.noise.roughness = 0.0;
+    s.trigger.plate_stiffness = 1e6;
+    for p in &mut s.plates {
+        p.points = 3;
+    }
+    for mode in [Mode::Physics, Mode::Kinematic] {
+        let sim = simulate(&s, mode).unwrap();
+        let radius = s.load_robot().unwrap().ball_radius;
+        let d: Vec<f64> = sim
+            .contacts
+            .iter()
+            .map(|(c, t)| {
+                -sim.truth.planes[c.plate]
+                    .unwrap()
+                    .residual(&t.tip_center, radius)
+            })
+            .collect();
+        eprintln!(
+            "{mode:?}: pressed ball centres {:?} µm into the plates",
+            d.iter()
+                .map(|v| (v * 1e8).round() / 100.0)
+                .collect::<Vec<_>>()
+        );
+        assert!(
+            !d.is_empty() && d.iter().all(|v| (v - 1e-6).abs() < 0.01e-6),
+            "{mode:?}: {d:?}"
+        );
+    }
+}

@@ -199,17 +199,23 @@ impl<'a> Cell<'a> {
                         .zip(&q)
                         .map(|(a, b)| a + f * (b - a))
                         .collect();
-                    let late = self.latch_delay(&qt, &hit.point, f, speed);
-                    if late > 0.0 {
-                        // The arm moves on (the stylus deflecting) to the latch.
+                    if self.effects.on_trigger() {
+                        // The arm moves on to the trigger and the latch.
                         let prev = ((k - 1) as f64 * step).min(distance);
-                        let s_hit = prev + f * (travelled - prev);
-                        let to = s_hit + speed * late;
-                        let q = self.move_on(from, dir, axis, prev, to, step, plate)?;
-                        return Ok(Some(self.latched(q, hit.point)));
+                        let line = effects::Line {
+                            from,
+                            dir: *dir,
+                            axis,
+                            step,
+                            speed,
+                            plate,
+                        };
+                        return self
+                            .trigger(&line, prev, prev + f * (travelled - prev))
+                            .map(Some);
                     }
                     self.tick(qt.clone(), Some(plate))?;
-                    return Ok(Some(self.latched(qt, hit.point)));
+                    return Ok(Some(self.latched(qt, hit.point, None)));
                 }
             }
             self.tick(q, armed.or(touching))?;

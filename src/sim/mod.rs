@@ -176,10 +176,6 @@ pub enum SimError {
         "link `{link}`: its collision mesh was not read (Scene::load_meshes before a physics run)"
     )]
     MeshNotRead { link: String },
-    #[error(
-        "[trigger] force_n and plate_stiffness_n_mm are simulated in kinematic mode only so far: run with --mode kinematic"
-    )]
-    KinematicOnly,
 }
 
 /// A run in progress, for the caller's progress display.

@@ -84,13 +84,8 @@ impl Setup {
         }
     }
 
-    /// What a physics run needs: every collision mesh read, and no effect
-    /// simulated in kinematic mode only.
-    pub fn check_physics(&self, scene: &Scene) -> Result<(), super::SimError> {
-        let kinematic_only = scene.trigger.force > 0.0 || scene.trigger.plate_stiffness > 0.0;
-        if kinematic_only {
-            return Err(super::SimError::KinematicOnly);
-        }
+    /// What a physics run needs: every collision mesh read.
+    pub fn check_physics(&self, _scene: &Scene) -> Result<(), super::SimError> {
         let unread = |c: &crate::robot::Collision| {
             matches!(c.shape, crate::robot::Shape::Mesh { hull: None, .. })
         };

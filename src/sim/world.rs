@@ -332,6 +332,11 @@ impl World {
         iso * Point3::from(from_vec(proj.point))
     }
 
+    /// The probe ball's radius, m.
+    pub fn ball_radius(&self) -> f64 {
+        self.ball.radius
+    }
+
     /// Distance (m) from `p` to plate `plate`'s rough surface, for evaluation.
     pub fn surface_distance(&self, plate: usize, p: &Point3<f64>) -> f64 {
         let c = &self.pw.colliders[self.plates[plate].surface];
