@@ -126,16 +126,8 @@ fn the_payloads_disagreement_shows_and_the_compliance_group_explains_it() {
 /// The signed distance past the ball radius of each contact's true ball
 /// centre from its plate's actual plane, m (negative: into the plate).
 fn depths(s: &Scene) -> Vec<f64> {
-    let sim = planecal::study::simulate(s, Mode::Kinematic).unwrap();
-    let radius = s.load_robot().unwrap().ball_radius;
-    sim.contacts
-        .iter()
-        .map(|(c, t)| {
-            sim.truth.planes[c.plate]
-                .unwrap()
-                .residual(&t.tip_center, radius)
-        })
-        .collect()
+    let d = common::depths(s, Mode::Kinematic);
+    d.iter().map(|v| -v).collect()
 }
 
 /// A controller that latches the trigger once per 4 ms tick, the probe

@@ -24,19 +24,8 @@ fn small(points: usize) -> Scene {
     s
 }
 
-/// How far past the ball radius each contact's true ball centre lies in its
-/// plate's actual plane, m (positive: into the plate).
 fn depths(s: &Scene) -> Vec<f64> {
-    let sim = simulate(s, Mode::Physics).unwrap();
-    let radius = s.load_robot().unwrap().ball_radius;
-    sim.contacts
-        .iter()
-        .map(|(c, t)| {
-            -sim.truth.planes[c.plate]
-                .unwrap()
-                .residual(&t.tip_center, radius)
-        })
-        .collect()
+    common::depths(s, Mode::Physics)
 }
 
 /// A pretravel of 8 µm (no lobes): every touch is latched 8 µm past it. A
@@ -141,17 +130,7 @@ fn the_trigger_force_presses_the_arm_and_the_plate_in_physics() {
         p.points = 3;
     }
     for mode in [Mode::Physics, Mode::Kinematic] {
-        let sim = simulate(&s, mode).unwrap();
-        let radius = s.load_robot().unwrap().ball_radius;
-        let d: Vec<f64> = sim
-            .contacts
-            .iter()
-            .map(|(c, t)| {
-                -sim.truth.planes[c.plate]
-                    .unwrap()
-                    .residual(&t.tip_center, radius)
-            })
-            .collect();
+        let d = common::depths(&s, mode);
         eprintln!(
             "{mode:?}: pressed ball centres {:?} µm into the plates",
             d.iter()

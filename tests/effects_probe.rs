@@ -11,7 +11,7 @@ use common::{median, options, plate4};
 use planecal::pipeline::{self, Outcome};
 use planecal::scene::Scene;
 use planecal::sim::Mode;
-use planecal::study::{simulate, simulate_sessions};
+use planecal::study::simulate_sessions;
 
 /// The identified latency, s, and its standard error.
 fn latency(o: &Outcome) -> (f64, f64) {
@@ -116,17 +116,7 @@ fn a_probe_pretravel_and_its_lobes_show_in_the_true_contact() {
     s.noise.roughness = 0.0;
     s.trigger.pretravel = 8e-6;
     s.trigger.lobing = 20e-6;
-    let sim = simulate(&s, Mode::Kinematic).unwrap();
-    let radius = s.load_robot().unwrap().ball_radius;
-    let d: Vec<f64> = sim
-        .contacts
-        .iter()
-        .map(|(c, t)| {
-            -sim.truth.planes[c.plate]
-                .unwrap()
-                .residual(&t.tip_center, radius)
-        })
-        .collect();
+    let d = common::depths(&s, Mode::Kinematic);
     let (lo, hi) = d
         .iter()
         .fold((1.0f64, -1.0f64), |(a, b), v| (a.min(*v), b.max(*v)));

@@ -223,3 +223,18 @@ pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
+
+/// How far past the ball radius each contact's true ball centre lies in its
+/// plate's actual plane, m (positive: into the plate), `scene` simulated in `mode`.
+pub fn depths(scene: &planecal::scene::Scene, mode: planecal::sim::Mode) -> Vec<f64> {
+    let sim = planecal::study::simulate(scene, mode).unwrap();
+    let radius = scene.load_robot().unwrap().ball_radius;
+    sim.contacts
+        .iter()
+        .map(|(c, t)| {
+            -sim.truth.planes[c.plate]
+                .unwrap()
+                .residual(&t.tip_center, radius)
+        })
+        .collect()
+}
