@@ -250,10 +250,9 @@ fn a_warming_arm_is_flagged_and_the_thermal_group_removes_its_drift() {
     }
 }
 
-/// Bad effect keys are one-line errors naming the key; every effect scene
-/// passes the physics checks.
+/// Bad effect keys are one-line errors naming the key.
 #[test]
-fn effect_keys_are_checked_and_every_effect_scene_can_run_in_physics() {
+fn effect_keys_are_checked() {
     let base = std::fs::read_to_string("scenes/four_plates.toml").unwrap();
     let path = Path::new("scenes/x.toml");
     for (extra, key) in [
@@ -294,16 +293,4 @@ fn effect_keys_are_checked_and_every_effect_scene_can_run_in_physics() {
         e.contains("backlash.band_arcmin") && e.contains("2 values"),
         "{e}"
     );
-    // Every effect acts in physics mode too (tests/effects_physics.rs).
-    for name in [
-        "compliant_arm",
-        "backlash_arm",
-        "warming_arm",
-        "latched_arm",
-    ] {
-        let s = Scene::load(&Path::new("scenes").join(format!("{name}.toml"))).unwrap();
-        let robot = s.load_robot().unwrap();
-        let setup = planecal::sim::Setup::new(&s, &robot);
-        setup.check_physics(&s).unwrap();
-    }
 }

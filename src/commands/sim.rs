@@ -44,12 +44,6 @@ pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> 
     }
     sim::precheck(&scene, &robot).map_err(|e| Failure::Run(anyhow!("{}: {e}", path.display())))?;
     let setup = Setup::new(&scene, &robot);
-    if args.mode == sim::Mode::Physics {
-        // Before any file is opened: nothing half-written to explain.
-        setup
-            .check_physics(&scene)
-            .map_err(|e| Failure::Input(anyhow!("{}: {e}", path.display())))?;
-    }
     let actual_urdf = write_with_origins(
         &robot.urdf_text,
         &scene.robot.urdf.display().to_string(),

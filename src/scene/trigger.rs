@@ -43,9 +43,14 @@ impl Trigger {
         self.pretravel > 0.0 || self.lobing > 0.0
     }
 
-    /// The pretravel for a touch whose contact direction is `lobe`'s (its
-    /// three-lobe terms in the tip frame), m.
-    pub fn pretravel_at(&self, lobe: [f64; 2]) -> f64 {
+    /// The pretravel for a touch whose contact normal (onto the ball,
+    /// world) is `normal`, the probe's tip frame rotated by `tip`, m.
+    pub fn pretravel_toward(
+        &self,
+        tip: &nalgebra::UnitQuaternion<f64>,
+        normal: &nalgebra::Vector3<f64>,
+    ) -> f64 {
+        let lobe = crate::robot::probe::lobe_terms(&(tip.inverse() * normal.normalize()));
         let (s, c) = self.lobing_phase.sin_cos();
         self.pretravel + self.lobing * (c * lobe[0] + s * lobe[1])
     }

@@ -2,7 +2,7 @@
 //! the clock and the joint-state log, and the controller's moves in it.
 //! One [`Cell::tick`] = one control period: it poses the actual arm in the
 //! world, steps it, logs the joint state and checks for collisions. Paths
-//! are planned with the NOMINAL model. The effects of `[trigger]` timing,
+//! are planned with the NOMINAL model. The effects of `[trigger]`,
 //! `[backlash]` and `[heat]` act here tick by tick (see [`Effects`]): the
 //! readings are latched where the stepped arm is at the controller's tick,
 //! each link sits where its gear's dead band leaves it, and the links are
@@ -48,7 +48,7 @@ pub struct Cell<'a> {
     effects: Effects,
     /// Each link's angle on its side of the gear's dead band (backlash).
     link: Vec<f64>,
-    /// The actual chain grown by the heat at the current probe.
+    /// The actual chain grown by the heat, as of the last tick.
     heated: Option<Chain>,
 }
 

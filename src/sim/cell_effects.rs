@@ -6,7 +6,6 @@ use super::super::Arm;
 use super::super::prober::{Abort, Touch, track};
 use super::Cell;
 use crate::robot::ik::Goal;
-use crate::robot::probe::lobe_terms;
 use crate::scene::{Heat, Trigger};
 
 /// What the cell simulates beyond geometry (all off by default).
@@ -82,7 +81,7 @@ impl Cell<'_> {
     }
 
     /// The touch latched at readings `q`: the backlash lag is what the
-    /// gears leave between the motors and the links.
+    /// gears leave between the motors at `q` and the links.
     pub(super) fn latched(
         &self,
         q: Vec<f64>,
@@ -92,7 +91,7 @@ impl Cell<'_> {
         let lag = if self.effects.backlash.is_empty() {
             vec![]
         } else {
-            q.iter().zip(&self.link).map(|(m, l)| m - l).collect()
+            q.iter().zip(self.link_at(&q)).map(|(m, l)| m - l).collect()
         };
         Touch {
             q,
@@ -112,7 +111,7 @@ impl Cell<'_> {
         let tr = self.effects.trigger;
         let t_prev = self.time();
         let at = |s: f64| t_prev + (s - prev) / line.speed;
-        let mut s_now = prev;
+        let (mut s_now, mut moved) = (prev, false);
         let mut s_touch = s_hit;
         if tr.force > 0.0 || tr.plate_stiffness > 0.0 {
             let q = self.reach(line, s_hit)?;
@@ -124,7 +123,7 @@ impl Cell<'_> {
                 }
                 let q = self.reach(line, s)?;
                 self.tick(q.clone(), Some(line.plate))?;
-                s_now = s;
+                (s_now, moved) = (s, true);
                 let g = self.gap(&q, line.plate);
                 if g <= 0.0 {
                     s_touch = s0 + (s - s0) * g0 / (g0 - g);
@@ -140,9 +139,9 @@ impl Cell<'_> {
             .arm_now()
             .pressed_centre(&self.link_at(&q_touch), force);
         let point = self.world.surface_point(line.plate, &centre);
-        let m = pose.rotation.inverse() * (centre - point).normalize();
         let t_touch = at(s_touch);
-        let mut t = t_touch + tr.pretravel_at(lobe_terms(&m)) / line.speed + tr.latency;
+        let pretravel = tr.pretravel_toward(&pose.rotation, &(centre - point));
+        let mut t = t_touch + pretravel / line.speed + tr.latency;
         if tr.period > 0.0 {
             t = (t / tr.period).ceil() * tr.period;
         }
@@ -151,7 +150,7 @@ impl Cell<'_> {
             self.move_on(line, s_now, s_latch)?
         } else {
             let q = self.reach(line, s_latch)?;
-            if s_now == prev {
+            if !moved {
                 self.tick(q.clone(), Some(line.plate))?;
             }
             q

@@ -220,9 +220,7 @@ impl<'a> Exact<'a> {
             return 0.0;
         }
         let r = self.arm_now().tip_pose(&self.lagged(q)).rotation;
-        let m = r.inverse() * normal.normalize();
-        self.trigger
-            .pretravel_at(crate::robot::probe::lobe_terms(&m))
+        self.trigger.pretravel_toward(&r, normal)
     }
 
     /// Whether the trigger needs more than the first touch of the free ball.

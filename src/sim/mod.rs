@@ -341,7 +341,7 @@ pub fn run_mode(
     stop: &AtomicBool,
 ) -> Result<SimSummary, SimError> {
     if mode == Mode::Physics {
-        setup.check_physics(scene)?;
+        setup.check_physics()?;
     }
     let mut world = build_world(scene, robot, setup);
     let probing = scene.probing_now();

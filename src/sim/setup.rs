@@ -85,7 +85,7 @@ impl Setup {
     }
 
     /// What a physics run needs: every collision mesh read.
-    pub fn check_physics(&self, _scene: &Scene) -> Result<(), super::SimError> {
+    pub fn check_physics(&self) -> Result<(), super::SimError> {
         let unread = |c: &crate::robot::Collision| {
             matches!(c.shape, crate::robot::Shape::Mesh { hull: None, .. })
         };
