@@ -1,7 +1,8 @@
 //! The probe's trigger beyond geometry (issue 18): a pretravel with three
 //! lobes, and a controller that latches late — after a fixed latency, or at
 //! its next tick. The `latency` group tells a latency from the probe's
-//! length by two touch speeds; a tick's random phase stays a noise.
+//! length by two touch speeds; a tick's random phase stays a noise, small
+//! in the slow pass.
 
 mod common;
 
@@ -33,11 +34,11 @@ fn latched(seed: u64) -> Scene {
     s
 }
 
-/// Per seed: plate 4 with the latch off (geometric), with it on
+/// Per seed 1..=`seeds`: plate 4 with the latch off (geometric), with it on
 /// (geometric), and with it on under `all,latency`; and that fit.
-fn runs(make: impl Fn(u64) -> Scene) -> (Vec<[f64; 3]>, Vec<Outcome>) {
+fn runs(seeds: u64, make: impl Fn(u64) -> Scene) -> (Vec<[f64; 3]>, Vec<Outcome>) {
     let (mut rows, mut fits) = (vec![], vec![]);
-    for seed in 1..=3 {
+    for seed in 1..=seeds {
         let s = make(seed);
         let mut off = s.clone();
         off.trigger = Default::default();
@@ -52,12 +53,12 @@ fn runs(make: impl Fn(u64) -> Scene) -> (Vec<[f64; 3]>, Vec<Outcome>) {
     (rows, fits)
 }
 
-/// A pure 2 ms latency, touches at 5 and 10 mm/s (10 and 20 µm past the
+/// A pure 2 ms latency, touches at 5 and 1 mm/s (10 and 2 µm past the
 /// touch): geometric-only calibration is worse on plate 4; the `latency`
 /// group finds 2 ms within 10% and removes ≥ 80% of the effect.
 #[test]
 fn a_latency_is_told_from_the_probe_by_two_touch_speeds() {
-    let (rows, fits) = runs(|seed| {
+    let (rows, fits) = runs(3, |seed| {
         let mut s = latched(seed);
         s.trigger.period = 0.0;
         s.trigger.latency = 2e-3;
@@ -83,11 +84,12 @@ fn a_latency_is_told_from_the_probe_by_two_touch_speeds() {
 }
 
 /// Latched at the next 4 ms tick: 2 ms of mean latency, and a random phase
-/// (uniform over speed × 4 ms) no parameter can take out. The `latency`
-/// group finds the mean within 15% and takes out part of the effect.
+/// (uniform over speed × 4 ms) no parameter can take out, small in the
+/// 1 mm/s pass. The `latency` group finds the mean within 15% and removes
+/// ≥ 80% of the effect.
 #[test]
 fn a_tick_latch_is_identified_as_its_mean_latency() {
-    let (rows, fits) = runs(latched);
+    let (rows, fits) = runs(5, latched);
     for (r, l) in rows.iter().zip(&fits) {
         let (t, se) = latency(l);
         eprintln!(
@@ -104,7 +106,7 @@ fn a_tick_latch_is_identified_as_its_mean_latency() {
     let left = median(rows.iter().map(|r| r[2] - r[0]).collect());
     eprintln!("the tick's effect on plate 4 {effect:.4} mm, left {left:.4} mm");
     assert!(effect > 5e-3, "{effect}");
-    assert!(left < 0.8 * effect, "left {left} of {effect}");
+    assert!(left < 0.2 * effect, "left {left} of {effect}");
 }
 
 /// A pretravel of 8 µm with 20 µm lobes, exact latch: each true ball

@@ -167,7 +167,7 @@ mod tests {
             .map(|(k, v)| (k.to_string(), v))
             .collect();
         let l = stated(&run).unwrap();
-        assert_eq!((l.touch_speed, l.latch_period), (10e-3, 4e-3));
+        assert_eq!((l.touch_speed, l.latch_period), (1e-3, 4e-3));
         assert_eq!(l, StatedLoads::of_scene(&s));
         assert_eq!(run["effects"], "trigger_latch");
         let plain = Scene::load(std::path::Path::new("scenes/four_plates.toml")).unwrap();

@@ -66,8 +66,8 @@ pub fn apply(f: Fault, scene: &mut Scene) {
         ],
         Fault::ComplianceOneTool => vec![],
         Fault::Latch => vec![
-            session("slow", None, Some(5e-3)),
-            session("fast", None, Some(10e-3)),
+            session("fast", None, Some(5e-3)),
+            session("slow", None, Some(1e-3)),
         ],
         Fault::Effects => vec![
             session("tool", None, Some(5e-3)),

@@ -69,7 +69,7 @@ pub enum Fault {
     Backlash,
     /// Steel warming 31 K over the run (11.5 ppm/K): about 1 mm of growth.
     Heat,
-    /// The trigger latched at the next 4 ms tick, sessions at 5 and 10 mm/s.
+    /// The trigger latched at the next 4 ms tick, sessions at 5 and 1 mm/s.
     Latch,
     /// All four at once (the payload and speed sessions one and the same).
     Effects,
@@ -129,7 +129,7 @@ impl Fault {
             Fault::ComplianceOneTool => "compliance, the 2.5 kg tool alone",
             Fault::Backlash => "backlash: 1 arcmin on the shoulder and elbow",
             Fault::Heat => "heat: 11.5 ppm/K × 31 K over the run",
-            Fault::Latch => "latch: 4 ms tick, 5 / 10 mm/s",
+            Fault::Latch => "latch: 4 ms tick, 5 / 1 mm/s",
             Fault::Effects => "all four",
             Fault::Bow => "300 µm bow",
             Fault::Outliers => "5% false triggers, 1-5 mm",
