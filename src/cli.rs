@@ -176,10 +176,13 @@ pub struct ModelArgs {
     #[arg(long, value_name = "PLATE")]
     pub known_plate: Vec<String>,
     /// Robot parameters to identify: `all`, `auto` (all, or when the fit
-    /// does not match its noise the smallest of offsets → +tip → +links →
-    /// all within one standard error of the best held-out score), or a
-    /// comma list of groups (`offsets`, `origins`, `tip`, `links`) and
-    /// names (`joint2.dx`, `joint3.offset`).
+    /// does not match its noise the first of offsets → +tip → +links →
+    /// all → all with each effect group the data can act on, within one
+    /// standard error of the best held-out score; sessions that disagree
+    /// are pooled when `compliance` or `latency` reconciles them), or a
+    /// comma list of groups (`offsets`, `origins`, `tip`, `links`; beyond
+    /// geometry `compliance`, `backlash`, `thermal`, `pretravel`,
+    /// `latency`) and names (`joint2.dx`, `joint3.offset`).
     #[arg(long, default_value = "all")]
     pub params: String,
     /// Do not weight residuals by the stated noise.

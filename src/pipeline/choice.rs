@@ -9,7 +9,10 @@
 //! refitted to the held-out contacts themselves when none is left to
 //! train). Each set's score is the mean over the folds of the held-out
 //! squared residual (noise-weighted) with its fold-level standard error;
-//! the smallest set within one standard error of the best is chosen.
+//! the smallest set within one standard error of the best is chosen. After
+//! the geometric sets come `all` with each effect group the data can act
+//! on (`compliance`, `backlash`, `thermal`, `pretravel`, `latency`), so an
+//! effect is modelled only when it predicts held-out contacts better.
 
 use nalgebra::DVector;
 use serde::Serialize;
@@ -17,8 +20,20 @@ use serde::Serialize;
 use crate::identify::solve::{Fitting, Prior, refit};
 use crate::identify::{self, Dataset, Planes, Problem, Selection};
 
-/// The candidate sets, smallest first (`--params` groups).
+/// The geometric candidate sets, smallest first (`--params` groups).
 pub const CANDIDATES: [&str; 4] = ["offsets", "offsets,tip", "offsets,tip,links", "all"];
+
+/// The geometric sets, then `all` with each effect group the data give
+/// something to act on, and with all of them (more than one).
+pub fn candidates(data: &Dataset) -> Vec<String> {
+    let mut out: Vec<String> = CANDIDATES.iter().map(|c| c.to_string()).collect();
+    let groups = super::effect_groups::applicable(data);
+    out.extend(groups.iter().map(|g| format!("all,{g}")));
+    if groups.len() > 1 {
+        out.push(format!("all,{}", groups.join(",")));
+    }
+    out
+}
 
 /// Joint-space clusters held out.
 const CLUSTERS: usize = 5;
@@ -41,7 +56,8 @@ pub struct ModelChoice {
     /// The nominal model's score on the same folds.
     pub nominal_score: f64,
     pub candidates: Vec<Candidate>,
-    /// The smallest set within one standard error of the best.
+    /// The first set (smallest, geometric before effects) within one
+    /// standard error of the best.
     pub chosen: String,
     pub folds: usize,
 }
@@ -190,13 +206,14 @@ pub fn choose(
             .collect()
     };
     let (nominal_score, _) = score(&fold_scores(&full, false));
+    let sets = candidates(data);
     let mut candidates = Vec::new();
-    for params in CANDIDATES {
-        let sel = Selection::parse(params);
+    for params in sets {
+        let sel = Selection::parse(&params);
         let p = build(&sel)?;
         let (s, se) = score(&fold_scores(&p, true));
         candidates.push(Candidate {
-            params: params.to_string(),
+            params,
             parameters: p.model.robot_count,
             score: s,
             standard_error: se,

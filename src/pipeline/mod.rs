@@ -8,6 +8,7 @@
 
 pub mod choice;
 mod decision;
+pub mod effect_groups;
 mod notice;
 mod outcome;
 mod passes;
@@ -89,7 +90,16 @@ impl Options {
 /// The pipeline on `data`; `truth` only for the verification's true errors.
 /// Sessions that disagree are calibrated on separate planes (see [`sessions`]).
 pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, IdentifyError> {
-    let (d, t, planes, report) = sessions::resolve(data, truth, opt)?;
+    let (mut d, mut t, mut planes, mut report) = sessions::resolve(data, truth, opt)?;
+    // With `--params auto`: sessions the arm's effects reconcile are pooled.
+    let mut opt = opt.clone();
+    if let Some((e, o, r)) = effect_groups::explain_sessions(data, truth, &opt, report.as_ref())? {
+        (d, t, planes, report) = r;
+        if let Some(r) = report.as_mut() {
+            r.explained = Some(e);
+        }
+        opt = o;
+    }
     let split = report
         .as_ref()
         .is_some_and(|r| !r.separate_planes.is_empty());

@@ -42,8 +42,11 @@ pub enum WarningCode {
     IllConditioned,
     /// The sessions do not agree on the plates (or were split as asked).
     SessionsDisagree,
-    /// A smaller parameter set than all was chosen.
+    /// Another parameter set than all was chosen (smaller, or with effects).
     ModelChosen,
+    /// Sessions that disagree on the geometric model agree with an effect
+    /// group (`--params auto`): pooled with it.
+    SessionsExplained,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -172,19 +175,41 @@ pub(super) fn model_choice(c: &super::choice::ModelChoice, warnings: &mut Vec<Wa
     warnings.push(Warning::new(
         WarningCode::ModelChosen,
         format!(
-            "the fit does not match its noise, and held out by region of joint space and by plate the parameters `{}` predict within one standard error of the best set ({}): calibrated with those, the rest at nominal",
+            "the fit does not match its noise, and held out by region of joint space and by plate the parameters `{}` predict within one standard error of the best set ({}): calibrated with those{}",
             c.chosen,
             c.candidates
                 .iter()
                 .map(|k| format!("{} {:.3} ± {:.3}", k.params, k.score, k.standard_error))
                 .collect::<Vec<_>>()
-                .join(", ")
+                .join(", "),
+            if c.chosen.starts_with("all,") {
+                " (beyond geometry)"
+            } else {
+                ", the rest at nominal"
+            }
         ),
     ));
 }
 
 /// Sessions that disagree, and what was done.
 pub(super) fn sessions(r: &super::sessions::SessionsReport, warnings: &mut Vec<Warning>) {
+    if let (Some(e), Some(t)) = (&r.explained, r.test) {
+        let g = &e.geometric;
+        warnings.push(Warning::new(
+            WarningCode::SessionsExplained,
+            format!(
+                "the sessions ({}) disagree on the plates with the geometric model (F = {:.1}, p = {:.1e}) and agree with `{}` (F = {:.1}, p = {:.1e}): the arm changed between them as their stated loads or touch speeds say; pooled and calibrated with `{}`",
+                r.names.join(", "),
+                g.statistic,
+                g.p_value,
+                e.params,
+                t.statistic,
+                t.p_value,
+                e.params
+            ),
+        ));
+        return;
+    }
     let Some(t) = r.test.filter(|t| !t.agree) else {
         return;
     };

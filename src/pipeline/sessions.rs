@@ -62,6 +62,19 @@ pub struct SessionsReport {
     /// (`plate@session`), when the sessions were not pooled.
     pub separate_planes: Vec<String>,
     pub policy: SessionPolicy,
+    /// Sessions that disagreed on the geometric model and agree with an
+    /// effect group (`--params auto`), pooled with it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub explained: Option<Explained>,
+}
+
+/// Sessions that disagreed on the geometric model and agree with a group.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Explained {
+    /// `--params` the sessions agree under (`all,<group>`).
+    pub params: String,
+    /// The test on the geometric model, which disagreed.
+    pub geometric: SessionTest,
 }
 
 /// `data` with every calibration plate that a later session touches again
@@ -315,6 +328,7 @@ pub fn resolve(
         test,
         separate_planes: if separate { names } else { vec![] },
         policy: opt.sessions,
+        explained: None,
     };
     if !separate {
         return Ok((

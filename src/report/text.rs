@@ -267,37 +267,7 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
             }
         );
     }
-    if let Some(s) = &r.sessions {
-        o += &format!(
-            "sessions: {}{}\n",
-            s.names
-                .iter()
-                .zip(&s.contacts)
-                .map(|(n, c)| format!("{n} ({c} contacts)"))
-                .collect::<Vec<_>>()
-                .join(", "),
-            match (&s.test, s.separate_planes.is_empty()) {
-                (Some(t), true) => format!(
-                    "; {} (F = {:.1}, p = {:.1e}): pooled",
-                    if t.agree {
-                        "they agree on the plates"
-                    } else {
-                        "they DISAGREE on the plates"
-                    },
-                    t.statistic,
-                    t.p_value
-                ),
-                (Some(t), false) => format!(
-                    "; they DISAGREE on the plates (F = {:.1}, p = {:.1e}): separate planes for {}",
-                    t.statistic,
-                    t.p_value,
-                    s.separate_planes.join(", ")
-                ),
-                (None, false) => format!("; separate planes for {}", s.separate_planes.join(", ")),
-                (None, true) => String::new(),
-            }
-        );
-    }
+    super::text_sessions::sessions(r, &mut o);
     identifiability(r, &mut o);
     if let Some(s) = &r.solver {
         o += &format!(
@@ -344,26 +314,7 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
     } else {
         o += "\nverification: no verification plate\n";
     }
-    if let Some(c) = &r.model_choice {
-        o += &format!(
-            "\nmodel choice ({} folds: regions of joint space and known plates held out; mean held-out squared residual in noise units, ± its standard error): nominal {:.3}\n",
-            c.folds, c.nominal_score
-        );
-        for k in &c.candidates {
-            o += &format!(
-                "  {:<20} {:>3} parameters  {:.3} ± {:.3}{}\n",
-                k.params,
-                k.parameters,
-                k.score,
-                k.standard_error,
-                if k.params == c.chosen {
-                    "  <- chosen: the smallest within one standard error of the best"
-                } else {
-                    ""
-                }
-            );
-        }
-    }
+    super::text_sessions::model_choice(r, &mut o);
     regions(r, &mut o);
     let partial_model = r
         .warnings

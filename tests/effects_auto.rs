@@ -1,0 +1,115 @@
+//! `--params auto` beyond geometry (issues 17 and 18): when the geometric
+//! fit does not match its noise, the effect groups the data can act on are
+//! scored beside the geometric sets, and sessions that disagree on the
+//! geometric model are pooled when an effect group reconciles them — but
+//! not when a plate moved.
+
+mod common;
+
+use std::path::Path;
+
+use common::{options, plate4};
+use planecal::pipeline::{self, Options, Outcome, Status};
+use planecal::scene::Scene;
+use planecal::sim::Mode;
+use planecal::study::simulate_sessions;
+
+fn auto() -> Options {
+    let mut o = options("all");
+    o.choose_model = true;
+    o
+}
+
+/// Scene `name` at `seed`, every session, calibrated with `all` and `auto`.
+fn both(name: &str, seed: u64) -> (Outcome, Outcome) {
+    let mut s = Scene::load(Path::new(&format!("scenes/{name}.toml"))).unwrap();
+    s.seed = seed;
+    let sim = simulate_sessions(&s, Mode::Kinematic).unwrap();
+    let all = pipeline::run(&sim.data, &sim.truth, &options("all")).unwrap();
+    let chosen = pipeline::run(&sim.data, &sim.truth, &auto()).unwrap();
+    (all, chosen)
+}
+
+fn chosen(o: &Outcome) -> Option<&str> {
+    o.model_choice.as_ref().map(|c| c.chosen.as_str())
+}
+
+fn explained(o: &Outcome) -> Option<&str> {
+    let e = o.sessions.as_ref()?.explained.as_ref()?;
+    Some(e.params.as_str())
+}
+
+/// ≈ 1 mm of growth over the run: the geometric fit is flagged and wrong
+/// on plate 4; `auto` picks `all,thermal` in most seeds and removes most
+/// of the error. Where its held-out scores keep `all` (seed 2: `thermal`
+/// extrapolates worse to the held-out regions), the decision rejects.
+#[test]
+fn auto_models_the_heat_the_geometric_fit_cannot() {
+    let mut thermal = 0;
+    for seed in 1..=4 {
+        let (all, auto) = both("warming_arm", seed);
+        let (g, t) = (plate4(&all), plate4(&auto));
+        eprintln!(
+            "warming_arm seed {seed}: all {g:.4}, auto {:?} {t:.4} mm",
+            chosen(&auto)
+        );
+        assert!(!all.fit.as_ref().unwrap().consistent);
+        if chosen(&auto) == Some("all,thermal") {
+            thermal += 1;
+            assert!(t < 0.1 && t < 0.2 * g, "{t} against {g}");
+        } else {
+            assert_eq!(auto.decision.status, Status::Rejected, "seed {seed}");
+        }
+    }
+    assert!(thermal >= 3, "thermal chosen in {thermal} of 4 seeds");
+}
+
+/// An arm with no effect: the fit matches its noise and `auto` changes
+/// nothing (the same model, the same result).
+#[test]
+fn auto_leaves_a_geometric_arm_alone() {
+    let (all, auto) = both("four_plates", 1);
+    assert!(all.fit.as_ref().unwrap().consistent);
+    assert_eq!(chosen(&auto), None);
+    assert_eq!(plate4(&all), plate4(&auto));
+}
+
+/// Two sessions 3.5 kg apart on a compliant arm disagree on the geometric
+/// model; `auto` finds they agree with `all,compliance`, pools them and
+/// reaches the accuracy the effect allows.
+#[test]
+fn auto_pools_sessions_their_payloads_explain() {
+    let (all, auto) = both("compliant_arm", 1);
+    let s = all.sessions.as_ref().unwrap();
+    assert!(!s.separate_planes.is_empty(), "geometric: split");
+    assert_eq!(explained(&auto), Some("all,compliance"));
+    let s = auto.sessions.as_ref().unwrap();
+    assert!(s.separate_planes.is_empty() && s.test.unwrap().agree);
+    let (g, c) = (plate4(&all), plate4(&auto));
+    eprintln!("compliant_arm: all {g:.4}, auto {c:.4} mm");
+    assert!(c <= 0.05 && c < 0.2 * g, "{c} against {g}");
+}
+
+/// Sessions at 5 and 1 mm/s with a 4 ms tick: the latch differs between
+/// them; `auto` pools them with `all,latency`.
+#[test]
+fn auto_pools_sessions_their_touch_speeds_explain() {
+    let (all, auto) = both("latched_arm", 1);
+    assert!(!all.sessions.as_ref().unwrap().separate_planes.is_empty());
+    assert_eq!(explained(&auto), Some("all,latency"));
+    assert!(plate4(&auto) < 0.5 * plate4(&all));
+}
+
+/// `two_sessions`: another payload and a table knocked 0.47 mm down. No
+/// effect group makes a moved table agree: `auto` still splits the
+/// sessions, and models the compliance the fit shows.
+#[test]
+fn auto_still_splits_a_moved_plate() {
+    let (all, auto) = both("two_sessions", 1);
+    assert_eq!(explained(&auto), None);
+    assert!(!auto.sessions.as_ref().unwrap().separate_planes.is_empty());
+    assert_eq!(chosen(&auto), Some("all,compliance"));
+    let (g, c) = (plate4(&all), plate4(&auto));
+    eprintln!("two_sessions: all {g:.4}, auto {c:.4} mm");
+    assert!(c < g, "{c} against {g}");
+}
