@@ -280,6 +280,10 @@ fn effect_keys_are_checked() {
             "[[sessions]]\nname = \"a\"\ntouch_speed_mm_s = 0\n",
             "sessions[0] (`a`).touch_speed_mm_s",
         ),
+        (
+            "[[sessions]]\nname = \"a\"\ntrigger_force_n = -0.5\n",
+            "sessions[0] (`a`).trigger_force_n",
+        ),
     ] {
         let text = format!("{base}\n{extra}");
         let e = Scene::from_str(&text, path).unwrap_err().to_string();

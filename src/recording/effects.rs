@@ -33,7 +33,7 @@ impl StatedLoads {
         StatedLoads {
             payload_kg: p.map_or(0.0, |p| p.mass),
             payload_com: p.map_or_else(Vector3::zeros, |p| p.com),
-            trigger_force: scene.trigger.force,
+            trigger_force: scene.trigger_now().force,
             touch_speed: if scene.states_touch_speed() {
                 scene.probing_now().slow
             } else {
@@ -91,7 +91,7 @@ pub fn metadata(scene: &Scene) -> Vec<(&'static str, String)> {
             serde_json::to_string(&com).expect("numbers"),
         ));
     }
-    let t = &scene.trigger;
+    let t = &scene.trigger_now();
     if t.force > 0.0 {
         on.push("trigger_force");
         out.push(("trigger_force_n", format!("{:e}", t.force)));
@@ -172,5 +172,23 @@ mod tests {
         assert_eq!(run["effects"], "trigger_latch");
         let plain = Scene::load(std::path::Path::new("scenes/four_plates.toml")).unwrap();
         assert!(metadata(&plain).is_empty());
+    }
+
+    /// A session's own trigger force is what its run states (and loads).
+    #[test]
+    fn a_sessions_trigger_force_is_stated() {
+        let mut s = Scene::load(std::path::Path::new("scenes/compliant_arm.toml")).unwrap();
+        s.sessions[1].trigger_force = Some(10.0);
+        let force = |s: &Scene| {
+            let run: BTreeMap<String, String> = metadata(s)
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v))
+                .collect();
+            stated(&run).unwrap().trigger_force
+        };
+        assert_eq!(force(&s), s.trigger.force);
+        s.session = 1;
+        assert_eq!((force(&s), s.trigger_now().force), (10.0, 10.0));
+        assert_eq!(StatedLoads::of_scene(&s).trigger_force, 10.0);
     }
 }

@@ -186,6 +186,8 @@ pub struct RawSession {
     pub payload_com_mm: Option<[f64; 3]>,
     /// Replaces `[probing] slow_mm_s` in this session.
     pub touch_speed_mm_s: Option<f64>,
+    /// Replaces `[trigger] force_n` in this session (another probe).
+    pub trigger_force_n: Option<f64>,
 }
 
 /// A plate moved in one session: where it really is, in its own frame.

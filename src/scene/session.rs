@@ -41,6 +41,9 @@ pub struct Session {
     pub payload: Option<Payload>,
     /// Replaces `[probing] slow_mm_s` (the touch speed) in this session, m/s.
     pub touch_speed: Option<f64>,
+    /// Replaces `[trigger] force_n` in this session, N (another probe, or
+    /// its spring set harder).
+    pub trigger_force: Option<f64>,
 }
 
 /// The actual arm's joint compliance.
@@ -134,6 +137,10 @@ impl Validator<'_> {
                     .map(|v| self.num(&key("touch_speed_mm_s"), Some(v), 0.0, 0.0, 1e4, true))
                     .transpose()?
                     .map(|v| v / 1e3),
+                trigger_force: s
+                    .trigger_force_n
+                    .map(|v| self.num(&key("trigger_force_n"), Some(v), 0.0, 0.0, 1e3, false))
+                    .transpose()?,
             });
         }
         Ok(out)
@@ -225,6 +232,15 @@ impl super::Scene {
             p.slow = v;
         }
         p
+    }
+
+    /// `[trigger]` as the active session runs it (its own trigger force).
+    pub fn trigger_now(&self) -> super::Trigger {
+        let mut t = self.trigger;
+        if let Some(f) = self.active_session().and_then(|s| s.trigger_force) {
+            t.force = f;
+        }
+        t
     }
 
     /// Whether a run states its touch speed (`run.touch_speed_m_s`): when a

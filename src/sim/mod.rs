@@ -364,7 +364,7 @@ pub fn run_mode(
             );
             cell.sequential = sequential;
             let mut cell = cell.with_effects(cell::Effects {
-                trigger: scene.trigger,
+                trigger: scene.trigger_now(),
                 backlash: scene.backlash.iter().map(|b| 0.5 * b).collect(),
                 heat: scene.heat,
             });
@@ -372,7 +372,7 @@ pub fn run_mode(
         }
         Mode::Kinematic => {
             let mut k = kinematic::Exact::new(robot, setup.arm(), &probing, world, sink, stop)
-                .with_trigger(scene.trigger, session_rng(scene, Stream::Latch))
+                .with_trigger(scene.trigger_now(), session_rng(scene, Stream::Latch))
                 .with_backlash(&scene.backlash)
                 .with_heat(scene.heat);
             drive::drive(scene, robot, setup, &mut k, progress)

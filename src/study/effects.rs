@@ -14,6 +14,7 @@ const ARCMIN: f64 = std::f64::consts::PI / (180.0 * 60.0);
 /// A session of `name` with its own payload (kg) and touch speed (m/s).
 fn session(name: &str, payload: Option<f64>, speed: Option<f64>) -> Session {
     Session {
+        trigger_force: None,
         name: name.into(),
         moves: vec![],
         payload: payload.map(|mass| Payload {
@@ -38,7 +39,11 @@ fn joints_2_3(scene: &Scene, v: f64) -> Vec<f64> {
 /// Puts effect `f` into `scene` (after its noise and perturbation are set).
 pub fn apply(f: Fault, scene: &mut Scene) {
     let all = f == Fault::Effects;
-    if f == Fault::Compliance || f == Fault::ComplianceOneTool || all {
+    if matches!(
+        f,
+        Fault::Compliance | Fault::ComplianceOneTool | Fault::ComplianceForces
+    ) || all
+    {
         scene.compliance = Some(Compliance {
             stiffness: joints_2_3(scene, 20e3),
             payload: Payload {
@@ -65,6 +70,13 @@ pub fn apply(f: Fault, scene: &mut Scene) {
             session("weighted", Some(6.0), None),
         ],
         Fault::ComplianceOneTool => vec![],
+        Fault::ComplianceForces => vec![
+            session("probe", None, None),
+            Session {
+                trigger_force: Some(10.0),
+                ..session("pressed", None, None)
+            },
+        ],
         Fault::Latch => vec![
             session("fast", None, Some(5e-3)),
             session("slow", None, Some(1e-3)),

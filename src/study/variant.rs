@@ -65,6 +65,9 @@ pub enum Fault {
     /// The same arm with the 2.5 kg tool alone (one session): the torques
     /// vary only with the pose.
     ComplianceOneTool,
+    /// The 2.5 kg tool alone, but a second session pressing at 10 N (a
+    /// force-controlled touch) instead of the probe's 1 N.
+    ComplianceForces,
     /// 1 arcmin of backlash on joints 2-3 (a cycloidal reducer's).
     Backlash,
     /// Steel warming 31 K over the run (11.5 ppm/K): about 1 mm of growth.
@@ -85,9 +88,10 @@ impl Fault {
     ];
 
     /// The effects part's cells, each alone and all together.
-    pub const EFFECTS: [Fault; 6] = [
+    pub const EFFECTS: [Fault; 7] = [
         Fault::Compliance,
         Fault::ComplianceOneTool,
+        Fault::ComplianceForces,
         Fault::Backlash,
         Fault::Heat,
         Fault::Latch,
@@ -102,7 +106,7 @@ impl Fault {
     /// The parameter groups that model it (`--params all,<these>`).
     pub fn groups(self) -> &'static str {
         match self {
-            Fault::Compliance | Fault::ComplianceOneTool => "compliance",
+            Fault::Compliance | Fault::ComplianceOneTool | Fault::ComplianceForces => "compliance",
             Fault::Backlash => "backlash",
             Fault::Heat => "thermal",
             Fault::Latch => "latency",
@@ -116,6 +120,7 @@ impl Fault {
         match self {
             Fault::Compliance => "compliance",
             Fault::ComplianceOneTool => "one tool",
+            Fault::ComplianceForces => "two forces",
             Fault::Backlash => "backlash",
             Fault::Heat => "heat",
             Fault::Latch => "latch",
@@ -127,6 +132,7 @@ impl Fault {
         match self {
             Fault::Compliance => "compliance: shoulder and elbow at 20 kN·m/rad, 2.5 / 6 kg",
             Fault::ComplianceOneTool => "compliance, the 2.5 kg tool alone",
+            Fault::ComplianceForces => "compliance, the 2.5 kg tool, contact forces 1 / 10 N",
             Fault::Backlash => "backlash: 1 arcmin on the shoulder and elbow",
             Fault::Heat => "heat: 11.5 ppm/K × 31 K over the run",
             Fault::Latch => "latch: 4 ms tick, 5 / 1 mm/s",
