@@ -113,3 +113,38 @@ fn auto_still_splits_a_moved_plate() {
     eprintln!("two_sessions: all {g:.4}, auto {c:.4} mm");
     assert!(c < g, "{c} against {g}");
 }
+
+/// A tracker reflector's 0.2 kg more in the second session: on the
+/// geometric model the sessions test sees it (p < 0.05 in every seed,
+/// below its 0.001 threshold only sometimes); `auto` models the compliance
+/// (chosen, or reconciling the sessions) and the pooled result is as good
+/// as the tool's session alone with `compliance`.
+#[test]
+fn a_reflectors_weight_shows_and_auto_explains_it() {
+    for seed in 1..=3 {
+        let mut s = Scene::load(Path::new("scenes/compliant_arm.toml")).unwrap();
+        s.seed = seed;
+        s.sessions[1].payload.as_mut().unwrap().mass = 2.7;
+        let sim = simulate_sessions(&s, Mode::Kinematic).unwrap();
+        let all = pipeline::run(&sim.data, &sim.truth, &options("all")).unwrap();
+        let auto = pipeline::run(&sim.data, &sim.truth, &auto()).unwrap();
+        let mut one = s.clone();
+        one.sessions.truncate(1);
+        let sim1 = simulate_sessions(&one, Mode::Kinematic).unwrap();
+        let alone = pipeline::run(&sim1.data, &sim1.truth, &options("all,compliance")).unwrap();
+        let p = all.sessions.as_ref().unwrap().test.unwrap().p_value;
+        let (a, c, g) = (plate4(&auto), plate4(&alone), plate4(&all));
+        eprintln!(
+            "seed {seed}: sessions p {p:.1e}; plate 4 all {g:.4}, auto {a:.4} ({:?} / {:?}), the tool alone {c:.4} mm",
+            chosen(&auto),
+            explained(&auto)
+        );
+        assert!(p < 0.05, "seed {seed}: {p}");
+        let modelled = [chosen(&auto), explained(&auto)];
+        assert!(modelled.contains(&Some("all,compliance")), "{modelled:?}");
+        assert!(
+            a <= 1.05 * c && a < 0.5 * g,
+            "seed {seed}: {a} against {c}, {g}"
+        );
+    }
+}

@@ -9,7 +9,9 @@
 //! refitted to the held-out contacts themselves when none is left to
 //! train). Each set's score is the mean over the folds of the held-out
 //! squared residual (noise-weighted) with its fold-level standard error;
-//! the smallest set within one standard error of the best is chosen. After
+//! the smallest set whose excess over the best, fold by fold (the folds
+//! are shared, so how hard each is cancels), is within one standard error
+//! of that excess is chosen. After
 //! the geometric sets come `all` with each effect group the data can act
 //! on (`compliance`, `backlash`, `thermal`, `pretravel`, `latency`), so an
 //! effect is modelled only when it predicts held-out contacts better.
@@ -48,6 +50,9 @@ pub struct Candidate {
     /// the fit used squared (1 = as noisy as the noise).
     pub score: f64,
     pub standard_error: f64,
+    /// Its held-out score less the best set's, fold by fold: the mean and
+    /// its standard error (what the choice reads).
+    pub versus_best: [f64; 2],
 }
 
 /// The choice and every score.
@@ -56,8 +61,8 @@ pub struct ModelChoice {
     /// The nominal model's score on the same folds.
     pub nominal_score: f64,
     pub candidates: Vec<Candidate>,
-    /// The first set (smallest, geometric before effects) within one
-    /// standard error of the best.
+    /// The first set (smallest, geometric before effects) whose paired
+    /// excess over the best is within one standard error.
     pub chosen: String,
     pub folds: usize,
 }
@@ -208,25 +213,34 @@ pub fn choose(
     let (nominal_score, _) = score(&fold_scores(&full, false));
     let sets = candidates(data);
     let mut candidates = Vec::new();
+    let mut per_fold = Vec::new();
     for params in sets {
         let sel = Selection::parse(&params);
         let p = build(&sel)?;
-        let (s, se) = score(&fold_scores(&p, true));
+        let f = fold_scores(&p, true);
+        let (s, se) = score(&f);
         candidates.push(Candidate {
             params,
             parameters: p.model.robot_count,
             score: s,
             standard_error: se,
+            versus_best: [0.0; 2],
         });
+        per_fold.push(f);
     }
-    let best = candidates
-        .iter()
-        .min_by(|a, b| a.score.total_cmp(&b.score))?
-        .clone();
+    let best = (0..candidates.len())
+        .min_by(|&a, &b| candidates[a].score.total_cmp(&candidates[b].score))?;
+    // Fold by fold against the best (the folds are shared, so their
+    // difficulty cancels): the difference's mean and standard error.
+    for (c, f) in candidates.iter_mut().zip(&per_fold) {
+        let d: Vec<f64> = f.iter().zip(&per_fold[best]).map(|(a, b)| a - b).collect();
+        let (m, se) = score(&d);
+        c.versus_best = [m, se];
+    }
     let chosen = candidates
         .iter()
-        .find(|c| c.score <= best.score + best.standard_error)
-        .map_or(best.params.clone(), |c| c.params.clone());
+        .find(|c| c.versus_best[0] <= c.versus_best[1])
+        .map_or(candidates[best].params.clone(), |c| c.params.clone());
     Some(ModelChoice {
         nominal_score,
         candidates,

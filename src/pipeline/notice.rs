@@ -175,7 +175,7 @@ pub(super) fn model_choice(c: &super::choice::ModelChoice, warnings: &mut Vec<Wa
     warnings.push(Warning::new(
         WarningCode::ModelChosen,
         format!(
-            "the fit does not match its noise, and held out by region of joint space and by plate the parameters `{}` predict within one standard error of the best set ({}): calibrated with those{}",
+            "the fit does not match its noise, and held out by region of joint space and by plate the parameters `{}` predict as well as the best set, fold by fold within one standard error ({}): calibrated with those{}",
             c.chosen,
             c.candidates
                 .iter()

@@ -45,7 +45,7 @@ pub(super) fn sessions(r: &CalibrationReport, o: &mut String) {
 pub(super) fn model_choice(r: &CalibrationReport, o: &mut String) {
     if let Some(c) = &r.model_choice {
         *o += &format!(
-            "\nmodel choice ({} folds: regions of joint space and known plates held out; mean held-out squared residual in noise units, ± its standard error): nominal {:.3}\n",
+            "\nmodel choice ({} folds: regions of joint space and known plates held out; mean held-out squared residual in noise units, ± its standard error; then its excess over the best, fold by fold, ± that one's): nominal {:.3}\n",
             c.folds, c.nominal_score
         );
         let w = c
@@ -56,13 +56,15 @@ pub(super) fn model_choice(r: &CalibrationReport, o: &mut String) {
             .unwrap_or(0);
         for k in &c.candidates {
             *o += &format!(
-                "  {:<w$} {:>3} parameters  {:.3} ± {:.3}{}\n",
+                "  {:<w$} {:>3} parameters  {:.3} ± {:.3}  {:+.3} ± {:.3}{}\n",
                 k.params,
                 k.parameters,
                 k.score,
                 k.standard_error,
+                k.versus_best[0],
+                k.versus_best[1],
                 if k.params == c.chosen {
-                    "  <- chosen: the first within one standard error of the best"
+                    "  <- chosen: the first within its standard error of the best"
                 } else {
                     ""
                 }
