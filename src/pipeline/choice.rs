@@ -161,6 +161,24 @@ fn score(per_fold: &[f64]) -> (f64, f64) {
     (mean, (var / n.max(1.0)).sqrt())
 }
 
+/// Fills each candidate's excess over the best, fold by fold (the folds are
+/// shared, so their difficulty cancels), and names the first within its
+/// standard error of it.
+fn pick(candidates: &mut [Candidate], per_fold: &[Vec<f64>]) -> Option<String> {
+    let best = (0..candidates.len())
+        .min_by(|&a, &b| candidates[a].score.total_cmp(&candidates[b].score))?;
+    for (c, f) in candidates.iter_mut().zip(per_fold) {
+        let d: Vec<f64> = f.iter().zip(&per_fold[best]).map(|(a, b)| a - b).collect();
+        let (m, se) = score(&d);
+        c.versus_best = [m, se];
+    }
+    let first = candidates
+        .iter()
+        .find(|c| c.versus_best[0] <= c.versus_best[1])
+        .unwrap_or(&candidates[best]);
+    Some(first.params.clone())
+}
+
 /// Scores the candidate sets on `data` with the fit's noise scale `k` and
 /// form effect off; None when the folds cannot be made.
 pub fn choose(
@@ -228,19 +246,7 @@ pub fn choose(
         });
         per_fold.push(f);
     }
-    let best = (0..candidates.len())
-        .min_by(|&a, &b| candidates[a].score.total_cmp(&candidates[b].score))?;
-    // Fold by fold against the best (the folds are shared, so their
-    // difficulty cancels): the difference's mean and standard error.
-    for (c, f) in candidates.iter_mut().zip(&per_fold) {
-        let d: Vec<f64> = f.iter().zip(&per_fold[best]).map(|(a, b)| a - b).collect();
-        let (m, se) = score(&d);
-        c.versus_best = [m, se];
-    }
-    let chosen = candidates
-        .iter()
-        .find(|c| c.versus_best[0] <= c.versus_best[1])
-        .map_or(candidates[best].params.clone(), |c| c.params.clone());
+    let chosen = pick(&mut candidates, &per_fold)?;
     Some(ModelChoice {
         nominal_score,
         candidates,
