@@ -280,6 +280,10 @@ pub struct AnalyzeArgs {
     /// Scene name (resolves to scenes/<name>.toml) or path.
     #[arg(long, value_name = "NAME|PATH")]
     pub scene: String,
+    /// For a setup that loses directions: write the scene with the proposed
+    /// plate added (its name suffixed `_proposed`), ready for `sim`.
+    #[arg(long, value_name = "PATH")]
+    pub scene_out: Option<PathBuf>,
     #[command(flatten)]
     pub model: ModelArgs,
 }

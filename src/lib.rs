@@ -11,6 +11,7 @@ pub mod contact;
 mod fixed;
 pub mod identify;
 pub mod pipeline;
+pub mod plan;
 pub mod recording;
 pub mod report;
 pub mod robot;

@@ -243,7 +243,7 @@ pub(super) fn verdict(analysis: &Identifiability, warnings: &mut Vec<Warning>) {
         Verdict::Deficient => warnings.push(Warning::new(
             WarningCode::Deficient,
             format!(
-                "deficient setup: the plates lose {} direction(s) that point measurement would see; the calibration cannot remove what they leave (the lost directions and their worst case are in the report; another plate placement restores them)",
+                "deficient setup: the plates lose {} direction(s) that point measurement would see; the calibration cannot remove what they leave (the lost directions and their worst case are in the report; another plate placement restores them: `analyze --scene` proposes one)",
                 analysis.lost_directions.len()
             ),
         )),

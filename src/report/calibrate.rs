@@ -110,6 +110,9 @@ pub struct CalibrationReport {
     /// The nested parameter sets' held-out scores and the one chosen.
     pub model_choice: Option<crate::pipeline::choice::ModelChoice>,
     pub decision: Decision,
+    /// `analyze` of a setup that loses directions: the plate to add.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub proposal: Option<crate::plan::Proposal>,
 }
 
 /// The ground truth's judgement of the regions (JSON `truth.regions`).
@@ -221,6 +224,7 @@ impl CalibrationReport {
             sessions: o.sessions.clone(),
             model_choice: o.model_choice.clone(),
             decision: o.decision.clone(),
+            proposal: None,
         }
     }
 }

@@ -335,6 +335,7 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
     if r.partial {
         o += "  --allow-partial: only the identifiable subspace was calibrated; the rest stays nominal\n";
     }
+    super::text_plan::proposal(r, &mut o);
     if r.solver.is_some() {
         o += &format!(
             "decision: {}\n",

@@ -1,0 +1,8 @@
+//! Planning a calibration before touching anything: which plate placement
+//! to add to a setup that loses directions ([`propose`]). Everything here
+//! works on the nominal model and the scene's planned contacts, as the
+//! controller would plan them; no ground truth.
+
+pub mod propose;
+
+pub use propose::{Candidate, Proposal, propose};
