@@ -131,6 +131,24 @@ fn main() {
         let planned = sim::planned_contacts(&scene, &robot);
         assert!(!planned.is_empty());
     });
+    // `plan` on the PUMA cell (four_plates, 60 contacts) and `analyze`'s
+    // proposal for three_plates (issue 19's budget: under 10 s).
+    let four = Scene::load(Path::new("scenes/four_plates.toml")).unwrap();
+    let opt = planecal::pipeline::Options::new(planecal::identify::Scaling {
+        length: 1e-3,
+        angle: 0.1f64.to_radians(),
+    });
+    let plan = time(3, || {
+        let d = planecal::plan::design::design(&four, &robot, &opt, 60).unwrap();
+        assert_eq!(d.chosen.len(), 60);
+    });
+    let propose = time(3, || {
+        assert!(
+            planecal::plan::propose(&scene, &robot, &opt)
+                .unwrap()
+                .is_some()
+        );
+    });
     // The same contacts through the two inputs, interleaved so that machine
     // load falls on both alike.
     let cell = "recordings/three_plates_cell";
@@ -205,5 +223,17 @@ fn main() {
         "analyze three_plates: planning the contacts",
         10,
         ana * 1e3
+    );
+    println!(
+        "{:<46} {:>5} {:>7.1} ms",
+        "plan four_plates --budget 60 (the design)",
+        3,
+        plan * 1e3
+    );
+    println!(
+        "{:<46} {:>5} {:>7.1} ms",
+        "analyze three_plates: the proposal",
+        3,
+        propose * 1e3
     );
 }

@@ -4,6 +4,10 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
+#[path = "cli_plan.rs"]
+mod plan_args;
+pub use plan_args::PlanArgs;
+
 #[derive(Debug, Parser)]
 #[command(
     name = "planecal",
@@ -23,6 +27,9 @@ pub enum Command {
     Calibrate(Box<CalibrateArgs>),
     /// Analyse a plate setup from its scene alone (nominal poses, no physics).
     Analyze(AnalyzeArgs),
+    /// Choose the points to probe on a scene's calibration plates, for the
+    /// least predicted error at its verification plate; writes the scene.
+    Plan(PlanArgs),
     /// Reproduce the paper's study over many seeds (tables in <out>.md).
     Study(StudyArgs),
     /// Write a recording's observed data as contacts.csv, plates.toml and
@@ -280,8 +287,7 @@ pub struct AnalyzeArgs {
     /// Scene name (resolves to scenes/<name>.toml) or path.
     #[arg(long, value_name = "NAME|PATH")]
     pub scene: String,
-    /// For a setup that loses directions: write the scene with the proposed
-    /// plate added (its name suffixed `_proposed`), ready for `sim`.
+    /// A setup that loses directions: write it with the proposed plates added.
     #[arg(long, value_name = "PATH")]
     pub scene_out: Option<PathBuf>,
     #[command(flatten)]

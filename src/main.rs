@@ -80,6 +80,11 @@ fn main() -> ExitCode {
             print!("{}", planecal::report::render_calibration(&r));
             code
         }),
+        Command::Plan(args) => commands::plan::run(args).map(|p| {
+            print!("{}", p.text);
+            eprintln!("wrote {}", p.wrote.display());
+            0
+        }),
         Command::Urdf(args) => commands::urdf::run(args).map(|wrote| {
             eprintln!("wrote {}", wrote.display());
             0

@@ -92,3 +92,105 @@ fn an_observable_setup_gets_none() {
     assert_ne!(o.status.code(), Some(0));
     assert!(err.contains("nothing to propose") && !out.exists(), "{err}");
 }
+
+/// `plan` on four_plates: the greedy design predicts less error than
+/// random points at the same budget, and the scene it writes probes its
+/// points (each true contact within 10 mm of a target, the grid's spacing
+/// being about 80 mm: the actual arm and plates are millimetres from the
+/// nominal ones the controller plans with).
+#[test]
+fn plan_writes_a_scene_that_probes_its_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("planned.toml");
+    let o = run(&[
+        "plan",
+        "--scene",
+        "scenes/four_plates.toml",
+        "--budget",
+        "40",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let number = |after: &str| -> f64 {
+        let s = &text[text.find(after).unwrap() + after.len()..];
+        s.split_whitespace().next().unwrap().parse().unwrap()
+    };
+    let (planned, random) = (
+        number("at the verification points: "),
+        number("at the same budget: "),
+    );
+    eprintln!("{text}");
+    assert!(planned < random, "{planned} against {random}");
+    let s = Scene::load(&out).unwrap();
+    let total: usize = s
+        .plates
+        .iter()
+        .filter(|p| p.role == planecal::scene::Role::Calibration)
+        .map(|p| p.targets.len())
+        .sum();
+    assert_eq!(total, 40);
+    let sim = simulate(&s, Mode::Kinematic).unwrap();
+    let (mut at, mut all) = (0, 0);
+    for (c, t) in &sim.contacts {
+        let p = &s.plates[c.plate];
+        if p.targets.is_empty() {
+            continue;
+        }
+        let local = p.pose.inverse() * t.contact_point;
+        let near = p
+            .targets
+            .iter()
+            .map(|q| ((local.x - q[0]).powi(2) + (local.y - q[1]).powi(2)).sqrt())
+            .fold(f64::INFINITY, f64::min);
+        all += 1;
+        at += usize::from(near < 10e-3);
+    }
+    // A target the controller cannot reach with the tool axis it draws is
+    // replaced by a random point, as a plate's `points` asks.
+    eprintln!("{at} of {all} contacts at a target");
+    assert!(all == 40 && at >= 36, "{at} of {all}");
+}
+
+/// Bad plans and bad targets are one-line errors.
+#[test]
+fn bad_budgets_and_targets_are_errors() {
+    let o = run(&[
+        "plan",
+        "--scene",
+        "scenes/four_plates.toml",
+        "--budget",
+        "0",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--budget") && err.trim().lines().count() == 1,
+        "{err}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(&[
+        "plan",
+        "--scene",
+        "scenes/four_plates.toml",
+        "--budget",
+        "100000",
+        "--out",
+        dir.path().join("x.toml").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_ne!(o.status.code(), Some(0));
+    assert!(err.contains("only") && err.contains("reachable"), "{err}");
+    assert!(!dir.path().join("x.toml").exists());
+    let base = std::fs::read_to_string("scenes/four_plates.toml").unwrap();
+    let text = base.replacen(
+        "points = 40\n",
+        "points = 40\ntargets_mm = [[0, 0], [900, 0]]\n",
+        1,
+    );
+    let e = Scene::from_str(&text, Path::new("scenes/x.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("targets_mm[1][0]") && !e.contains('\n'), "{e}");
+}

@@ -1,16 +1,14 @@
 //! `planecal analyze --scene`: the identifiability of a plate setup from the
 //! scene alone: nominal contact poses of the planned points, no physics.
 
-use std::path::Path;
-
 use anyhow::anyhow;
 
 use super::Failure;
-use super::model;
+use super::{model, scene_out};
 use crate::cli::AnalyzeArgs;
 use planecal::identify::data::from_scene;
 use planecal::identify::{Touch, Verdict};
-use planecal::plan::{self, Proposal};
+use planecal::plan;
 use planecal::report::{CalibrationReport, figures, plot};
 use planecal::scene::{self, Scene};
 use planecal::sim;
@@ -22,15 +20,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
     let robot = scene.load_robot().map_err(|e| Failure::Input(e.into()))?;
     let touches: Vec<Touch> = sim::planned_contacts(&scene, &robot)
         .into_iter()
-        .map(|(plate, q)| Touch {
-            plate,
-            q,
-            session: 0,
-            torque: vec![],
-            motion: vec![],
-            time: 0.0,
-            approach: Default::default(),
-        })
+        .map(|(plate, q)| Touch::planned(plate, q))
         .collect();
     for (k, p) in scene.plates.iter().enumerate() {
         if !touches.iter().any(|t| t.plate == k) {
@@ -67,7 +57,12 @@ pub fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
                 path.display()
             ))
         })?;
-        write_scene(&path, out, p)?;
+        let e = scene_out::Edit {
+            suffix: "_proposed",
+            plates: &p.toml(),
+            what: "the plates `planecal analyze` proposes (`proposed1`, …) added",
+        };
+        scene_out::write(&path, out, &e, |t| t)?;
         eprintln!("wrote {}", out.display());
     }
     if let Some(p) = &args.model.plot {
@@ -79,52 +74,4 @@ pub fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
     }
     let code = outcome.exit_code();
     Ok((report, code))
-}
-
-/// `scene` (a file) with the proposed plate added, its name suffixed
-/// `_proposed` and its URDF path made absolute when `out` is elsewhere.
-fn write_scene(scene: &Path, out: &Path, p: &Proposal) -> Result<(), Failure> {
-    let err = |m: String| Failure::Run(anyhow!("--scene-out {}: {m}", out.display()));
-    let text = std::fs::read_to_string(scene).map_err(|e| err(e.to_string()))?;
-    let mut t: toml::Table = text
-        .parse()
-        .map_err(|e: toml::de::Error| err(e.to_string()))?;
-    let name = t.get("name").and_then(|v| v.as_str()).unwrap_or("scene");
-    t.insert("name".into(), format!("{name}_proposed").into());
-    let dir = |p: &Path| p.parent().and_then(|d| std::fs::canonicalize(d).ok());
-    if let Some(urdf) = t
-        .get_mut("robot")
-        .and_then(|r| r.get_mut("urdf"))
-        .filter(|_| dir(scene) != dir(out))
-    {
-        let from = scene
-            .parent()
-            .unwrap_or(Path::new("."))
-            .join(urdf.as_str().unwrap_or(""));
-        let abs =
-            std::fs::canonicalize(&from).map_err(|e| err(format!("{}: {e}", from.display())))?;
-        *urdf = abs.display().to_string().into();
-    }
-    let extra: toml::Table = p
-        .toml()
-        .parse()
-        .map_err(|e: toml::de::Error| err(e.to_string()))?;
-    let added = extra
-        .get("plates")
-        .and_then(|v| v.as_array())
-        .cloned()
-        .unwrap_or_default();
-    match t
-        .entry("plates")
-        .or_insert_with(|| toml::Value::Array(vec![]))
-    {
-        toml::Value::Array(a) => a.extend(added),
-        _ => return Err(err("`plates` is not an array of tables".into())),
-    }
-    let body = toml::to_string(&t).map_err(|e| err(e.to_string()))?;
-    let head = format!(
-        "# {} with the plates `planecal analyze` proposes (`proposed1`, …) added.\n",
-        scene.display()
-    );
-    model::write_atomic(out, (head + &body).as_bytes())
 }

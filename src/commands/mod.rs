@@ -6,6 +6,8 @@ mod cell_input;
 pub mod export;
 pub mod fk;
 mod model;
+pub mod plan;
+mod scene_out;
 pub mod sim;
 pub mod study;
 pub mod urdf;

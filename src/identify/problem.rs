@@ -32,6 +32,20 @@ pub struct Touch {
 }
 
 impl Touch {
+    /// A planned contact on `plate` at readings `q`: one session, no stated
+    /// loads, motion, time or approach (what `analyze` and `plan` judge).
+    pub fn planned(plate: usize, q: Vec<f64>) -> Touch {
+        Touch {
+            plate,
+            q,
+            session: 0,
+            torque: vec![],
+            motion: vec![],
+            time: 0.0,
+            approach: Default::default(),
+        }
+    }
+
     /// The link-side angles `chain` takes at this touch (its compliance on
     /// the torque, its backlash against the motion).
     pub fn link_side(&self, chain: &Chain) -> Vec<f64> {

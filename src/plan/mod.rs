@@ -1,8 +1,10 @@
-//! Planning a calibration before touching anything: which plate placement
-//! to add to a setup that loses directions ([`propose`]). Everything here
+//! Planning a calibration before touching anything: which points to probe
+//! ([`design`]), and which plate placement to add to a setup that loses
+//! directions ([`propose`]). Everything here
 //! works on the nominal model and the scene's planned contacts, as the
 //! controller would plan them; no ground truth.
 
+pub mod design;
 pub mod propose;
 
 pub use propose::{Candidate, Proposal, propose};

@@ -124,15 +124,7 @@ fn scored(a: &Identifiability, place: (String, [f64; 2], [f64; 3]), contacts: us
 fn touches(scene: &Scene, robot: &LoadedRobot, plate_offset: usize) -> Vec<Touch> {
     planned_contacts(scene, robot)
         .into_iter()
-        .map(|(plate, q)| Touch {
-            plate: plate + plate_offset,
-            q,
-            session: 0,
-            torque: vec![],
-            motion: vec![],
-            time: 0.0,
-            approach: Default::default(),
-        })
+        .map(|(plate, q)| Touch::planned(plate + plate_offset, q))
         .collect()
 }
 
@@ -163,6 +155,8 @@ fn search(
                 points: reference.points,
                 size: reference.size,
                 pose: reference.pose * relative_pose(rx.to_radians(), ry.to_radians(), offset),
+                targets: vec![],
+                target_axes: vec![],
             };
             let alone = Scene {
                 plates: vec![plate.clone()],

@@ -111,6 +111,8 @@ impl CellPlates {
                 rotation_deg: p.rotation_deg,
                 translation_mm: p.translation_mm,
                 relative_to: p.relative_to,
+                targets_mm: vec![],
+                target_axes: vec![],
             })
             .collect();
         let ball_radius = match raw.ball_radius_mm {

@@ -73,6 +73,12 @@ pub struct PlateSpec {
     pub size: [f64; 2],
     /// Nominal plate frame in the world frame.
     pub pose: Isometry3<f64>,
+    /// Points to probe first, in the plate frame (x, y), m; empty: the
+    /// probing pattern's.
+    pub targets: Vec<[f64; 2]>,
+    /// The probe axis at each target (plate frame, unit, into the plate);
+    /// empty: the probing rule's.
+    pub target_axes: Vec<Vector3<f64>>,
 }
 
 impl PlateSpec {

@@ -144,6 +144,14 @@ pub struct RawPlate {
     #[serde(default, deserialize_with = "exactly")]
     pub translation_mm: [f64; 3],
     pub relative_to: Option<String>,
+    /// Points to probe, in the plate frame (x, y), mm (`planecal plan`
+    /// writes them); probed first, then random ones up to `points`.
+    #[serde(default)]
+    pub targets_mm: Vec<[f64; 2]>,
+    /// The probe axis at each target, plate frame, into the plate (z < 0);
+    /// none: the tool-axis rule's.
+    #[serde(default)]
+    pub target_axes: Vec<[f64; 3]>,
 }
 
 /// `[[regions]]` as written.

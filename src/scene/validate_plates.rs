@@ -46,18 +46,61 @@ impl Validator<'_> {
                     true,
                 )?;
             }
+            let size = [p.size_mm[0] / 1e3, p.size_mm[1] / 1e3];
+            let mut targets = Vec::with_capacity(p.targets_mm.len());
+            for (k, t) in p.targets_mm.iter().enumerate() {
+                for (a, v) in t.iter().enumerate() {
+                    let half = p.size_mm[a] / 2.0;
+                    let k = key(&format!("targets_mm[{k}][{a}]"));
+                    targets.push(self.num(&k, Some(*v), 0.0, -half, half, false)? / 1e3);
+                }
+            }
             plates.push(PlateSpec {
                 name: p.name.clone(),
                 role,
                 points: p.points as usize,
-                size: [p.size_mm[0] / 1e3, p.size_mm[1] / 1e3],
+                size,
                 pose: poses[i].expect("resolved above"),
+                targets: targets.chunks(2).map(|c| [c[0], c[1]]).collect(),
+                target_axes: self.target_axes(p, &key)?,
             });
         }
         if !plates.iter().any(|p| p.role == Role::Calibration) {
             return Err(self.err("plates", "no plate has role = \"calibration\""));
         }
         Ok(plates)
+    }
+
+    /// `target_axes`: one unit vector a target, into the plate.
+    fn target_axes(
+        &self,
+        p: &RawPlate,
+        key: &dyn Fn(&str) -> String,
+    ) -> Result<Vec<Vector3<f64>>, SceneError> {
+        if !p.target_axes.is_empty() && p.target_axes.len() != p.targets_mm.len() {
+            return Err(self.err(
+                key("target_axes"),
+                format!(
+                    "{} axes for {} targets_mm",
+                    p.target_axes.len(),
+                    p.targets_mm.len()
+                ),
+            ));
+        }
+        p.target_axes
+            .iter()
+            .enumerate()
+            .map(|(k, a)| {
+                let v = Vector3::from(*a);
+                match v.try_normalize(1e-9) {
+                    Some(u) if v.iter().all(|x| x.is_finite()) && u.z < 0.0 => Ok(u),
+                    _ => Err(self.err(
+                        key(&format!("target_axes[{k}]")),
+                        "must be a finite vector into the plate (z < 0)",
+                    )),
+                }
+            })
+            .collect()
     }
 
     fn resolve_pose(

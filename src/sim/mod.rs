@@ -10,7 +10,7 @@ mod drive;
 pub mod form;
 mod kinematic;
 mod motion;
-mod plan;
+pub mod plan;
 mod prober;
 mod setup;
 pub mod world;
@@ -253,6 +253,15 @@ pub fn precheck(scene: &Scene, robot: &LoadedRobot) -> Result<(), SimError> {
 /// no physics: for each plate, its number of points of nominal contact
 /// configurations (plate index, joint angles). For analysing a setup.
 pub fn planned_contacts(scene: &Scene, robot: &LoadedRobot) -> Vec<(usize, Vec<f64>)> {
+    planned_targets(scene, robot)
+        .into_iter()
+        .map(|(k, _, q)| (k, q))
+        .collect()
+}
+
+/// [`planned_contacts`] with each contact's attempt on its plate (the
+/// index into the plate's `targets` while they last).
+pub fn planned_targets(scene: &Scene, robot: &LoadedRobot) -> Vec<(usize, usize, Vec<f64>)> {
     let p = &scene.probing;
     let mut targets = session_rng(scene, Stream::Targets);
     let mut out = Vec::new();
@@ -270,7 +279,7 @@ pub fn planned_contacts(scene: &Scene, robot: &LoadedRobot) -> Vec<(usize, Vec<f
                 &mut targets,
             ) {
                 q = t.q_transit.clone();
-                out.push((k, t.q_contact));
+                out.push((k, tried - 1, t.q_contact));
                 found += 1;
             }
         }

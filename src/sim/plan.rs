@@ -98,6 +98,8 @@ pub fn random_q(chain: &Chain, rng: &mut ChaCha8Rng) -> Vec<f64> {
 
 /// Number of random IK seeds tried after the warm start.
 const RANDOM_SEEDS: usize = 8;
+/// The same for a target the scene states (`targets_mm`).
+const STATED_SEEDS: usize = 40;
 
 /// Plans a target with the nominal model: the transit pose must be solvable,
 /// and so must the nominal contact pose (so the path is likely reachable).
@@ -110,16 +112,23 @@ pub fn plan(
     probing: &Probing,
     rng: &mut ChaCha8Rng,
 ) -> Option<Target> {
-    let point = match probing.pattern {
-        Pattern::Random => sample_point(plate, rng),
-        Pattern::Grid => {
+    let stated_point = candidate < plate.targets.len();
+    let point = match (plate.targets.get(candidate), probing.pattern) {
+        (Some(t), _) => plate.pose * Point3::new(t[0], t[1], 0.0),
+        (None, Pattern::Random) => sample_point(plate, rng),
+        (None, Pattern::Grid) => {
             grid_point(plate, plate.points, candidate).unwrap_or_else(|| sample_point(plate, rng))
         }
     };
     let normal = plate.plane().normal;
-    let axis = match probing.tool_axis {
-        ToolAxis::Normal => Some(sample_axis(&normal, probing.tilt, rng)),
-        ToolAxis::Free => None,
+    let stated = plate
+        .target_axes
+        .get(candidate)
+        .filter(|_| candidate < plate.targets.len());
+    let axis = match (probing.tool_axis, stated) {
+        (ToolAxis::Normal, Some(a)) => Some(Unit::new_normalize(plate.pose.rotation * a)),
+        (ToolAxis::Normal, None) => Some(sample_axis(&normal, probing.tilt, rng)),
+        (ToolAxis::Free, _) => None,
     };
     // Warm start from the current pose with the last joint (the roll about the
     // probe axis, nearly free) drawn at random, so every joint gets exercised.
@@ -131,7 +140,13 @@ pub fn plan(
     // Then the pose itself: a roll the warm start cannot reach from here is
     // still solved near the current pose before any random seed is tried.
     let mut seeds = vec![warm, q_now.to_vec()];
-    seeds.extend((0..RANDOM_SEEDS).map(|_| random_q(nominal, rng)));
+    // A stated target (a plan's) is worth more tries than a random one.
+    let tries = if stated_point {
+        STATED_SEEDS
+    } else {
+        RANDOM_SEEDS
+    };
+    seeds.extend((0..tries).map(|_| random_q(nominal, rng)));
     let contact = point + normal.into_inner() * ball_radius;
     let opt = IkOptions::default();
     let goal = Goal {

@@ -1,0 +1,142 @@
+//! `planecal plan --scene S [--budget N] [--out PATH]`: which points of the
+//! scene's calibration plates to probe ([`planecal::plan::design`]), and the
+//! scene that probes them.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::anyhow;
+
+use super::{Failure, scene_out};
+use crate::cli::PlanArgs;
+use planecal::identify::Scaling;
+use planecal::pipeline::Options;
+use planecal::plan::design::{self, Design, GRID};
+use planecal::scene::{self, Role, Scene};
+
+/// The report's text and the scene written.
+pub struct Planned {
+    pub text: String,
+    pub wrote: PathBuf,
+}
+
+pub fn run(args: &PlanArgs) -> Result<Planned, Failure> {
+    let path = scene::resolve(&args.scene);
+    let scene = Scene::load(&path).map_err(|e| Failure::Input(e.into()))?;
+    let robot = scene.load_robot().map_err(|e| Failure::Input(e.into()))?;
+    if args.budget == 0 {
+        return Err(Failure::Input(anyhow!("--budget: must be at least 1")));
+    }
+    let b = scene.perturbation.stated_robot();
+    let opt = Options::new(Scaling {
+        length: b.length,
+        angle: b.angle,
+    });
+    eprintln!(
+        "planning {GRID}×{GRID} candidate points on each calibration plate of {}…",
+        path.display()
+    );
+    let d = design::design(&scene, &robot, &opt, args.budget)
+        .map_err(|e| Failure::Run(anyhow!("{}: {e}", path.display())))?;
+    if d.chosen.len() < args.budget {
+        return Err(Failure::Run(anyhow!(
+            "{}: --budget {}: only {} candidate contacts are reachable",
+            path.display(),
+            args.budget,
+            d.candidates
+        )));
+    }
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| path.with_file_name(format!("{}_planned.toml", scene.name)));
+    write(&path, &out, &scene, &d)?;
+    Ok(Planned {
+        text: render(&scene, &d),
+        wrote: out,
+    })
+}
+
+/// The scene with each calibration plate's chosen points as `targets_mm`
+/// (plates with none left out).
+fn write(path: &Path, out: &Path, scene: &Scene, d: &Design) -> Result<(), Failure> {
+    let mine = |k: usize| d.chosen.iter().filter(move |c| c.plate == k);
+    let targets: Vec<Vec<[f64; 2]>> = (0..scene.plates.len())
+        .map(|k| {
+            mine(k)
+                .map(|c| [c.target[0] * 1e3, c.target[1] * 1e3])
+                .collect()
+        })
+        .collect();
+    let axes: Vec<Vec<[f64; 3]>> = (0..scene.plates.len())
+        .map(|k| mine(k).map(|c| c.axis).collect())
+        .collect();
+    let e = scene_out::Edit {
+        suffix: "_planned",
+        plates: "",
+        what: "the points `planecal plan` chose as each calibration plate's targets_mm (and target_axes)",
+    };
+    scene_out::write(path, out, &e, |mut t| {
+        if let Some(toml::Value::Array(plates)) = t.get_mut("plates") {
+            let mut k = 0;
+            plates.retain_mut(|p| {
+                let (i, keep) = (
+                    k,
+                    scene.plates[k].role != Role::Calibration || !targets[k].is_empty(),
+                );
+                k += 1;
+                if let (Some(p), true) =
+                    (p.as_table_mut(), scene.plates[i].role == Role::Calibration)
+                {
+                    let pts: Vec<toml::Value> = targets[i]
+                        .iter()
+                        .map(|t| {
+                            let mm = |v: f64| toml::Value::from((v * 10.0).round() / 10.0);
+                            toml::Value::Array(vec![mm(t[0]), mm(t[1])])
+                        })
+                        .collect();
+                    p.insert("points".into(), (targets[i].len() as i64).into());
+                    p.insert("targets_mm".into(), toml::Value::Array(pts));
+                    let round = |v: f64| toml::Value::from((v * 1e6).round() / 1e6);
+                    let ax: Vec<toml::Value> = axes[i]
+                        .iter()
+                        .map(|a| toml::Value::Array(a.iter().map(|v| round(*v)).collect()))
+                        .collect();
+                    p.insert("target_axes".into(), toml::Value::Array(ax));
+                }
+                keep
+            });
+        }
+        t
+    })
+}
+
+fn render(scene: &Scene, d: &Design) -> String {
+    let per: Vec<String> = scene
+        .plates
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.role == Role::Calibration)
+        .map(|(k, p)| {
+            format!(
+                "{} {}",
+                p.name,
+                d.chosen.iter().filter(|c| c.plate == k).count()
+            )
+        })
+        .collect();
+    let more = d
+        .curve
+        .last()
+        .copied()
+        .filter(|_| d.curve.len() > d.chosen.len());
+    format!(
+        "plan: {} contacts chosen from {} reachable candidates ({GRID}×{GRID} a calibration plate): {}\npredicted RMS 3-D error at the verification points: {:.4} mm (random points at the same budget: {:.4} mm, median of {} draws){}\n",
+        d.chosen.len(),
+        d.candidates,
+        per.join(", "),
+        d.predicted_mm(),
+        d.random_mm,
+        design::DRAWS,
+        more.map_or(String::new(), |m| format!("; with 10 more: {m:.4} mm"))
+    )
+}
