@@ -14,4 +14,7 @@ pub struct PlanArgs {
     /// The planned scene [default: <scene name>_planned.toml beside the input].
     #[arg(long, value_name = "PATH")]
     pub out: Option<PathBuf>,
+    /// Write a PNG of the predicted error against the number of contacts.
+    #[arg(long, value_name = "PATH.png")]
+    pub plot: Option<PathBuf>,
 }

@@ -94,7 +94,7 @@ fn an_observable_setup_gets_none() {
 }
 
 /// `plan` on four_plates: the greedy design predicts less error than
-/// random points at the same budget, and the scene it writes probes its
+/// random points at the same budget, it draws its curve, and the scene it writes probes its
 /// points (each true contact within 10 mm of a target, the grid's spacing
 /// being about 80 mm: the actual arm and plates are millimetres from the
 /// nominal ones the controller plans with).
@@ -110,9 +110,13 @@ fn plan_writes_a_scene_that_probes_its_points() {
         "40",
         "--out",
         out.to_str().unwrap(),
+        "--plot",
+        dir.path().join("plan.png").to_str().unwrap(),
     ]);
     let text = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let png = std::fs::read(dir.path().join("plan.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG"), "a PNG");
     let number = |after: &str| -> f64 {
         let s = &text[text.find(after).unwrap() + after.len()..];
         s.split_whitespace().next().unwrap().parse().unwrap()

@@ -11,6 +11,7 @@ use crate::cli::PlanArgs;
 use planecal::identify::Scaling;
 use planecal::pipeline::Options;
 use planecal::plan::design::{self, Design, GRID};
+use planecal::report::{figures, plot};
 use planecal::scene::{self, Role, Scene};
 
 /// The report's text and the scene written.
@@ -49,6 +50,10 @@ pub fn run(args: &PlanArgs) -> Result<Planned, Failure> {
         .out
         .clone()
         .unwrap_or_else(|| path.with_file_name(format!("{}_planned.toml", scene.name)));
+    if let Some(p) = &args.plot {
+        plot::write_png(&figures::plan_chart(&scene.name, &d), p)
+            .map_err(|e| Failure::Run(e.into()))?;
+    }
     write(&path, &out, &scene, &d)?;
     Ok(Planned {
         text: render(&scene, &d),

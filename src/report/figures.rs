@@ -180,3 +180,42 @@ pub fn spectrum_chart(name: &str, id: &Identifiability) -> Chart {
         ),
     }
 }
+
+/// `plan --plot`: the predicted RMS error against the number of contacts
+/// chosen, with random points at the budget for comparison.
+pub fn plan_chart(name: &str, d: &crate::plan::design::Design) -> Chart {
+    let budget = d.chosen.len() as f64;
+    let at = |x: f64, y: f64| Point { x, y, band: None };
+    Chart {
+        title: format!("{name}: the plan's predicted error"),
+        x_label: "contacts chosen on the calibration plates".into(),
+        y_label: "predicted RMS 3-D error at the verification points, mm".into(),
+        log_y: true,
+        x_names: vec![],
+        series: vec![
+            Series {
+                label: "greedy I-optimal plan (the last 10: beyond the budget)".into(),
+                points: d
+                    .curve
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &y)| at((i + 1) as f64, y))
+                    .collect(),
+                reference: false,
+                colour: 0,
+                line: true,
+            },
+            Series {
+                label: format!(
+                    "random points at the budget (median of {} draws)",
+                    crate::plan::design::DRAWS
+                ),
+                points: vec![at(budget, d.random_mm)],
+                reference: true,
+                colour: 1,
+                line: false,
+            },
+        ],
+        note: format!("{} reachable candidates", d.candidates),
+    }
+}
