@@ -1,6 +1,7 @@
 //! Which points to probe: a greedy I-optimal design. Candidates are a grid
-//! of points on every calibration plate, planned as the controller would
-//! (nominal model, the scene's tool-axis rule); contacts are chosen one at
+//! of points on every calibration plate, each with [`AXES`] probe axes
+//! drawn as the scene's tool-axis rule draws them, planned as the
+//! controller would (nominal model); contacts are chosen one at
 //! a time to minimise the predicted mean squared 3-D error at the
 //! verification contacts, the trace of A·Σ with Σ the parameters' MAP
 //! covariance (the error bounds as the prior, in units of the bounds) and
@@ -21,6 +22,8 @@ use crate::sim::planned_targets;
 
 /// Candidate points a plate, along each of its axes.
 pub const GRID: usize = 10;
+/// Probe axes tried at each candidate point.
+pub const AXES: usize = 3;
 /// Random designs drawn to compare with.
 pub const DRAWS: usize = 20;
 
@@ -64,6 +67,7 @@ struct Pool {
 /// Every calibration plate's grid, as the controller would reach it.
 fn pool(scene: &Scene, robot: &LoadedRobot) -> (Scene, Pool) {
     let mut s = scene.clone();
+    let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
     let mut grids: Vec<Vec<[f64; 2]>> = Vec::new();
     for p in &mut s.plates {
         let g: Vec<[f64; 2]> = if p.role == Role::Calibration {
@@ -78,9 +82,26 @@ fn pool(scene: &Scene, robot: &LoadedRobot) -> (Scene, Pool) {
         } else {
             vec![]
         };
+        // Each point with AXES probe axes drawn as the tool-axis rule draws them.
+        let g: Vec<[f64; 2]> = g
+            .iter()
+            .flat_map(|t| std::iter::repeat_n(*t, AXES))
+            .collect();
         if p.role == Role::Calibration {
             p.points = g.len();
             p.targets = g.clone();
+            if scene.probing.tool_axis == crate::scene::ToolAxis::Normal {
+                p.target_axes = (0..g.len())
+                    .map(|_| {
+                        crate::sim::plan::sample_axis(
+                            &Vector3::z_axis(),
+                            scene.probing.tilt,
+                            &mut rng,
+                        )
+                        .into_inner()
+                    })
+                    .collect();
+            }
         }
         grids.push(g);
     }
