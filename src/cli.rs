@@ -185,7 +185,7 @@ pub struct ModelArgs {
     /// Robot parameters to identify: `all`, `auto` (all, or when the fit
     /// does not match its noise the first of offsets → +tip → +links →
     /// all → all with each effect group the data can act on, within one
-    /// standard error of the best held-out score; sessions that disagree
+    /// standard error of the best held-out score, fold by fold; sessions that disagree
     /// are pooled when `compliance` or `latency` reconciles them), or a
     /// comma list of groups (`offsets`, `origins`, `tip`, `links`; beyond
     /// geometry `compliance`, `backlash`, `thermal`, `pretravel`,

@@ -21,12 +21,12 @@ pub struct Planned {
 }
 
 pub fn run(args: &PlanArgs) -> Result<Planned, Failure> {
-    let path = scene::resolve(&args.scene);
-    let scene = Scene::load(&path).map_err(|e| Failure::Input(e.into()))?;
-    let robot = scene.load_robot().map_err(|e| Failure::Input(e.into()))?;
     if args.budget == 0 {
         return Err(Failure::Input(anyhow!("--budget: must be at least 1")));
     }
+    let path = scene::resolve(&args.scene);
+    let scene = Scene::load(&path).map_err(|e| Failure::Input(e.into()))?;
+    let robot = scene.load_robot().map_err(|e| Failure::Input(e.into()))?;
     let b = scene.perturbation.stated_robot();
     let opt = Options::new(Scaling {
         length: b.length,
@@ -62,19 +62,29 @@ pub fn run(args: &PlanArgs) -> Result<Planned, Failure> {
 }
 
 /// The scene with each calibration plate's chosen points as `targets_mm`
-/// (plates with none left out).
+/// and their axes as `target_axes` (plates with none left out). The
+/// file's `[[plates]]` are the scene's, in its order.
 fn write(path: &Path, out: &Path, scene: &Scene, d: &Design) -> Result<(), Failure> {
-    let mine = |k: usize| d.chosen.iter().filter(move |c| c.plate == k);
-    let targets: Vec<Vec<[f64; 2]>> = (0..scene.plates.len())
-        .map(|k| {
-            mine(k)
-                .map(|c| [c.target[0] * 1e3, c.target[1] * 1e3])
-                .collect()
-        })
-        .collect();
-    let axes: Vec<Vec<[f64; 3]>> = (0..scene.plates.len())
-        .map(|k| mine(k).map(|c| c.axis).collect())
-        .collect();
+    let round = |v: f64, per: f64| toml::Value::from((v * per).round() / per);
+    let entry = |k: usize, mut p: toml::Table| -> Option<toml::Table> {
+        if scene.plates[k].role != Role::Calibration {
+            return Some(p);
+        }
+        let mine: Vec<_> = d.chosen.iter().filter(|c| c.plate == k).collect();
+        if mine.is_empty() {
+            return None;
+        }
+        let list = |f: &dyn Fn(&design::Chosen) -> Vec<toml::Value>| {
+            toml::Value::Array(mine.iter().map(|c| toml::Value::Array(f(c))).collect())
+        };
+        // Targets to 0.1 mm, axes to 1e-6.
+        let targets = list(&|c| c.target.iter().map(|v| round(v * 1e3, 10.0)).collect());
+        let axes = list(&|c| c.axis.iter().map(|v| round(*v, 1e6)).collect());
+        p.insert("points".into(), (mine.len() as i64).into());
+        p.insert("targets_mm".into(), targets);
+        p.insert("target_axes".into(), axes);
+        Some(p)
+    };
     let e = scene_out::Edit {
         suffix: "_planned",
         plates: "",
@@ -82,34 +92,14 @@ fn write(path: &Path, out: &Path, scene: &Scene, d: &Design) -> Result<(), Failu
     };
     scene_out::write(path, out, &e, |mut t| {
         if let Some(toml::Value::Array(plates)) = t.get_mut("plates") {
-            let mut k = 0;
-            plates.retain_mut(|p| {
-                let (i, keep) = (
-                    k,
-                    scene.plates[k].role != Role::Calibration || !targets[k].is_empty(),
-                );
-                k += 1;
-                if let (Some(p), true) =
-                    (p.as_table_mut(), scene.plates[i].role == Role::Calibration)
-                {
-                    let pts: Vec<toml::Value> = targets[i]
-                        .iter()
-                        .map(|t| {
-                            let mm = |v: f64| toml::Value::from((v * 10.0).round() / 10.0);
-                            toml::Value::Array(vec![mm(t[0]), mm(t[1])])
-                        })
-                        .collect();
-                    p.insert("points".into(), (targets[i].len() as i64).into());
-                    p.insert("targets_mm".into(), toml::Value::Array(pts));
-                    let round = |v: f64| toml::Value::from((v * 1e6).round() / 1e6);
-                    let ax: Vec<toml::Value> = axes[i]
-                        .iter()
-                        .map(|a| toml::Value::Array(a.iter().map(|v| round(*v)).collect()))
-                        .collect();
-                    p.insert("target_axes".into(), toml::Value::Array(ax));
-                }
-                keep
-            });
+            *plates = std::mem::take(plates)
+                .into_iter()
+                .enumerate()
+                .filter_map(|(k, p)| match p {
+                    toml::Value::Table(p) => entry(k, p).map(toml::Value::Table),
+                    other => Some(other),
+                })
+                .collect();
         }
         t
     })

@@ -86,6 +86,8 @@ pub enum Planes {
 pub enum IdentifyError {
     #[error("no contacts on calibration plates")]
     NoCalibrationContacts,
+    #[error("no contacts on a verification plate: a plan has nowhere to predict its error")]
+    NoVerificationContacts,
     #[error("--known-plate `{0}`: no calibration plate of that name")]
     UnknownPlate(String),
     #[error(transparent)]

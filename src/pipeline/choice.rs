@@ -11,10 +11,10 @@
 //! squared residual (noise-weighted) with its fold-level standard error;
 //! the smallest set whose excess over the best, fold by fold (the folds
 //! are shared, so how hard each is cancels), is within one standard error
-//! of that excess is chosen. After
-//! the geometric sets come `all` with each effect group the data can act
-//! on (`compliance`, `backlash`, `thermal`, `pretravel`, `latency`), so an
-//! effect is modelled only when it predicts held-out contacts better.
+//! of that excess is chosen. After the geometric sets come `all` with each
+//! effect group the data can act on (`compliance`, `backlash`, `thermal`,
+//! `pretravel`, `latency`), so an effect is modelled only when it predicts
+//! held-out contacts better.
 
 use nalgebra::DVector;
 use serde::Serialize;

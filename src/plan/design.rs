@@ -14,6 +14,7 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use crate::identify::analysis::TipMetric;
 use crate::identify::data::from_scene;
 use crate::identify::{self, IdentifyError, Touch};
 use crate::pipeline::Options;
@@ -68,57 +69,41 @@ struct Pool {
 fn pool(scene: &Scene, robot: &LoadedRobot) -> (Scene, Pool) {
     let mut s = scene.clone();
     let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
-    let mut grids: Vec<Vec<[f64; 2]>> = Vec::new();
-    for p in &mut s.plates {
-        let g: Vec<[f64; 2]> = if p.role == Role::Calibration {
-            let inverse = p.pose.inverse();
-            (0..GRID * GRID)
-                .filter_map(|k| crate::sim::plan::grid_point(p, GRID * GRID, k))
-                .map(|w| {
-                    let l: Point3<f64> = inverse * w;
-                    [l.x, l.y]
-                })
-                .collect()
-        } else {
-            vec![]
-        };
-        // Each point with AXES probe axes drawn as the tool-axis rule draws them.
-        let g: Vec<[f64; 2]> = g
-            .iter()
-            .flat_map(|t| std::iter::repeat_n(*t, AXES))
+    for p in s.plates.iter_mut().filter(|p| p.role == Role::Calibration) {
+        let inverse = p.pose.inverse();
+        // Each grid point with AXES probe axes drawn as the tool-axis rule draws them.
+        p.targets = (0..GRID * GRID)
+            .filter_map(|k| crate::sim::plan::grid_point(p, GRID * GRID, k))
+            .map(|w| {
+                let l: Point3<f64> = inverse * w;
+                [l.x, l.y]
+            })
+            .flat_map(|t| std::iter::repeat_n(t, AXES))
             .collect();
-        if p.role == Role::Calibration {
-            p.points = g.len();
-            p.targets = g.clone();
-            if scene.probing.tool_axis == crate::scene::ToolAxis::Normal {
-                p.target_axes = (0..g.len())
-                    .map(|_| {
-                        crate::sim::plan::sample_axis(
-                            &Vector3::z_axis(),
-                            scene.probing.tilt,
-                            &mut rng,
-                        )
-                        .into_inner()
-                    })
-                    .collect();
-            }
+        p.points = p.targets.len();
+        if scene.probing.tool_axis == crate::scene::ToolAxis::Normal {
+            p.target_axes = (0..p.points)
+                .map(|_| {
+                    let z = Vector3::z_axis();
+                    crate::sim::plan::sample_axis(&z, scene.probing.tilt, &mut rng).into_inner()
+                })
+                .collect();
         }
-        grids.push(g);
     }
     let mut points = Vec::new();
     let mut touches = Vec::new();
     for (plate, attempt, q) in planned_targets(&s, robot) {
-        let is_target = attempt < grids[plate].len();
-        if s.plates[plate].role == Role::Calibration && !is_target {
-            continue;
-        }
-        if s.plates[plate].role == Role::Calibration {
+        let p = &s.plates[plate];
+        if p.role == Role::Calibration {
+            // Past its targets the controller draws random points: not candidates.
+            let Some(&target) = p.targets.get(attempt) else {
+                continue;
+            };
             let world = robot.chain.tip_pose(&q).rotation * Vector3::z();
-            let local = s.plates[plate].pose.rotation.inverse() * world;
             points.push(Chosen {
                 plate,
-                target: grids[plate][attempt],
-                axis: local.into(),
+                target,
+                axis: (p.pose.rotation.inverse() * world).into(),
             });
         }
         touches.push(Touch::planned(plate, q));
@@ -151,8 +136,14 @@ pub fn design(
         .map(|i| DVector::from_fn(n, |k, _| jac[(i, k)] * scale[k]))
         .collect();
     let verification = data.touches_with(Role::Verification);
-    let a = sensitivity(&problem, &verification, &scale);
-    let nv = verification.len().max(1) as f64;
+    let joint = problem
+        .noise
+        .filter(|_| problem.weighted)
+        .map_or(0.0, |n| n.joint);
+    let all: Vec<usize> = (0..n).collect();
+    let metric = TipMetric::new(&problem, &verification, &all, &scale, joint)
+        .ok_or(IdentifyError::NoVerificationContacts)?;
+    let a = &metric.a;
     // The prior: the bounds (σ in bounds units) on the robot, weak on planes.
     let sigma = crate::identify::solve::PRIOR_SIGMA;
     let mut cov = DMatrix::from_fn(n, n, |i, k| match (i == k, i < nr) {
@@ -160,9 +151,8 @@ pub fn design(
         (true, false) => 1e6,
         _ => 0.0,
     });
-    let reading = reading_noise(&problem, &verification, opt);
     let prior = cov.clone();
-    let predict = |c: &DMatrix<f64>| ((c * &a).trace() / nv + reading).max(0.0).sqrt() * 1e3;
+    let predict = |c: &DMatrix<f64>| metric.rms_mm(c);
     let mut chosen = Vec::new();
     let mut taken = vec![false; rows.len()];
     let mut curve = Vec::new();
@@ -171,13 +161,12 @@ pub fn design(
             .filter(|&i| !taken[i])
             .map(|i| {
                 let cj = &cov * &rows[i];
-                let gain = (cj.transpose() * &a * &cj)[(0, 0)] / (1.0 + rows[i].dot(&cj));
+                let gain = (cj.transpose() * a * &cj)[(0, 0)] / (1.0 + rows[i].dot(&cj));
                 (i, gain)
             })
             .max_by(|x, y| x.1.total_cmp(&y.1));
         let Some((i, _)) = best else { break };
-        let cj = &cov * &rows[i];
-        cov -= &cj * cj.transpose() / (1.0 + rows[i].dot(&cj));
+        add(&mut cov, &rows[i]);
         taken[i] = true;
         if chosen.len() < budget {
             chosen.push(pool.points[i]);
@@ -193,22 +182,11 @@ pub fn design(
     })
 }
 
-/// A: the verification tips' sensitivity summed over their contacts, robot
-/// columns in units of the bounds (planes' columns zero).
-fn sensitivity(problem: &identify::Problem, verification: &[Touch], scale: &[f64]) -> DMatrix<f64> {
-    let (n, nr) = (problem.model.len(), problem.model.robot_count);
-    let x0 = vec![0.0; n];
-    let mut a = DMatrix::zeros(n, n);
-    for t in verification {
-        let (_, cols) = problem.model.tip_jacobian(&problem.nominal, &x0, t);
-        let g = DMatrix::from_fn(
-            3,
-            n,
-            |r, k| if k < nr { cols[k][r] * scale[k] } else { 0.0 },
-        );
-        a += g.transpose() * g;
-    }
-    a
+/// One contact's information `row`·rowᵀ added to covariance `cov`
+/// (Sherman-Morrison).
+fn add(cov: &mut DMatrix<f64>, row: &DVector<f64>) {
+    let cj = &*cov * row;
+    *cov -= &cj * cj.transpose() / (1.0 + row.dot(&cj));
 }
 
 /// The prediction for `budget` of `rows` drawn at random from `prior`,
@@ -227,26 +205,11 @@ fn random(
             order.shuffle(&mut rng);
             let mut c = prior.clone();
             for &i in order.iter().take(budget) {
-                let cj = &c * &rows[i];
-                c -= &cj * cj.transpose() / (1.0 + rows[i].dot(&cj));
+                add(&mut c, &rows[i]);
             }
             predict(&c)
         })
         .collect();
     v.sort_by(f64::total_cmp);
     v[DRAWS / 2]
-}
-
-/// The verification readings' own noise, m², mean over the contacts (what
-/// no calibration removes).
-fn reading_noise(problem: &identify::Problem, verification: &[Touch], opt: &Options) -> f64 {
-    let Some(noise) = problem.noise.filter(|_| opt.weighted) else {
-        return 0.0;
-    };
-    let j = noise.joint;
-    let total: f64 = verification
-        .iter()
-        .map(|t| j * j / 3.0 * problem.nominal.tip_position_jacobian(&t.q).1.norm_squared())
-        .sum();
-    total / verification.len().max(1) as f64
 }

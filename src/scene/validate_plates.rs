@@ -49,11 +49,13 @@ impl Validator<'_> {
             let size = [p.size_mm[0] / 1e3, p.size_mm[1] / 1e3];
             let mut targets = Vec::with_capacity(p.targets_mm.len());
             for (k, t) in p.targets_mm.iter().enumerate() {
+                let mut at = [0.0; 2];
                 for (a, v) in t.iter().enumerate() {
                     let half = p.size_mm[a] / 2.0;
                     let k = key(&format!("targets_mm[{k}][{a}]"));
-                    targets.push(self.num(&k, Some(*v), 0.0, -half, half, false)? / 1e3);
+                    at[a] = self.num(&k, Some(*v), 0.0, -half, half, false)? / 1e3;
                 }
+                targets.push(at);
             }
             plates.push(PlateSpec {
                 name: p.name.clone(),
@@ -61,7 +63,7 @@ impl Validator<'_> {
                 points: p.points as usize,
                 size,
                 pose: poses[i].expect("resolved above"),
-                targets: targets.chunks(2).map(|c| [c[0], c[1]]).collect(),
+                targets,
                 target_axes: self.target_axes(p, &key)?,
             });
         }

@@ -10,7 +10,7 @@ mod drive;
 pub mod form;
 mod kinematic;
 mod motion;
-pub mod plan;
+pub(crate) mod plan;
 mod prober;
 mod setup;
 pub mod world;

@@ -112,8 +112,10 @@ pub fn plan(
     probing: &Probing,
     rng: &mut ChaCha8Rng,
 ) -> Option<Target> {
-    let stated_point = candidate < plate.targets.len();
-    let point = match (plate.targets.get(candidate), probing.pattern) {
+    // A stated target (a plan's), with its axis if it has one (the scene
+    // checks there is one a target or none).
+    let stated = plate.targets.get(candidate);
+    let point = match (stated, probing.pattern) {
         (Some(t), _) => plate.pose * Point3::new(t[0], t[1], 0.0),
         (None, Pattern::Random) => sample_point(plate, rng),
         (None, Pattern::Grid) => {
@@ -121,11 +123,7 @@ pub fn plan(
         }
     };
     let normal = plate.plane().normal;
-    let stated = plate
-        .target_axes
-        .get(candidate)
-        .filter(|_| candidate < plate.targets.len());
-    let axis = match (probing.tool_axis, stated) {
+    let axis = match (probing.tool_axis, plate.target_axes.get(candidate)) {
         (ToolAxis::Normal, Some(a)) => Some(Unit::new_normalize(plate.pose.rotation * a)),
         (ToolAxis::Normal, None) => Some(sample_axis(&normal, probing.tilt, rng)),
         (ToolAxis::Free, _) => None,
@@ -140,8 +138,8 @@ pub fn plan(
     // Then the pose itself: a roll the warm start cannot reach from here is
     // still solved near the current pose before any random seed is tried.
     let mut seeds = vec![warm, q_now.to_vec()];
-    // A stated target (a plan's) is worth more tries than a random one.
-    let tries = if stated_point {
+    // A stated target is worth more tries than a random one.
+    let tries = if stated.is_some() {
         STATED_SEEDS
     } else {
         RANDOM_SEEDS
