@@ -7,6 +7,9 @@ use clap::{Parser, Subcommand};
 #[path = "cli_plan.rs"]
 mod plan_args;
 pub use plan_args::PlanArgs;
+#[path = "cli_study.rs"]
+mod study_args;
+pub use study_args::{StudyAction, StudyArgs};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -123,54 +126,6 @@ fn parse_moment(s: &str) -> Result<f64, String> {
         .ok()
         .filter(|t| t.is_finite() && *t >= 0.0)
         .ok_or_else(|| format!("`{s}`: expected seconds since the start of the run, 0 or more"))
-}
-
-#[derive(Debug, clap::Args)]
-#[command(args_conflicts_with_subcommands = true)]
-pub struct StudyArgs {
-    #[command(subcommand)]
-    pub action: Option<StudyAction>,
-    /// Seeds per cell (1..=N).
-    #[arg(long, default_value_t = 20)]
-    pub seeds: u64,
-    /// How contacts are made: `kinematic` (fast) or `physics`.
-    #[arg(long, default_value = "kinematic", value_enum)]
-    pub mode: planecal::sim::Mode,
-    /// Parts to run, comma-separated: table (Table 4, one and two plates),
-    /// methods (unknown planes, point measurement), measurements, angles,
-    /// realism (bowed plates, false triggers, misstated noise, loose bounds,
-    /// the real_cell scene), effects (compliance, backlash, heat, a latch,
-    /// all four; geometric against the effects' parameter groups).
-    #[arg(
-        long,
-        value_name = "PART,...",
-        value_delimiter = ',',
-        default_value = "table,methods,measurements,angles,realism,effects",
-        value_enum
-    )]
-    pub parts: Vec<planecal::study::Part>,
-    /// Output folder for the run files and plots; the tables go to <out>.md.
-    #[arg(long, default_value = "docs/study", value_name = "DIR")]
-    pub out: PathBuf,
-    /// Run only shard K of N (0-based, e.g. 3/8) and write its runs as JSON
-    /// lines to <out>/shard-K-of-N.jsonl; combine shards with `study merge`.
-    #[arg(long, value_name = "K/N")]
-    pub shard: Option<String>,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
-}
-
-#[derive(Debug, Subcommand)]
-pub enum StudyAction {
-    /// Build the tables from shard files (JSON lines of runs).
-    Merge {
-        #[arg(required = true, value_name = "SHARD.jsonl")]
-        files: Vec<PathBuf>,
-        /// Output folder; the tables go to <out>.md.
-        #[arg(long, default_value = "docs/study", value_name = "DIR")]
-        out: PathBuf,
-    },
 }
 
 /// Options shared by `calibrate` and `analyze`.

@@ -93,11 +93,13 @@ fn an_observable_setup_gets_none() {
     assert!(err.contains("nothing to propose") && !out.exists(), "{err}");
 }
 
-/// `plan` on four_plates: the greedy design predicts less error than
-/// random points at the same budget, it draws its curve, and the scene it writes probes its
-/// points (each true contact within 10 mm of a target, the grid's spacing
-/// being about 80 mm: the actual arm and plates are millimetres from the
-/// nominal ones the controller plans with).
+/// `plan` on four_plates: the design predicts less error than random
+/// points at the same budget and no less than its certified bound, it
+/// draws its curve, and the scene it writes probes its points (each true
+/// contact within 10 mm of a target, the grid's spacing being about 80 mm:
+/// the actual arm and plates are millimetres from the nominal ones the
+/// controller plans with) in the planned configurations (within 1°: a
+/// roll drawn anew would be tens of degrees off).
 #[test]
 fn plan_writes_a_scene_that_probes_its_points() {
     let dir = tempfile::tempdir().unwrap();
@@ -121,12 +123,14 @@ fn plan_writes_a_scene_that_probes_its_points() {
         let s = &text[text.find(after).unwrap() + after.len()..];
         s.split_whitespace().next().unwrap().parse().unwrap()
     };
-    let (planned, random) = (
+    let (planned, random, bound) = (
         number("at the verification points: "),
         number("at the same budget: "),
+        number("no design of these candidates below "),
     );
     eprintln!("{text}");
     assert!(planned < random, "{planned} against {random}");
+    assert!(bound > 0.0 && bound <= planned, "{bound} against {planned}");
     let s = Scene::load(&out).unwrap();
     let total: usize = s
         .plates
@@ -136,21 +140,35 @@ fn plan_writes_a_scene_that_probes_its_points() {
         .sum();
     assert_eq!(total, 40);
     let sim = simulate(&s, Mode::Kinematic).unwrap();
-    let (mut at, mut all) = (0, 0);
+    let (mut at, mut all, mut posed) = (0, 0, 0);
     for (c, t) in &sim.contacts {
         let p = &s.plates[c.plate];
         if p.targets.is_empty() {
             continue;
         }
         let local = p.pose.inverse() * t.contact_point;
-        let near = p
+        let (near, k) = p
             .targets
             .iter()
-            .map(|q| ((local.x - q[0]).powi(2) + (local.y - q[1]).powi(2)).sqrt())
-            .fold(f64::INFINITY, f64::min);
+            .enumerate()
+            .map(|(k, q)| {
+                (
+                    ((local.x - q[0]).powi(2) + (local.y - q[1]).powi(2)).sqrt(),
+                    k,
+                )
+            })
+            .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
         all += 1;
         at += usize::from(near < 10e-3);
+        let off = p.target_joints[k]
+            .iter()
+            .zip(&c.readings)
+            .map(|(planned, read)| (planned - read.to_degrees()).abs())
+            .fold(0.0, f64::max);
+        posed += usize::from(near < 10e-3 && off < 1.0);
     }
+    eprintln!("{posed} of {all} contacts in their planned configuration");
+    assert!(posed >= 36, "{posed} of {all}");
     // A target the controller cannot reach with the tool axis it draws is
     // replaced by a random point, as a plate's `points` asks.
     eprintln!("{at} of {all} contacts at a target");
@@ -197,4 +215,67 @@ fn bad_budgets_and_targets_are_errors() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("targets_mm[1][0]") && !e.contains('\n'), "{e}");
+    // Planned configurations: one a target, as many values as joints.
+    let with = |joints: &str| {
+        base.replacen(
+            "points = 40\n",
+            &format!("points = 40\ntargets_mm = [[0, 0]]\ntarget_joints = {joints}\n"),
+            1,
+        )
+    };
+    let e = Scene::from_str(
+        &with("[[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0]]"),
+        Path::new("scenes/x.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("target_joints") && e.contains("2 configurations for 1 targets_mm"),
+        "{e}"
+    );
+    let s = Scene::from_str(&with("[[0, 0, 0]]"), Path::new("scenes/four_plates.toml")).unwrap();
+    let e = s.load_robot().unwrap_err().to_string();
+    assert!(
+        e.contains("target_joints[0]") && e.contains("3 values for a robot with 6 joints"),
+        "{e}"
+    );
+}
+
+/// The study's planning part: planned and random runs at each budget (the
+/// random ones shared with the measurements part, run once), and a planned
+/// run probes the plan: on four_plates_work, planned for its region, the
+/// region comes out better than with random points at the same budget.
+#[test]
+fn the_study_plans_once_and_scores_planned_against_random() {
+    use planecal::study::{self, Method, Part, RunKey};
+    let spec = study::spec(1, Mode::Kinematic, &[Part::Planning]);
+    assert_eq!(spec.runs.len(), 18, "9 budgets × planned and random");
+    let both = study::spec(1, Mode::Kinematic, &[Part::Measurements, Part::Planning]);
+    let alone = study::spec(1, Mode::Kinematic, &[Part::Measurements]);
+    // four_plates' random 30, 60, 110 and 200 are the measurements part's.
+    assert_eq!(both.runs.len(), alone.runs.len() + 14);
+    let key = |method| RunKey {
+        method,
+        ..spec
+            .runs
+            .iter()
+            .find(|k| k.setup == "four_plates_work" && k.measurements == Some(60))
+            .unwrap()
+            .clone()
+    };
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let run = |m| study::run_one(&key(m), Mode::Kinematic, &scenes).unwrap();
+    let (planned, random) = (run(Method::Planned), run(Method::KnownPlanes));
+    let region = |r: &study::RunResult| r.region_calibrated_mm.unwrap();
+    eprintln!(
+        "region: planned {:.4} mm ({} contacts), random {:.4} mm ({})",
+        region(&planned),
+        planned.contacts,
+        region(&random),
+        random.contacts
+    );
+    assert!(region(&planned) < region(&random));
+    let md = study::render_markdown(&study::cells(&[planned, random]));
+    assert!(md.contains("## Planned against random points"), "{md}");
+    assert!(md.contains("| four_plates_work | 60 | 1 |"), "{md}");
 }

@@ -100,6 +100,27 @@ fn shards_merge_into_the_same_runs_and_figures_as_one_study() {
         png,
         "the merged figure differs"
     );
+    // A run given twice is counted once.
+    let twice = dir.path().join("twice");
+    let o = run(&[
+        "study",
+        "merge",
+        files[0].to_str().unwrap(),
+        files[1].to_str().unwrap(),
+        files[0].to_str().unwrap(),
+        "--out",
+        twice.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read_to_string(twice.join("runs.jsonl")).unwrap(),
+        runs
+    );
+    let md = std::fs::read_to_string(twice.with_extension("md")).unwrap();
+    assert!(
+        md.contains("33 runs (17 given twice: the later kept)"),
+        "{md}"
+    );
 }
 
 #[test]

@@ -12,6 +12,7 @@ use planecal::identify::Scaling;
 use planecal::pipeline::Options;
 use planecal::plan::design::{self, Design, GRID};
 use planecal::report::{figures, plot};
+use planecal::robot::JointKind;
 use planecal::scene::{self, Role, Scene};
 
 /// The report's text and the scene written.
@@ -54,7 +55,8 @@ pub fn run(args: &PlanArgs) -> Result<Planned, Failure> {
         plot::write_png(&figures::plan_chart(&scene.name, &d), p)
             .map_err(|e| Failure::Run(e.into()))?;
     }
-    write(&path, &out, &scene, &d)?;
+    let kinds: Vec<JointKind> = robot.chain.movable_joints().map(|j| j.kind).collect();
+    write(&path, &out, (&scene, &kinds), &d)?;
     Ok(Planned {
         text: render(&scene, &d),
         wrote: out,
@@ -64,7 +66,12 @@ pub fn run(args: &PlanArgs) -> Result<Planned, Failure> {
 /// The scene with each calibration plate's chosen points as `targets_mm`
 /// and their axes as `target_axes` (plates with none left out). The
 /// file's `[[plates]]` are the scene's, in its order.
-fn write(path: &Path, out: &Path, scene: &Scene, d: &Design) -> Result<(), Failure> {
+fn write(
+    path: &Path,
+    out: &Path,
+    (scene, kinds): (&Scene, &[JointKind]),
+    d: &Design,
+) -> Result<(), Failure> {
     let round = |v: f64, per: f64| toml::Value::from((v * per).round() / per);
     let entry = |k: usize, mut p: toml::Table| -> Option<toml::Table> {
         if scene.plates[k].role != Role::Calibration {
@@ -77,18 +84,28 @@ fn write(path: &Path, out: &Path, scene: &Scene, d: &Design) -> Result<(), Failu
         let list = |f: &dyn Fn(&design::Chosen) -> Vec<toml::Value>| {
             toml::Value::Array(mine.iter().map(|c| toml::Value::Array(f(c))).collect())
         };
-        // Targets to 0.1 mm, axes to 1e-6.
+        // Targets to 0.1 mm, axes to 1e-6, joints to 1e-4 degree (or µm).
         let targets = list(&|c| c.target.iter().map(|v| round(v * 1e3, 10.0)).collect());
         let axes = list(&|c| c.axis.iter().map(|v| round(*v, 1e6)).collect());
+        let joints = list(&|c| {
+            c.q.iter()
+                .zip(kinds)
+                .map(|(v, k)| match k {
+                    JointKind::Prismatic => round(v * 1e3, 1e3),
+                    _ => round(v.to_degrees(), 1e4),
+                })
+                .collect()
+        });
         p.insert("points".into(), (mine.len() as i64).into());
         p.insert("targets_mm".into(), targets);
         p.insert("target_axes".into(), axes);
+        p.insert("target_joints".into(), joints);
         Some(p)
     };
     let e = scene_out::Edit {
         suffix: "_planned",
         plates: "",
-        what: "the points `planecal plan` chose as each calibration plate's targets_mm (and target_axes)",
+        what: "the points `planecal plan` chose as each calibration plate's targets_mm (with target_axes and target_joints)",
     };
     scene_out::write(path, out, &e, |mut t| {
         if let Some(toml::Value::Array(plates)) = t.get_mut("plates") {
@@ -125,13 +142,15 @@ fn render(scene: &Scene, d: &Design) -> String {
         .copied()
         .filter(|_| d.curve.len() > d.chosen.len());
     format!(
-        "plan: {} contacts chosen from {} reachable candidates ({GRID}×{GRID} a calibration plate): {}\npredicted RMS 3-D error at the verification points: {:.4} mm (random points at the same budget: {:.4} mm, median of {} draws){}\n",
+        "plan: {} contacts chosen from {} reachable candidates ({GRID}×{GRID} a calibration plate): {}\npredicted RMS 3-D error at {}: {:.4} mm (random points at the same budget: {:.4} mm, median of {} draws; no design of these candidates below {:.4} mm){}\n",
         d.chosen.len(),
         d.candidates,
         per.join(", "),
+        d.target,
         d.predicted_mm(),
         d.random_mm,
         design::DRAWS,
+        d.bound_mm,
         more.map_or(String::new(), |m| format!("; with 10 more: {m:.4} mm"))
     )
 }

@@ -178,8 +178,25 @@ pub fn run(args: &StudyArgs) -> Result<Outcome, Failure> {
                 runs.push(r);
             }
         }
+        // A run given twice (parts share cells, a re-run replaces): the
+        // later copy is kept, where the earlier one stood.
+        let total = runs.len();
+        let mut at = std::collections::HashMap::new();
+        let mut kept: Vec<RunResult> = Vec::with_capacity(total);
+        for r in runs {
+            let id = (r.key.clone(), r.mode.as_str());
+            match at.get(&id) {
+                Some(&i) => kept[i] = r,
+                None => {
+                    at.insert(id, kept.len());
+                    kept.push(r);
+                }
+            }
+        }
+        let twice = total - kept.len();
+        let mut runs = kept;
         let header = format!(
-            "# Study\n\nMerged by `planecal study merge` from {} shard file(s), {} runs.\n",
+            "# Study\n\nMerged by `planecal study merge` from {} shard file(s), {} runs ({twice} given twice: the later kept).\n",
             files.len(),
             runs.len()
         );

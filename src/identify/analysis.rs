@@ -16,6 +16,7 @@ pub use super::scaling::{
 };
 pub use super::select::Thresholds;
 use super::select::{self, pivot, rank, row_space, scaled, singular_values};
+pub(crate) use super::tip_metric::TipMetric;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -343,56 +344,4 @@ pub(crate) fn predicted_rms_mm(
     joint: f64,
 ) -> Option<f64> {
     Some(TipMetric::new(problem, verification, selected, scale, joint)?.rms_mm(cov))
-}
-
-/// What a prediction at some touches needs of the touches alone: the tips'
-/// sensitivity A = Σ GᵀG (G: 3 × the selected parameters, scaled units;
-/// plane parameters' columns zero) and the readings' own noise, summed.
-pub(crate) struct TipMetric {
-    pub a: DMatrix<f64>,
-    /// Σ over the touches of the readings' noise at the tip, m².
-    pub reading: f64,
-    pub touches: usize,
-}
-
-impl TipMetric {
-    /// None without touches.
-    pub(crate) fn new(
-        problem: &Problem,
-        touches: &[Touch],
-        selected: &[usize],
-        scale: &[f64],
-        joint: f64,
-    ) -> Option<TipMetric> {
-        if touches.is_empty() {
-            return None;
-        }
-        let model = &problem.model;
-        let (tips, _) = lost::tip_columns(problem, touches);
-        let mut a = DMatrix::zeros(selected.len(), selected.len());
-        let mut reading = 0.0;
-        for (t, cols) in touches.iter().zip(&tips) {
-            let mut g = DMatrix::zeros(3, selected.len());
-            for (i, &k) in selected.iter().enumerate() {
-                if k < model.robot_count {
-                    g.column_mut(i).copy_from(&(cols[k] * scale[k]));
-                }
-            }
-            a += g.transpose() * g;
-            let (_, jq) = problem.nominal.tip_position_jacobian(&t.q);
-            reading += joint * joint / 3.0 * jq.norm_squared();
-        }
-        Some(TipMetric {
-            a,
-            reading,
-            touches: touches.len(),
-        })
-    }
-
-    /// RMS 3-D error, mm, for covariance `cov` of the selected parameters:
-    /// √((tr(A·cov) + reading) / touches).
-    pub(crate) fn rms_mm(&self, cov: &DMatrix<f64>) -> f64 {
-        let param = self.a.component_mul(cov).sum();
-        ((param + self.reading).max(0.0) / self.touches as f64).sqrt() * 1e3
-    }
 }

@@ -23,6 +23,7 @@ pub mod region;
 pub mod robust;
 mod scaling;
 pub mod solve;
+mod tip_metric;
 
 pub use analysis::{Identifiability, LostDirection, Scaling, Thresholds, Verdict};
 pub use model::{ErrorModel, Selection};

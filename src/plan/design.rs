@@ -14,6 +14,7 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use super::select;
 use crate::identify::analysis::TipMetric;
 use crate::identify::data::from_scene;
 use crate::identify::{self, IdentifyError, Touch};
@@ -28,13 +29,15 @@ pub const AXES: usize = 3;
 /// Random designs drawn to compare with.
 pub const DRAWS: usize = 20;
 
-/// One contact chosen: its plate, point (plate frame, m) and the probe
-/// axis it was planned with (plate frame, unit, into the plate).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// One contact chosen: its plate, point (plate frame, m), the probe axis
+/// it was planned with (plate frame, unit, into the plate) and the joint
+/// angles planned at the contact (rad; m for a prismatic joint).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Chosen {
     pub plate: usize,
     pub target: [f64; 2],
     pub axis: [f64; 3],
+    pub q: Vec<f64>,
 }
 
 /// The design and its predictions.
@@ -50,6 +53,13 @@ pub struct Design {
     /// The same prediction for as many candidates drawn at random, median
     /// over [`DRAWS`] draws, mm.
     pub random_mm: f64,
+    /// No design of the budget from these candidates (repeats allowed) is
+    /// predicted better, mm: the relaxed design's certified bound
+    /// ([`super::bound`]).
+    pub bound_mm: f64,
+    /// Where the error is predicted: the verification points, or the
+    /// scene's regions.
+    pub target: String,
 }
 
 impl Design {
@@ -104,6 +114,7 @@ fn pool(scene: &Scene, robot: &LoadedRobot) -> (Scene, Pool) {
                 plate,
                 target,
                 axis: (p.pose.rotation.inverse() * world).into(),
+                q: q.clone(),
             });
         }
         touches.push(Touch::planned(plate, q));
@@ -135,14 +146,18 @@ pub fn design(
     let rows: Vec<DVector<f64>> = (0..jac.nrows())
         .map(|i| DVector::from_fn(n, |k, _| jac[(i, k)] * scale[k]))
         .collect();
-    let verification = data.touches_with(Role::Verification);
     let joint = problem
         .noise
         .filter(|_| problem.weighted)
         .map_or(0.0, |n| n.joint);
+    let (touches, registered, target) = target(&data);
     let all: Vec<usize> = (0..n).collect();
-    let metric = TipMetric::new(&problem, &verification, &all, &scale, joint)
-        .ok_or(IdentifyError::NoVerificationContacts)?;
+    let metric = if registered {
+        TipMetric::registered(&problem, &touches, &all, &scale)
+    } else {
+        TipMetric::new(&problem, &touches, &all, &scale, joint)
+    }
+    .ok_or(IdentifyError::NoVerificationContacts)?;
     let a = &metric.a;
     // The prior: the bounds (σ in bounds units) on the robot, weak on planes.
     let sigma = crate::identify::solve::PRIOR_SIGMA;
@@ -156,37 +171,61 @@ pub fn design(
     let mut chosen = Vec::new();
     let mut taken = vec![false; rows.len()];
     let mut curve = Vec::new();
-    for _ in 0..(budget + 10).min(rows.len()) {
-        let best = (0..rows.len())
-            .filter(|&i| !taken[i])
-            .map(|i| {
-                let cj = &cov * &rows[i];
-                let gain = (cj.transpose() * a * &cj)[(0, 0)] / (1.0 + rows[i].dot(&cj));
-                (i, gain)
-            })
-            .max_by(|x, y| x.1.total_cmp(&y.1));
-        let Some((i, _)) = best else { break };
-        add(&mut cov, &rows[i]);
+    // Greedy to the budget, Fedorov's exchange there, then greedy again for
+    // the value of 10 more.
+    for k in 0..(budget + 10).min(rows.len()) {
+        let Some((i, _)) = select::best(&cov, a, &rows, &taken) else {
+            break;
+        };
+        select::add(&mut cov, &rows[i]);
         taken[i] = true;
-        if chosen.len() < budget {
-            chosen.push(pool.points[i]);
+        if k < budget {
+            chosen.push(i);
+        }
+        if k + 1 == budget {
+            select::exchange(&mut cov, a, &rows, &mut chosen, &mut taken);
         }
         curve.push(predict(&cov));
     }
+    let chosen = chosen.iter().map(|&i| pool.points[i].clone()).collect();
     let random_mm = random(&rows, &prior, budget, scene.seed, &predict);
+    let bound_mm = super::bound::relaxed(&rows, &prior, a, budget)
+        .map_or(0.0, |r| metric.rms_of_trace_mm(r.lower));
     Ok(Design {
         chosen,
         candidates: rows.len(),
         curve,
         random_mm,
+        bound_mm,
+        target,
     })
 }
 
-/// One contact's information `row`·rowᵀ added to covariance `cov`
-/// (Sherman-Morrison).
-fn add(cov: &mut DMatrix<f64>, row: &DVector<f64>) {
-    let cj = &*cov * row;
-    *cov -= &cj * cj.transpose() / (1.0 + row.dot(&cj));
+/// Where the error is predicted: the scene's `[[regions]]` (their poses
+/// reached with the nominal model, scored as a tracker would: registered),
+/// else the verification contacts (their readings' noise included).
+/// Returns the touches, whether registered, and what they are.
+fn target(data: &crate::identify::Dataset) -> (Vec<Touch>, bool, String) {
+    if data.regions.is_empty() {
+        let v = data.touches_with(Role::Verification);
+        return (v, false, "the verification points".into());
+    }
+    let poses: Vec<_> = data
+        .regions
+        .iter()
+        .map(|r| crate::identify::region::reach(r, data))
+        .collect();
+    let names: Vec<&str> = poses.iter().map(|p| p.name.as_str()).collect();
+    let touches: Vec<Touch> = poses
+        .iter()
+        .flat_map(|p| p.q.iter().map(|q| Touch::planned(0, q.clone())))
+        .collect();
+    let what = format!(
+        "region {} ({} poses, registered as a tracker)",
+        names.join(", "),
+        touches.len()
+    );
+    (touches, true, what)
 }
 
 /// The prediction for `budget` of `rows` drawn at random from `prior`,
@@ -205,11 +244,35 @@ fn random(
             order.shuffle(&mut rng);
             let mut c = prior.clone();
             for &i in order.iter().take(budget) {
-                add(&mut c, &rows[i]);
+                select::add(&mut c, &rows[i]);
             }
             predict(&c)
         })
         .collect();
     v.sort_by(f64::total_cmp);
     v[DRAWS / 2]
+}
+
+/// `scene` probing the design: each calibration plate's chosen points as
+/// its targets (with their axes and planned joints), as many points as
+/// chosen; calibration plates given none are left out (what `plan` writes).
+pub fn planned_scene(scene: &Scene, robot: &LoadedRobot, d: &Design) -> Scene {
+    let kinds: Vec<_> = robot.chain.movable_joints().map(|j| j.kind).collect();
+    let mut s = scene.clone();
+    for (k, p) in s.plates.iter_mut().enumerate() {
+        if p.role != Role::Calibration {
+            continue;
+        }
+        let mine: Vec<&Chosen> = d.chosen.iter().filter(|c| c.plate == k).collect();
+        p.points = mine.len();
+        p.targets = mine.iter().map(|c| c.target).collect();
+        p.target_axes = mine.iter().map(|c| Vector3::from(c.axis)).collect();
+        p.target_joints = mine
+            .iter()
+            .map(|c| crate::scene::to_home_units(&c.q, &kinds))
+            .collect();
+    }
+    s.plates
+        .retain(|p| p.role != Role::Calibration || p.points > 0);
+    s
 }

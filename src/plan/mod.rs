@@ -4,7 +4,9 @@
 //! works on the nominal model and the scene's planned contacts, as the
 //! controller would plan them; no ground truth.
 
+pub mod bound;
 pub mod design;
 pub mod propose;
+pub mod select;
 
 pub use propose::{Candidate, Proposal, propose};

@@ -157,6 +157,7 @@ fn search(
                 pose: reference.pose * relative_pose(rx.to_radians(), ry.to_radians(), offset),
                 targets: vec![],
                 target_axes: vec![],
+                target_joints: vec![],
             };
             let alone = Scene {
                 plates: vec![plate.clone()],

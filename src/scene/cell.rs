@@ -113,6 +113,7 @@ impl CellPlates {
                 relative_to: p.relative_to,
                 targets_mm: vec![],
                 target_axes: vec![],
+                target_joints: vec![],
             })
             .collect();
         let ball_radius = match raw.ball_radius_mm {

@@ -91,18 +91,21 @@ impl Scene {
                     message: format!("{} values for a robot with {} joints", h.len(), kinds.len()),
                 });
             }
-            Some(h) => h
-                .iter()
-                .zip(&kinds)
-                .map(|(v, k)| {
-                    if *k == JointKind::Prismatic {
-                        v / 1e3
-                    } else {
-                        v.to_radians()
-                    }
-                })
-                .collect(),
+            Some(h) => from_home_units(h, &kinds),
         };
+        for (i, p) in self.plates.iter().enumerate() {
+            if let Some(k) = p.target_joints.iter().position(|q| q.len() != kinds.len()) {
+                return Err(SceneError::Invalid {
+                    src,
+                    key: format!("plates[{i}].target_joints[{k}]"),
+                    message: format!(
+                        "{} values for a robot with {} joints",
+                        p.target_joints[k].len(),
+                        kinds.len()
+                    ),
+                });
+            }
+        }
         self.check_compliance(&kinds)?;
         if !self.backlash.is_empty() && self.backlash.len() != kinds.len() {
             return Err(SceneError::Invalid {
@@ -156,4 +159,35 @@ impl Scene {
         robot.chain = chain;
         Ok(notes)
     }
+}
+
+/// Joint values in `[robot] home`'s units (degrees; mm for a prismatic
+/// joint) to the chain's (rad, m).
+pub fn from_home_units(values: &[f64], kinds: &[JointKind]) -> Vec<f64> {
+    values
+        .iter()
+        .zip(kinds)
+        .map(|(v, k)| {
+            if *k == JointKind::Prismatic {
+                v / 1e3
+            } else {
+                v.to_radians()
+            }
+        })
+        .collect()
+}
+
+/// The inverse of [`from_home_units`].
+pub fn to_home_units(values: &[f64], kinds: &[JointKind]) -> Vec<f64> {
+    values
+        .iter()
+        .zip(kinds)
+        .map(|(v, k)| {
+            if *k == JointKind::Prismatic {
+                v * 1e3
+            } else {
+                v.to_degrees()
+            }
+        })
+        .collect()
 }

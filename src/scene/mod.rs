@@ -15,7 +15,7 @@ mod validate_plates;
 use std::path::{Path, PathBuf};
 
 pub use cell::{CellPlates, Tool};
-pub use load::LoadedRobot;
+pub use load::{LoadedRobot, from_home_units, to_home_units};
 pub use plate::{Plane, PlateSpec, Role, relative_pose};
 use raw::RawScene;
 pub use region::{DEFAULT_GRID, Region, RegionShape};

@@ -79,6 +79,9 @@ pub struct PlateSpec {
     /// The probe axis at each target (plate frame, unit, into the plate);
     /// empty: the probing rule's.
     pub target_axes: Vec<Vector3<f64>>,
+    /// The planned joint angles at each target, `[robot] home`'s units
+    /// (converted where the joints' kinds are known); empty: none stated.
+    pub target_joints: Vec<Vec<f64>>,
 }
 
 impl PlateSpec {

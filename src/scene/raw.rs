@@ -152,6 +152,11 @@ pub struct RawPlate {
     /// none: the tool-axis rule's.
     #[serde(default)]
     pub target_axes: Vec<[f64; 3]>,
+    /// The joint angles planned at each target, in `[robot] home`'s units
+    /// (degrees; mm for a prismatic joint): the controller solves the
+    /// contact nearest them (their branch and the probe's roll).
+    #[serde(default)]
+    pub target_joints: Vec<Vec<f64>>,
 }
 
 /// `[[regions]]` as written.

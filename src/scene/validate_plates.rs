@@ -65,6 +65,7 @@ impl Validator<'_> {
                 pose: poses[i].expect("resolved above"),
                 targets,
                 target_axes: self.target_axes(p, &key)?,
+                target_joints: self.target_joints(p, &key)?,
             });
         }
         if !plates.iter().any(|p| p.role == Role::Calibration) {
@@ -103,6 +104,33 @@ impl Validator<'_> {
                 }
             })
             .collect()
+    }
+
+    /// `target_joints`: one finite configuration a target (its length is
+    /// checked against the robot when it loads).
+    fn target_joints(
+        &self,
+        p: &RawPlate,
+        key: &dyn Fn(&str) -> String,
+    ) -> Result<Vec<Vec<f64>>, SceneError> {
+        if !p.target_joints.is_empty() && p.target_joints.len() != p.targets_mm.len() {
+            return Err(self.err(
+                key("target_joints"),
+                format!(
+                    "{} configurations for {} targets_mm",
+                    p.target_joints.len(),
+                    p.targets_mm.len()
+                ),
+            ));
+        }
+        if let Some(k) = p
+            .target_joints
+            .iter()
+            .position(|q| q.iter().any(|v| !v.is_finite()))
+        {
+            return Err(self.err(key(&format!("target_joints[{k}]")), "non-finite value"));
+        }
+        Ok(p.target_joints.clone())
     }
 
     fn resolve_pose(

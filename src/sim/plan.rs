@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::robot::Chain;
 use crate::robot::ik::{self, Goal, IkOptions};
-use crate::scene::{Pattern, PlateSpec, Probing, Roll, ToolAxis};
+use crate::scene::{Pattern, PlateSpec, Probing, Roll, ToolAxis, from_home_units};
 
 /// Candidates keep this far (m) from a plate's edge so the ball lands on it.
 pub const EDGE_MARGIN: f64 = 5e-3;
@@ -138,6 +138,17 @@ pub fn plan(
     // Then the pose itself: a roll the warm start cannot reach from here is
     // still solved near the current pose before any random seed is tried.
     let mut seeds = vec![warm, q_now.to_vec()];
+    // A stated configuration (a plan's) comes first, and the solution
+    // nearest it is taken: its branch and roll.
+    let kinds: Vec<_> = nominal.movable_joints().map(|j| j.kind).collect();
+    let planned = plate
+        .target_joints
+        .get(candidate)
+        .map(|q| from_home_units(q, &kinds));
+    if let Some(q) = &planned {
+        seeds.insert(0, q.clone());
+    }
+    let reference = planned.as_deref().unwrap_or(q_now);
     // A stated target is worth more tries than a random one.
     let tries = if stated.is_some() {
         STATED_SEEDS
@@ -156,7 +167,7 @@ pub fn plan(
     // self-motion (a redundant arm's, or the roll about the probe axis) near
     // the current posture.
     let q_transit =
-        crate::robot::nearest::solve_nearest(nominal, &goal, &seeds, q_now, &opt).ok()?;
+        crate::robot::nearest::solve_nearest(nominal, &goal, &seeds, reference, &opt).ok()?;
     let touch = Goal {
         position: contact,
         tool_axis: axis,

@@ -235,6 +235,10 @@ pub fn figures(cells: &[Cell]) -> Vec<Figure> {
             file: "effects.png",
             chart,
         }),
+        super::planning::chart(cells).map(|chart| Figure {
+            file: "planning.png",
+            chart,
+        }),
     ]
     .into_iter()
     .flatten()

@@ -6,6 +6,7 @@
 mod effects;
 mod effects_report;
 pub mod figures;
+mod planning;
 mod render;
 mod run;
 mod table;
@@ -129,16 +130,20 @@ pub enum Part {
     /// Effects beyond geometry, each alone and all together on four_plates:
     /// the geometric model against the one with the effect's groups.
     Effects,
+    /// The points `planecal plan` chooses against random ones at equal
+    /// budgets, on the PUMA (for plate 4 and for a region) and a 7-joint arm.
+    Planning,
 }
 
 impl Part {
-    pub const ALL: [Part; 6] = [
+    pub const ALL: [Part; 7] = [
         Part::Table,
         Part::Methods,
         Part::Measurements,
         Part::Angles,
         Part::Realism,
         Part::Effects,
+        Part::Planning,
     ];
 
     pub fn as_str(self) -> &'static str {
@@ -149,6 +154,7 @@ impl Part {
             Part::Angles => "angles",
             Part::Realism => "realism",
             Part::Effects => "effects",
+            Part::Planning => "planning",
         }
     }
 }
@@ -251,6 +257,18 @@ pub fn spec(seeds: u64, mode: Mode, parts: &[Part]) -> Spec {
                     }
                 }
             }
+            Part::Planning => {
+                for (setup, budgets) in planning::SETUPS {
+                    for &n in budgets {
+                        for method in [Method::KnownPlanes, Method::Planned] {
+                            cell(Preset::Realistic, setup, &[NoiseType::I], &|k| {
+                                k.measurements = Some(n);
+                                k.method = method;
+                            });
+                        }
+                    }
+                }
+            }
             Part::Realism => {
                 for f in Fault::ALL {
                     let set = |k: &mut RunKey| k.fault = Some(f);
@@ -279,6 +297,10 @@ pub fn spec(seeds: u64, mode: Mode, parts: &[Part]) -> Spec {
             }
         }
     }
+    // Parts share cells (planning's random baselines are measurements'):
+    // each run once, in first-asked order.
+    let mut seen = std::collections::HashSet::new();
+    runs.retain(|k| seen.insert(k.clone()));
     Spec { runs, mode }
 }
 
@@ -307,6 +329,12 @@ pub enum StudyError {
     },
     #[error("{setup}: no verification plate to score the run on")]
     NoVerification { setup: String },
+    #[error("{setup}: plan of {budget} contacts: {error}")]
+    Plan {
+        setup: String,
+        budget: usize,
+        error: String,
+    },
 }
 
 /// Runs `keys` in parallel (rayon); `tick` is called after each run.

@@ -379,7 +379,7 @@ pub fn render_markdown(cells: &[Cell]) -> String {
     let mut o = table4(cells);
     o += &methods(cells);
     o += &realism(cells);
-    o += &super::effects_report::render(cells);
+    o += &(super::effects_report::render(cells) + &super::planning::render(cells));
     o += &sweep(
         cells,
         "Error against the number of calibration measurements (Figs 6-8 and wider)",

@@ -153,7 +153,6 @@ pub enum SimulateError {
 pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult, StudyError> {
     let path = scenes_dir.join(format!("{}.toml", key.setup));
     let mut scene = variant::scene(&path, key.measurements, key.angle_deg)?;
-    scene.seed = key.seed;
     scene.noise.joint = key.noise.joint_rad();
     if key.preset != super::Preset::Scene {
         scene.perturbation.robot = key.preset.bounds();
@@ -161,6 +160,11 @@ pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult,
     if let Some(f) = key.fault {
         f.apply(&mut scene);
     }
+    if key.method == Method::Planned {
+        // Planned with the file's seed, then run with the key's.
+        scene = super::planning::planned(&scene, key)?;
+    }
+    scene.seed = key.seed;
     let Simulated {
         data,
         truth,

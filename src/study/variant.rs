@@ -29,6 +29,9 @@ pub enum Method {
     /// Known planes, the geometric model and the run's effect's groups
     /// (`--params all,<groups>`; see [`Fault::groups`]).
     WithEffects,
+    /// Known planes, probing the points `planecal plan` chose for the
+    /// run's budget (`measurements`) instead of random ones.
+    Planned,
 }
 
 impl Method {
@@ -39,6 +42,7 @@ impl Method {
             Method::Points => "point measurement",
             Method::BeforeIssue17 => "known planes, the decision before issue 17",
             Method::WithEffects => "known planes, with the effect's groups",
+            Method::Planned => "known planes, planned points",
         }
     }
 }
