@@ -142,6 +142,15 @@ fn main() {
         let d = planecal::plan::design::design(&four, &robot, &opt, 60).unwrap();
         assert_eq!(d.chosen.len(), 60);
     });
+    // plate_cell: three of seven placements, then the design.
+    let cell_scene = Scene::load(Path::new("scenes/plate_cell.toml")).unwrap();
+    let placing = time(3, || {
+        use planecal::plan::placement;
+        let p = placement::choose(&cell_scene, &robot, &opt, 60).unwrap();
+        let placed = placement::placed_scene(&cell_scene, &p);
+        let d = planecal::plan::design::design(&placed, &robot, &opt, 60).unwrap();
+        assert_eq!(d.chosen.len(), 60);
+    });
     let propose = time(3, || {
         assert!(
             planecal::plan::propose(&scene, &robot, &opt)
@@ -229,6 +238,12 @@ fn main() {
         "plan four_plates --budget 60 (the design)",
         3,
         plan * 1e3
+    );
+    println!(
+        "{:<46} {:>5} {:>7.1} ms",
+        "plan plate_cell --budget 60 (placements, design)",
+        3,
+        placing * 1e3
     );
     println!(
         "{:<46} {:>5} {:>7.1} ms",

@@ -119,10 +119,7 @@ fn plan_writes_a_scene_that_probes_its_points() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let png = std::fs::read(dir.path().join("plan.png")).unwrap();
     assert!(png.starts_with(b"\x89PNG"), "a PNG");
-    let number = |after: &str| -> f64 {
-        let s = &text[text.find(after).unwrap() + after.len()..];
-        s.split_whitespace().next().unwrap().parse().unwrap()
-    };
+    let number = |after: &str| number_after(&text, after);
     let (planned, random, bound) = (
         number("at the verification points: "),
         number("at the same budget: "),
@@ -278,4 +275,119 @@ fn the_study_plans_once_and_scores_planned_against_random() {
     let md = study::render_markdown(&study::cells(&[planned, random]));
     assert!(md.contains("## Planned against random points"), "{md}");
     assert!(md.contains("| four_plates_work | 60 | 1 |"), "{md}");
+}
+
+/// `plan` on a cell with placements: it fills `[plan] plates` of them, and
+/// the scene it writes has them as calibration plates (no placements
+/// left), is observable and is predicted far better than the table alone.
+#[test]
+fn plan_chooses_placements_and_writes_a_scene_for_sim() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cell_planned.toml");
+    let o = run(&[
+        "plan",
+        "--scene",
+        "scenes/plate_cell.toml",
+        "--budget",
+        "60",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    eprintln!("{text}");
+    let number = |after: &str| number_after(&text, after);
+    let alone = number("the fixed plates alone: ");
+    let planned = number("at the verification points: ");
+    assert!(text.contains("placements: 3 of 7 chosen"), "{text}");
+    assert!(planned < 0.06 && alone > 1.0, "{planned} against {alone}");
+    let s = Scene::load(&out).unwrap();
+    assert!(s.placements.is_empty() && s.plan_plates == 0);
+    let calibration: Vec<&str> = s
+        .plates
+        .iter()
+        .filter(|p| p.role == planecal::scene::Role::Calibration)
+        .map(|p| p.name.as_str())
+        .collect();
+    assert_eq!(calibration.len(), 4, "{calibration:?}");
+    assert_eq!(calibration[0], "plate1");
+    let sim = simulate(&s, Mode::Kinematic).unwrap();
+    let o = pipeline::run(&sim.data, &sim.truth, &options("all")).unwrap();
+    assert_eq!(o.analysis.verdict, planecal::identify::Verdict::Observable);
+}
+
+/// Placements are checked as plates are, and named as placements.
+#[test]
+fn bad_placements_are_errors() {
+    let base = std::fs::read_to_string("scenes/plate_cell.toml").unwrap();
+    let load = |text: &str| {
+        Scene::from_str(text, Path::new("scenes/x.toml"))
+            .unwrap_err()
+            .to_string()
+    };
+    let e = load(&base.replacen("plates = 3", "plates = 8", 1));
+    assert!(
+        e.contains("plan.plates") && e.contains("8 plates for 7 placements"),
+        "{e}"
+    );
+    let e = load(&base.replacen(
+        "name = \"low_x10\"\nsize_mm = [800, 1000]\nrelative_to = \"plate1\"",
+        "name = \"low_x10\"\nsize_mm = [800, 1000]\nrelative_to = \"nowhere\"",
+        1,
+    ));
+    assert!(e.contains("placements[1]") && !e.contains('\n'), "{e}");
+    let e = load(&base.replacen("name = \"low_flat\"", "name = \"plate4\"", 1));
+    assert!(
+        e.contains("placements[0].name") && e.contains("used twice"),
+        "{e}"
+    );
+}
+
+/// With the planes unknown a lone contact on a plate is worth little, and
+/// a greedy design would pile every contact onto the known plate; the
+/// design started from the relaxed one spreads them and does no worse
+/// than random points. A wrong --known-plate is a one-line error.
+#[test]
+fn unknown_planes_spread_the_plan_over_the_plates() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("u.toml");
+    let o = run(&[
+        "plan",
+        "--scene",
+        "scenes/four_plates.toml",
+        "--planes",
+        "unknown",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = Scene::load(&out).unwrap();
+    let used = s.plates.iter().filter(|p| !p.targets.is_empty()).count();
+    assert!(used >= 3, "{text}");
+    let number = |after: &str| number_after(&text, after);
+    let (planned, random) = (
+        number("at the verification points: "),
+        number("at the same budget: "),
+    );
+    assert!(planned <= random, "{text}");
+    let o = run(&[
+        "plan",
+        "--scene",
+        "scenes/four_plates.toml",
+        "--known-plate",
+        "plate9",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--known-plate plate9: no such plate") && err.trim().lines().count() == 1,
+        "{err}"
+    );
+}
+
+/// The number printed after `after` in `text`.
+fn number_after(text: &str, after: &str) -> f64 {
+    let s = &text[text.find(after).unwrap() + after.len()..];
+    s.split_whitespace().next().unwrap().parse().unwrap()
 }

@@ -7,10 +7,11 @@ use std::path::{Path, PathBuf};
 use anyhow::anyhow;
 
 use super::{Failure, scene_out};
-use crate::cli::PlanArgs;
-use planecal::identify::Scaling;
+use crate::cli::{PlanArgs, PlanesArg};
+use planecal::identify::{Planes, Scaling};
 use planecal::pipeline::Options;
 use planecal::plan::design::{self, Design, GRID};
+use planecal::plan::placement;
 use planecal::report::{figures, plot};
 use planecal::robot::JointKind;
 use planecal::scene::{self, Role, Scene};
@@ -29,15 +30,33 @@ pub fn run(args: &PlanArgs) -> Result<Planned, Failure> {
     let scene = Scene::load(&path).map_err(|e| Failure::Input(e.into()))?;
     let robot = scene.load_robot().map_err(|e| Failure::Input(e.into()))?;
     let b = scene.perturbation.stated_robot();
-    let opt = Options::new(Scaling {
+    let mut opt = Options::new(Scaling {
         length: b.length,
         angle: b.angle,
     });
+    opt.planes = planes(args, &scene)?;
+    let placed = if scene.plan_plates > 0 {
+        eprintln!(
+            "choosing {} of {} placements of {}…",
+            scene.plan_plates,
+            scene.placements.len(),
+            path.display()
+        );
+        Some(
+            placement::choose(&scene, &robot, &opt, args.budget)
+                .map_err(|e| Failure::Run(anyhow!("{}: {e}", path.display())))?,
+        )
+    } else {
+        None
+    };
+    let used = placed
+        .as_ref()
+        .map_or_else(|| scene.clone(), |p| placement::placed_scene(&scene, p));
     eprintln!(
         "planning {GRID}×{GRID} candidate points on each calibration plate of {}…",
         path.display()
     );
-    let d = design::design(&scene, &robot, &opt, args.budget)
+    let d = design::design(&used, &robot, &opt, args.budget)
         .map_err(|e| Failure::Run(anyhow!("{}: {e}", path.display())))?;
     if d.chosen.len() < args.budget {
         return Err(Failure::Run(anyhow!(
@@ -56,21 +75,60 @@ pub fn run(args: &PlanArgs) -> Result<Planned, Failure> {
             .map_err(|e| Failure::Run(e.into()))?;
     }
     let kinds: Vec<JointKind> = robot.chain.movable_joints().map(|j| j.kind).collect();
-    write(&path, &out, (&scene, &kinds), &d)?;
-    Ok(Planned {
-        text: render(&scene, &d),
-        wrote: out,
-    })
+    let chosen = placed.as_ref().map_or(&[][..], |p| p.chosen.as_slice());
+    write(&path, &out, (&used, &kinds), &d, chosen)?;
+    let mut text = placed
+        .as_ref()
+        .map_or(String::new(), |p| render_placed(&scene, p));
+    text += &render(&used, &d);
+    Ok(Planned { text, wrote: out })
+}
+
+/// `--planes` and `--known-plate`, checked against the scene's plates.
+fn planes(args: &PlanArgs, scene: &Scene) -> Result<Planes, Failure> {
+    let names: Vec<&str> = scene.plates.iter().map(|p| p.name.as_str()).collect();
+    if let Some(bad) = args
+        .known_plate
+        .iter()
+        .find(|k| !names.contains(&k.as_str()))
+    {
+        return Err(Failure::Input(anyhow!(
+            "--known-plate {bad}: no such plate in {}",
+            scene.path.display()
+        )));
+    }
+    match args.planes {
+        PlanesArg::Known if !args.known_plate.is_empty() => Err(Failure::Input(anyhow!(
+            "--known-plate needs --planes unknown"
+        ))),
+        PlanesArg::Known => Ok(Planes::Known),
+        PlanesArg::Unknown if args.known_plate.is_empty() => Ok(Planes::Unknown {
+            known: scene
+                .plates
+                .iter()
+                .find(|p| p.role == Role::Calibration)
+                .map(|p| p.name.clone())
+                .into_iter()
+                .collect(),
+        }),
+        PlanesArg::Unknown => Ok(Planes::Unknown {
+            known: args.known_plate.clone(),
+        }),
+    }
 }
 
 /// The scene with each calibration plate's chosen points as `targets_mm`
 /// and their axes as `target_axes` (plates with none left out). The
 /// file's `[[plates]]` are the scene's, in its order.
+/// `placed`: the file's `[[placements]]` chosen (their indices), which
+/// become calibration plates after its `[[plates]]`; the placements and
+/// `[plan]` are left out.
 fn write(
     path: &Path,
     out: &Path,
     (scene, kinds): (&Scene, &[JointKind]),
     d: &Design,
+    placed: &[usize],
 ) -> Result<(), Failure> {
     let round = |v: f64, per: f64| toml::Value::from((v * per).round() / per);
     let entry = |k: usize, mut p: toml::Table| -> Option<toml::Table> {
@@ -108,7 +166,23 @@ fn write(
         what: "the points `planecal plan` chose as each calibration plate's targets_mm (with target_axes and target_joints)",
     };
     scene_out::write(path, out, &e, |mut t| {
+        let mut places = match t.remove("placements") {
+            Some(toml::Value::Array(a)) => a,
+            _ => vec![],
+        };
+        t.remove("plan");
+        let added: Vec<toml::Value> = placed
+            .iter()
+            .map(|&c| {
+                let mut p = std::mem::replace(&mut places[c], toml::Value::Boolean(false));
+                if let toml::Value::Table(p) = &mut p {
+                    p.insert("role".into(), "calibration".into());
+                }
+                p
+            })
+            .collect();
         if let Some(toml::Value::Array(plates)) = t.get_mut("plates") {
+            plates.extend(added);
             *plates = std::mem::take(plates)
                 .into_iter()
                 .enumerate()
@@ -120,6 +194,22 @@ fn write(
         }
         t
     })
+}
+
+fn render_placed(scene: &Scene, p: &placement::Placed) -> String {
+    let names: Vec<String> = p
+        .chosen
+        .iter()
+        .zip(&p.predicted_mm)
+        .map(|(&c, mm)| format!("{} ({mm:.4} mm)", scene.placements[c].name))
+        .collect();
+    format!(
+        "placements: {} of {} chosen, predicted with a coarse design after each: {} (the fixed plates alone: {:.4} mm)\n",
+        p.chosen.len(),
+        scene.placements.len(),
+        names.join(", "),
+        p.fixed_mm
+    )
 }
 
 fn render(scene: &Scene, d: &Design) -> String {

@@ -14,12 +14,14 @@ pub const ROUNDS: usize = 400;
 
 /// The continuous design's result, in the criterion's units (the trace of
 /// A·Σ, scaled parameters).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Relaxed {
     /// tr(A·M⁻¹) at the weights found: a design no exact one need beat.
     pub value: f64,
     /// No design of the budget from these candidates does better.
     pub lower: f64,
+    /// The weights at `value`, one a candidate, summing to the budget.
+    pub weights: Vec<f64>,
 }
 
 /// The relaxed I-optimal design of `budget` contacts over `rows` (whitened,
@@ -41,12 +43,16 @@ pub fn relaxed(
     let mut best = Relaxed {
         value: f64::INFINITY,
         lower: f64::NEG_INFINITY,
+        weights: w.clone(),
     };
     for _ in 0..ROUNDS {
         let (value, d) = gradient(rows, &info0, a, &w)?;
         let max = d.iter().copied().fold(0.0, f64::max);
         let inner: f64 = w.iter().zip(&d).map(|(w, d)| w * d).sum();
-        best.value = best.value.min(value);
+        if value < best.value {
+            best.value = value;
+            best.weights = w.clone();
+        }
         best.lower = best.lower.max(value - total * max + inner);
         // wᵢ ∝ wᵢ·√dᵢ, rescaled to the budget.
         let s: Vec<f64> = w.iter().zip(&d).map(|(w, d)| w * d.sqrt()).collect();

@@ -75,20 +75,21 @@ struct Pool {
     touches: Vec<Touch>,
 }
 
-/// Every calibration plate's grid, as the controller would reach it.
-fn pool(scene: &Scene, robot: &LoadedRobot) -> (Scene, Pool) {
+/// Every calibration plate's `grid`×`grid` points with `axes` probe axes
+/// each, as the controller would reach them.
+fn pool(scene: &Scene, robot: &LoadedRobot, (grid, axes): (usize, usize)) -> (Scene, Pool) {
     let mut s = scene.clone();
     let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
     for p in s.plates.iter_mut().filter(|p| p.role == Role::Calibration) {
         let inverse = p.pose.inverse();
-        // Each grid point with AXES probe axes drawn as the tool-axis rule draws them.
-        p.targets = (0..GRID * GRID)
-            .filter_map(|k| crate::sim::plan::grid_point(p, GRID * GRID, k))
+        // Each grid point with its probe axes drawn as the tool-axis rule draws them.
+        p.targets = (0..grid * grid)
+            .filter_map(|k| crate::sim::plan::grid_point(p, grid * grid, k))
             .map(|w| {
                 let l: Point3<f64> = inverse * w;
                 [l.x, l.y]
             })
-            .flat_map(|t| std::iter::repeat_n(t, AXES))
+            .flat_map(|t| std::iter::repeat_n(t, axes))
             .collect();
         p.points = p.targets.len();
         if scene.probing.tool_axis == crate::scene::ToolAxis::Normal {
@@ -122,14 +123,26 @@ fn pool(scene: &Scene, robot: &LoadedRobot) -> (Scene, Pool) {
     (s, Pool { points, touches })
 }
 
-/// The greedy design of `budget` contacts on `scene`'s calibration plates.
-pub fn design(
+/// The candidates, as whitened and scaled Jacobian rows, with the metric
+/// and the prior a design is judged by.
+pub(crate) struct Prepared {
+    pub rows: Vec<DVector<f64>>,
+    pub points: Vec<Chosen>,
+    pub metric: TipMetric,
+    /// The prior covariance: the bounds (σ in bounds units) on the robot,
+    /// weak on planes.
+    pub prior: DMatrix<f64>,
+    pub target: String,
+}
+
+/// `scene`'s candidates at `resolution` (grid, axes a point).
+pub(crate) fn prepare(
     scene: &Scene,
     robot: &LoadedRobot,
     opt: &Options,
-    budget: usize,
-) -> Result<Design, IdentifyError> {
-    let (s, pool) = pool(scene, robot);
+    resolution: (usize, usize),
+) -> Result<Prepared, IdentifyError> {
+    let (s, pool) = pool(scene, robot, resolution);
     let data = from_scene(&s, robot, pool.touches);
     let (problem, _) = identify::build(&data, &opt.planes, &opt.selection, opt.weighted)?;
     identify::check_finite(&problem)?;
@@ -158,21 +171,47 @@ pub fn design(
         TipMetric::new(&problem, &touches, &all, &scale, joint)
     }
     .ok_or(IdentifyError::NoVerificationContacts)?;
-    let a = &metric.a;
-    // The prior: the bounds (σ in bounds units) on the robot, weak on planes.
     let sigma = crate::identify::solve::PRIOR_SIGMA;
-    let mut cov = DMatrix::from_fn(n, n, |i, k| match (i == k, i < nr) {
+    let prior = DMatrix::from_fn(n, n, |i, k| match (i == k, i < nr) {
         (true, true) => sigma * sigma,
         (true, false) => 1e6,
         _ => 0.0,
     });
-    let prior = cov.clone();
+    Ok(Prepared {
+        rows,
+        points: pool.points,
+        metric,
+        prior,
+        target,
+    })
+}
+
+/// The design of `budget` contacts on `scene`'s calibration plates: greedy,
+/// then Fedorov's exchange.
+pub fn design(
+    scene: &Scene,
+    robot: &LoadedRobot,
+    opt: &Options,
+    budget: usize,
+) -> Result<Design, IdentifyError> {
+    let Prepared {
+        rows,
+        points,
+        metric,
+        prior,
+        target,
+    } = prepare(scene, robot, opt, (GRID, AXES))?;
+    let a = &metric.a;
+    let mut cov = prior.clone();
     let predict = |c: &DMatrix<f64>| metric.rms_mm(c);
     let mut chosen = Vec::new();
     let mut taken = vec![false; rows.len()];
     let mut curve = Vec::new();
-    // Greedy to the budget, Fedorov's exchange there, then greedy again for
-    // the value of 10 more.
+    let relaxed = super::bound::relaxed(&rows, &prior, a, budget);
+    // Greedy to the budget, then Fedorov's exchange from the greedy design
+    // and from the relaxed design's heaviest candidates (greedy is myopic: a
+    // contact on a plate whose plane is unknown is worth little alone), the
+    // better kept; then greedy again for the value of 10 more.
     for k in 0..(budget + 10).min(rows.len()) {
         let Some((i, _)) = select::best(&cov, a, &rows, &taken) else {
             break;
@@ -184,13 +223,26 @@ pub fn design(
         }
         if k + 1 == budget {
             select::exchange(&mut cov, a, &rows, &mut chosen, &mut taken);
+            if let Some(r) = &relaxed {
+                let mut start = select::heaviest(&r.weights, budget);
+                let mut t = vec![false; rows.len()];
+                let mut c = prior.clone();
+                for &i in &start {
+                    t[i] = true;
+                    select::add(&mut c, &rows[i]);
+                }
+                select::exchange(&mut c, a, &rows, &mut start, &mut t);
+                let trace = |c: &DMatrix<f64>| a.component_mul(c).sum();
+                if trace(&c) < trace(&cov) {
+                    (cov, chosen, taken) = (c, start, t);
+                }
+            }
         }
         curve.push(predict(&cov));
     }
-    let chosen = chosen.iter().map(|&i| pool.points[i].clone()).collect();
+    let chosen = chosen.iter().map(|&i| points[i].clone()).collect();
     let random_mm = random(&rows, &prior, budget, scene.seed, &predict);
-    let bound_mm = super::bound::relaxed(&rows, &prior, a, budget)
-        .map_or(0.0, |r| metric.rms_of_trace_mm(r.lower));
+    let bound_mm = relaxed.map_or(0.0, |r| metric.rms_of_trace_mm(r.lower));
     Ok(Design {
         chosen,
         candidates: rows.len(),

@@ -6,6 +6,7 @@
 
 pub mod bound;
 pub mod design;
+pub mod placement;
 pub mod propose;
 pub mod select;
 

@@ -82,6 +82,15 @@ pub fn exchange(
     swaps
 }
 
+/// The `k` candidates of the largest `weights` (a relaxed design's), the
+/// first among equals.
+pub fn heaviest(weights: &[f64], k: usize) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..weights.len()).collect();
+    order.sort_by(|&x, &y| weights[y].total_cmp(&weights[x]).then(x.cmp(&y)));
+    order.truncate(k);
+    order
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -136,7 +136,7 @@ impl CellPlates {
             tip_link: raw.tip_link.unwrap_or_else(|| "probe_tip".into()),
             ball_radius,
             noise: v.noise(&raw.noise)?,
-            plates: v.plates(&plates)?,
+            plates: v.plates(&plates, plates.len())?,
             probe,
             regions: v.regions(&raw.regions)?,
             tool: match &raw.tool {

@@ -305,6 +305,11 @@ pub struct Scene {
     pub probing: Probing,
     pub surface: Surface,
     pub plates: Vec<PlateSpec>,
+    /// `[[placements]]`: where further calibration plates may go, and
+    /// `[plan] plates`: how many of them `planecal plan` fills (default one
+    /// when there are any). The sim ignores both.
+    pub placements: Vec<PlateSpec>,
+    pub plan_plates: usize,
     /// `[probe]`, attached to the URDF when the robot is loaded.
     pub probe: Option<ProbeSpec>,
     /// `[[regions]]`: where accuracy matters (empty: the default box).

@@ -26,6 +26,10 @@ pub struct RawScene {
     pub surface: RawSurface,
     #[serde(default)]
     pub plates: Vec<RawPlate>,
+    /// Where further calibration plates may go (`planecal plan` chooses).
+    #[serde(default)]
+    pub placements: Vec<RawPlacement>,
+    pub plan: Option<RawPlan>,
     pub probe: Option<RawProbe>,
     #[serde(default)]
     pub regions: Vec<RawRegion>,
@@ -131,7 +135,7 @@ pub struct RawSurface {
     pub sag_um: Option<f64>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawPlate {
     pub name: String,
@@ -157,6 +161,48 @@ pub struct RawPlate {
     /// contact nearest them (their branch and the probe's roll).
     #[serde(default)]
     pub target_joints: Vec<Vec<f64>>,
+}
+
+/// `[[placements]]`: a calibration plate's possible placement, keys as a
+/// plate's.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPlacement {
+    pub name: String,
+    #[serde(deserialize_with = "exactly")]
+    pub size_mm: [f64; 2],
+    #[serde(default, deserialize_with = "exactly")]
+    pub rotation_deg: [f64; 2],
+    #[serde(default, deserialize_with = "exactly")]
+    pub translation_mm: [f64; 3],
+    pub relative_to: Option<String>,
+}
+
+impl RawPlacement {
+    /// The plate it would be (one point: the plan sets how many).
+    pub fn plate(&self) -> RawPlate {
+        RawPlate {
+            name: self.name.clone(),
+            role: "calibration".into(),
+            points: 1,
+            size_mm: self.size_mm,
+            rotation_deg: self.rotation_deg,
+            translation_mm: self.translation_mm,
+            relative_to: self.relative_to.clone(),
+            targets_mm: vec![],
+            target_axes: vec![],
+            target_joints: vec![],
+        }
+    }
+}
+
+/// `[plan]`: what `planecal plan` may use.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPlan {
+    /// How many of the placements to fill (plates the user has beyond
+    /// `[[plates]]`).
+    pub plates: usize,
 }
 
 /// `[[regions]]` as written.

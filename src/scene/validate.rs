@@ -214,7 +214,8 @@ impl Validator<'_> {
         if probing.back_off <= 2.0 * noise.roughness {
             return Err(self.err("probing.back_off_mm", "must exceed twice the roughness"));
         }
-        let plates = self.plates(&raw.plates)?;
+        let (plates, placements, plan_plates) =
+            self.plates_and_placements(&raw.plates, &raw.placements, raw.plan.as_ref())?;
         let regions = self.regions(&raw.regions)?;
         let sessions = self.sessions(&raw.sessions, &plates)?;
         let compliance = self.compliance_of(raw.compliance.as_ref(), &sessions)?;
@@ -230,6 +231,8 @@ impl Validator<'_> {
             probing,
             surface,
             plates,
+            placements,
+            plan_plates,
             probe,
             regions,
             sessions,

@@ -10,13 +10,19 @@ use super::validate::Validator;
 use super::*;
 
 impl Validator<'_> {
-    pub(super) fn plates(&self, raw: &[RawPlate]) -> Result<Vec<PlateSpec>, SceneError> {
-        if raw.is_empty() {
+    /// `raw`: the `[[plates]]`, then from `fixed` on the `[[placements]]`
+    /// (named apart in errors), which may be placed relative to plates.
+    pub(super) fn plates(
+        &self,
+        raw: &[RawPlate],
+        fixed: usize,
+    ) -> Result<Vec<PlateSpec>, SceneError> {
+        if fixed == 0 {
             return Err(self.err("plates", "no plates"));
         }
         let mut index = HashMap::new();
         for (i, p) in raw.iter().enumerate() {
-            let key = format!("plates[{i}].name");
+            let key = format!("{}.name", slot(i, fixed));
             if p.name.is_empty() || p.name.contains(char::is_whitespace) {
                 return Err(self.err(key, "must be a non-empty word"));
             }
@@ -27,11 +33,11 @@ impl Validator<'_> {
         // Resolve placements, following `relative_to` chains (loops are errors).
         let mut poses: Vec<Option<Isometry3<f64>>> = vec![None; raw.len()];
         for i in 0..raw.len() {
-            self.resolve_pose(raw, &index, i, &mut poses, 0)?;
+            self.resolve_pose((raw, fixed), &index, i, &mut poses, 0)?;
         }
         let mut plates = Vec::with_capacity(raw.len());
         for (i, p) in raw.iter().enumerate() {
-            let key = |k: &str| format!("plates[{i}] (`{}`).{k}", p.name);
+            let key = |k: &str| format!("{} (`{}`).{k}", slot(i, fixed), p.name);
             let role = Role::parse(&p.role).map_err(|m| self.err(key("role"), m))?;
             if p.points == 0 {
                 return Err(self.err(key("points"), "must be at least 1"));
@@ -68,10 +74,39 @@ impl Validator<'_> {
                 target_joints: self.target_joints(p, &key)?,
             });
         }
-        if !plates.iter().any(|p| p.role == Role::Calibration) {
+        if !plates[..fixed].iter().any(|p| p.role == Role::Calibration) {
             return Err(self.err("plates", "no plate has role = \"calibration\""));
         }
         Ok(plates)
+    }
+
+    /// `[[plates]]`, `[[placements]]` (which may be placed relative to
+    /// plates) and `[plan] plates`, the count of placements to fill.
+    pub(super) fn plates_and_placements(
+        &self,
+        raw: &[RawPlate],
+        placements: &[super::raw::RawPlacement],
+        plan: Option<&super::raw::RawPlan>,
+    ) -> Result<(Vec<PlateSpec>, Vec<PlateSpec>, usize), SceneError> {
+        let fixed = raw.len();
+        let all: Vec<_> = raw
+            .iter()
+            .cloned()
+            .chain(placements.iter().map(|p| p.plate()))
+            .collect();
+        let mut plates = self.plates(&all, fixed)?;
+        let placements = plates.split_off(fixed);
+        let count = match plan {
+            None => placements.len().min(1),
+            Some(p) if p.plates > placements.len() => {
+                return Err(self.err(
+                    "plan.plates",
+                    format!("{} plates for {} placements", p.plates, placements.len()),
+                ));
+            }
+            Some(p) => p.plates,
+        };
+        Ok((plates, placements, count))
     }
 
     /// `target_axes`: one unit vector a target, into the plate.
@@ -135,7 +170,7 @@ impl Validator<'_> {
 
     fn resolve_pose(
         &self,
-        raw: &[RawPlate],
+        (raw, fixed): (&[RawPlate], usize),
         index: &HashMap<&str, usize>,
         i: usize,
         poses: &mut [Option<Isometry3<f64>>],
@@ -145,7 +180,7 @@ impl Validator<'_> {
             return Ok(p);
         }
         let p = &raw[i];
-        let key = |k: &str| format!("plates[{i}] (`{}`).{k}", p.name);
+        let key = |k: &str| format!("{} (`{}`).{k}", slot(i, fixed), p.name);
         if depth > raw.len() {
             return Err(self.err(
                 key("relative_to"),
@@ -183,10 +218,19 @@ impl Validator<'_> {
                 let &j = index.get(parent.as_str()).ok_or_else(|| {
                     self.err(key("relative_to"), format!("no plate named `{parent}`"))
                 })?;
-                self.resolve_pose(raw, index, j, poses, depth + 1)? * rel
+                self.resolve_pose((raw, fixed), index, j, poses, depth + 1)? * rel
             }
         };
         poses[i] = Some(pose);
         Ok(pose)
+    }
+}
+
+/// An entry's name in errors: `plates[i]`, or `placements[i]` past `fixed`.
+fn slot(i: usize, fixed: usize) -> String {
+    if i < fixed {
+        format!("plates[{i}]")
+    } else {
+        format!("placements[{}]", i - fixed)
     }
 }
