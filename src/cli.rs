@@ -175,10 +175,12 @@ pub struct ModelArgs {
     pub noise_unknown: bool,
     /// Error bound on lengths for column scaling and the practical rank, mm
     /// [default: the scene's perturbation, else 1].
-    #[arg(long, value_name = "MM")]
+    // A negative value reaches the range check, not clap's "unexpected argument".
+    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
     pub length_bound_mm: Option<f64>,
     /// Error bound on angles, deg [default: the scene's perturbation, else 0.1].
-    #[arg(long, value_name = "DEG")]
+    // A negative value reaches the range check, not clap's "unexpected argument".
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     pub angle_bound_deg: Option<f64>,
     /// Write the report as JSON too.
     #[arg(long, value_name = "PATH")]

@@ -29,9 +29,12 @@ pub struct StudyArgs {
         value_enum
     )]
     pub parts: Vec<planecal::study::Part>,
-    /// Output folder for the run files and plots; the tables go to <out>.md.
-    #[arg(long, default_value = "docs/study", value_name = "DIR")]
-    pub out: PathBuf,
+    /// Output folder for the run files and plots; the tables go to <out>.md
+    /// [default: a fresh `study-N` here, the first N not taken; with
+    /// --shard, `study-shards`]. The committed results are regenerated
+    /// with `--out docs/study`.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
     /// Run only shard K of N (0-based, e.g. 3/8) and write its runs as JSON
     /// lines to <out>/shard-K-of-N.jsonl; combine shards with `study merge`.
     #[arg(long, value_name = "K/N")]
@@ -47,8 +50,9 @@ pub enum StudyAction {
     Merge {
         #[arg(required = true, value_name = "SHARD.jsonl")]
         files: Vec<PathBuf>,
-        /// Output folder; the tables go to <out>.md.
-        #[arg(long, default_value = "docs/study", value_name = "DIR")]
-        out: PathBuf,
+        /// Output folder; the tables go to <out>.md [default: a fresh
+        /// `study-N` here].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
     },
 }

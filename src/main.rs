@@ -62,6 +62,13 @@ fn main() -> ExitCode {
         Command::Calibrate(args) => commands::calibrate::run(args).map(|o| {
             eprint!("{}", planecal::report::render_warnings(&o.report));
             print!("{}", planecal::report::render_calibration(&o.report));
+            if !o.wrote.is_empty() {
+                let wrote: Vec<String> = o.wrote.iter().map(|p| p.display().to_string()).collect();
+                eprintln!("wrote {}", wrote.join(", "));
+            }
+            if let Some(w) = &o.withheld {
+                eprintln!("{w}");
+            }
             o.code
         }),
         Command::Study(args) => commands::study::run(args).map(|o| {

@@ -59,3 +59,25 @@ fn nearly_parallel_plates_are_worse_conditioned_than_setup_i() {
         "predicted error should grow as plates become parallel"
     );
 }
+
+/// Planned poses are neither fitted nor measured: the report says no prior
+/// or loss, and no plane residual of zero for the verification plate.
+#[test]
+fn planned_poses_claim_no_fit_and_no_measurement() {
+    let o = run(&["analyze", "--scene", "four_plates"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("planes known, residuals weighted by the stated noise\n"),
+        "{text}"
+    );
+    assert!(
+        !text.contains("prior ") && !text.contains("loss "),
+        "{text}"
+    );
+    assert!(!text.contains("plane residual mean"), "{text}");
+    assert!(
+        text.contains("verification on plate4: planned poses, nothing measured"),
+        "{text}"
+    );
+}

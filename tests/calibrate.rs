@@ -12,10 +12,17 @@ fn tmp() -> tempfile::TempDir {
 fn assert_unobservable(scene: &str, edits: &[(&str, &str)], extra: &[&str]) -> serde_json::Value {
     let dir = tmp();
     let rec = record(dir.path(), scene, edits);
-    let mut args = vec![rec.to_str().unwrap()];
+    let urdf = dir.path().join("never.urdf");
+    let mut args = vec![rec.to_str().unwrap(), "--urdf-out", urdf.to_str().unwrap()];
     args.extend_from_slice(extra);
-    let (code, stdout, r) = calibrate(dir.path(), &args);
+    let (code, stdout, stderr, r) = common::calibrate_stderr(dir.path(), &args);
     assert_eq!(code, Some(3), "{scene}: {stdout}");
+    // Exit 3 says that no URDF was written, and none was.
+    assert!(
+        stderr.contains("not written") && stderr.contains("the verdict is UNOBSERVABLE"),
+        "{stderr}"
+    );
+    assert!(!urdf.exists());
     assert_eq!(r["verdict"], "unobservable", "{scene}");
     assert!(stdout.contains("verdict: UNOBSERVABLE"));
     // No calibrated model is presented as valid.
@@ -245,10 +252,25 @@ fn allow_partial_calibrates_the_identifiable_subspace_and_says_so() {
             ("points = 20", "points = 5"),
         ],
     );
-    let (code, stdout, r) = calibrate(dir.path(), &[rec.to_str().unwrap(), "--allow-partial"]);
+    let urdf = dir.path().join("partial.urdf");
+    let (code, stdout, stderr, r) = common::calibrate_stderr(
+        dir.path(),
+        &[
+            rec.to_str().unwrap(),
+            "--allow-partial",
+            "--urdf-out",
+            urdf.to_str().unwrap(),
+        ],
+    );
     assert_eq!(code, Some(3), "still unobservable: {stdout}");
     assert_eq!(r["partial"], true);
     assert!(stdout.contains("--allow-partial: only the identifiable subspace was calibrated"));
+    // Accepted, exit 3: the decision line says partial, the URDF is written.
+    assert!(stdout.contains("decision: ACCEPTED (partial"), "{stdout}");
+    assert!(
+        stderr.contains(&format!("wrote {}", urdf.display())),
+        "{stderr}"
+    );
     assert!(r["solver"]["converged"].as_bool().unwrap());
     // The plate itself fits; plate 4 cannot be trusted, but it is reported.
     assert!(f(&r, &["solver", "rms_after_mm"]) < 0.05);
@@ -307,7 +329,7 @@ fn a_robot_already_calibrated_is_rejected_and_no_urdf_is_written() {
         ],
     );
     let urdf = dir.path().join("out.urdf");
-    let (code, stdout, r) = calibrate(
+    let (code, stdout, stderr, r) = common::calibrate_stderr(
         dir.path(),
         &[
             rec.to_str().unwrap(),
@@ -320,6 +342,11 @@ fn a_robot_already_calibrated_is_rejected_and_no_urdf_is_written() {
         ],
     );
     assert_eq!(code, Some(5), "{stdout}");
+    assert!(
+        stderr.contains(&format!("not written: {}", urdf.display()))
+            && stderr.contains("the decision is REJECTED"),
+        "{stderr}"
+    );
     assert_eq!(r["decision"]["status"], "rejected");
     let reasons: Vec<&str> = r["decision"]["reasons"]
         .as_array()

@@ -102,6 +102,35 @@ fn unreachable_plate() {
     );
 }
 
+/// `analyze` and `plan` say of an unreachable plate what `sim` says, from
+/// the same quick check.
+#[test]
+fn unreachable_plate_for_analyze_and_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("cell.toml");
+    let text = small_with(
+        "translation_mm = [0, 0, -740]",
+        "translation_mm = [0, 0, -3000]",
+    );
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.path().join("planned.toml");
+    for args in [
+        vec!["analyze", "--scene", scene.to_str().unwrap()],
+        vec![
+            "plan",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    ] {
+        let (code, err) = planecal(&args);
+        assert_one_line(&err, code, 1, "plate `plate1`: no reachable point");
+        assert!(err.contains("cell.toml"), "{err}");
+    }
+    assert!(!out.exists());
+}
+
 /// Runs the small scene against URDF text written to a file named `name`.
 fn sim_with_urdf(name: &str, urdf_text: &str) -> (Option<i32>, String) {
     let dir = tempfile::tempdir().unwrap();
@@ -169,6 +198,16 @@ fn bad_noise_type_flag() {
 fn bad_mode_flag() {
     let (code, err) = planecal(&["sim", "--scene", "three_plates", "--mode", "fast"]);
     assert_one_line(&err, code, 2, "[possible values: physics, kinematic]");
+}
+
+/// A negative bound reaches the range check (not clap's "unexpected
+/// argument '-1'").
+#[test]
+fn negative_bounds_get_the_range_message() {
+    for flag in ["--length-bound-mm", "--angle-bound-deg"] {
+        let (code, err) = planecal(&["calibrate", "recordings/three_plates.mcap", flag, "-1"]);
+        assert_one_line(&err, code, 2, &format!("{flag}: must be a positive number"));
+    }
 }
 
 #[test]

@@ -217,3 +217,31 @@ fn the_effects_part_tells_the_geometric_model_from_the_one_with_the_groups() {
         assert!(pe < 0.2 * pg && pe < 0.06, "{fault:?}: {pg} {pe}");
     }
 }
+
+/// Without --out a study writes to a fresh `study-N` (never over the
+/// committed docs/study, nor over an earlier run).
+#[test]
+fn the_default_output_is_a_fresh_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    for d in ["scenes", "robots"] {
+        std::os::unix::fs::symlink(root.join(d), dir.path().join(d)).unwrap();
+    }
+    std::fs::create_dir(dir.path().join("study-1")).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_planecal"))
+        .args(["study", "--seeds", "1", "--parts", "angles", "--quiet"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(dir.path().join("study-2/runs.jsonl").exists(), "{err}");
+    let md = std::fs::read_to_string(dir.path().join("study-2.md")).unwrap();
+    assert!(md.contains("--out study-2`"), "{md}");
+    assert!(
+        std::fs::read_dir(dir.path().join("study-1"))
+            .unwrap()
+            .next()
+            .is_none()
+    );
+}

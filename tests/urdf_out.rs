@@ -199,14 +199,17 @@ fn calibrate_writes_the_patch_and_both_yaml_files() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let (urdf, corr, ur) = (
+    let (urdf, corr, ur, json) = (
         dir.path().join("ur5.urdf"),
         dir.path().join("c.yaml"),
         dir.path().join("k.yaml"),
+        dir.path().join("r.json"),
     );
     let o = bin()
         .arg("calibrate")
         .arg(&rec)
+        .arg("--json")
+        .arg(&json)
         .arg("--urdf-out")
         .arg(&urdf)
         .arg("--corrections-out")
@@ -229,7 +232,11 @@ fn calibrate_writes_the_patch_and_both_yaml_files() {
         ("wrist_3_joint", "wrist_3"),
     ] {
         assert!(
-            c["joints"][joint]["xyz"].as_array().unwrap().len() == 3,
+            c["joints"][joint]["translation_mm"]
+                .as_array()
+                .unwrap()
+                .len()
+                == 3,
             "{c}"
         );
         let e = &k["kinematics"][key];
@@ -249,6 +256,43 @@ fn calibrate_writes_the_patch_and_both_yaml_files() {
             assert_eq!(e[axis].as_f64().unwrap(), xyz[i], "{key}.{axis}");
         }
     }
+    // The corrections file and the report agree, value and standard error,
+    // on every estimated origin parameter (mm and mrad both).
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(
+        c["frames"]
+            .as_str()
+            .unwrap()
+            .contains("R_nominal^-1 * R_calibrated")
+    );
+    let mut compared = 0;
+    for p in report["parameters"].as_array().unwrap() {
+        let name = p["name"].as_str().unwrap();
+        let Some((joint, what)) = name.rsplit_once('.') else {
+            continue;
+        };
+        let (key, i) = match what {
+            "dx" | "dy" | "dz" => ("translation", (what.as_bytes()[1] - b'x') as usize),
+            "drx" | "dry" | "drz" => ("rotation", (what.as_bytes()[2] - b'x') as usize),
+            _ => continue,
+        };
+        let unit = if key == "translation" { "mm" } else { "mrad" };
+        let j = &c["joints"][joint];
+        let v = j[format!("{key}_{unit}")][i].as_f64().unwrap();
+        let value = p["value"].as_f64().unwrap();
+        // The model turns an origin by exp(dr): the file's log gives dr back.
+        assert!(
+            (v - value).abs() <= 1e-9 * value.abs().max(1.0),
+            "{name}: {v} against {value}"
+        );
+        if let Some(se) = p["standard_error"].as_f64() {
+            let s = j[format!("{key}_se_{unit}")][i].as_f64().unwrap();
+            assert!((s - se).abs() < 1e-12, "{name}: se {s} against {se}");
+        }
+        compared += 1;
+    }
+    assert!(compared >= 10, "{compared} parameters compared");
     // A PUMA is not a UR arm: that file is refused, and nothing is written.
     let puma = dir.path().join("puma.yaml");
     let o = bin()

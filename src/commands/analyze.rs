@@ -18,6 +18,8 @@ pub fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
     let path = scene::resolve(&args.scene);
     let scene = Scene::load(&path).map_err(|e| Failure::Input(e.into()))?;
     let robot = scene.load_robot().map_err(|e| Failure::Input(e.into()))?;
+    // A plate out of reach is said as `sim` says it, before any planning.
+    sim::precheck(&scene, &robot).map_err(|e| Failure::Run(anyhow!("{}: {e}", path.display())))?;
     let touches: Vec<Touch> = sim::planned_contacts(&scene, &robot)
         .into_iter()
         .map(|(plate, q)| Touch::planned(plate, q))
@@ -42,6 +44,8 @@ pub fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
         vec![],
         &path.display().to_string(),
     )?;
+    // Planned poses measure nothing: a verification of them is all zeros.
+    report.verification = None;
     if matches!(
         outcome.analysis.verdict,
         Verdict::Deficient | Verdict::Unobservable

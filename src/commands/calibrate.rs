@@ -20,6 +20,10 @@ use planecal::verify::TruthSet;
 pub struct Outcome {
     pub report: CalibrationReport,
     pub code: u8,
+    /// The files written.
+    pub wrote: Vec<std::path::PathBuf>,
+    /// The model files asked for and not written, and why.
+    pub withheld: Option<String>,
 }
 
 /// The inputs of a calibration, from recordings or from a real cell's files.
@@ -257,8 +261,62 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
     options.allow_partial = args.allow_partial;
     let (outcome, report) = model::run(&data, &truth, &options, inputs, warnings, &name)?;
     let code = outcome.exit_code();
-    // A model is written only when it is accepted: a rejected or unconverged
-    // one must not end up on a robot.
+    let mut wrote = write_model(args, &data, &outcome, &report)?;
+    if let Some(path) = &args.model.plot {
+        let page = figures::residual_page(
+            &name,
+            outcome.data.as_ref().unwrap_or(&data),
+            &outcome.problem,
+            &outcome.analysis,
+            outcome.calibration.as_ref(),
+        );
+        plot::write_page_png(&page, path).map_err(|e| Failure::Run(e.into()))?;
+        wrote.push(path.clone());
+    }
+    if let Some(path) = &args.model.json {
+        model::write_json(path, &report)?;
+        wrote.push(path.clone());
+    }
+    let asked = [
+        &args.urdf_out,
+        &args.corrections_out,
+        &args.ur_kinematics_out,
+    ];
+    let held: Vec<String> = asked
+        .iter()
+        .filter_map(|p| p.as_ref())
+        .filter(|p| !wrote.contains(p))
+        .map(|p| p.display().to_string())
+        .collect();
+    let withheld = (!held.is_empty()).then(|| {
+        let why = match code {
+            3 => "the verdict is UNOBSERVABLE",
+            4 => "the solver did not converge",
+            _ => "the decision is REJECTED",
+        };
+        format!(
+            "not written: {} ({why}; no model is written unless accepted)",
+            held.join(", ")
+        )
+    });
+    Ok(Outcome {
+        report,
+        code,
+        wrote,
+        withheld,
+    })
+}
+
+/// The model files asked for, written only when the model is accepted: a
+/// rejected or unconverged one must not end up on a robot. Returns the
+/// paths written.
+fn write_model(
+    args: &CalibrateArgs,
+    data: &Dataset,
+    outcome: &planecal::pipeline::Outcome,
+    report: &CalibrationReport,
+) -> Result<Vec<std::path::PathBuf>, Failure> {
+    let mut wrote = Vec::new();
     if let (Some(c), Status::Accepted) = (&outcome.calibration, outcome.decision.status) {
         let origin = format!(
             "calibrated by planecal calibrate from {} (plate-plane residual RMS {:.4} -> {:.4} mm{})",
@@ -287,14 +345,22 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
             )
             .map_err(|e| Failure::Run(e.into()))?;
             model::write_atomic(out, text.as_bytes())?;
+            wrote.push(out.clone());
         }
         if let Some(out) = &args.corrections_out {
             let yaml = patch::to_yaml(
-                &patch::corrections(&data.nominal, &c.chain),
-                &format!("{origin}: calibrated minus nominal joint origin, m and rad"),
+                &patch::corrections(&data.nominal, &c.chain, &|name| {
+                    report
+                        .parameters
+                        .iter()
+                        .find(|p| p.name == name)
+                        .and_then(|p| p.standard_error)
+                }),
+                &format!("{origin}: calibrated against nominal joint origins (see frames)"),
             )
             .map_err(|e| Failure::Run(e.into()))?;
             model::write_atomic(out, yaml.as_bytes())?;
+            wrote.push(out.clone());
         }
         if let Some(out) = &args.ur_kinematics_out {
             let k = patch::ur_kinematics(&c.chain).ok_or_else(|| {
@@ -308,20 +374,8 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
             )
             .map_err(|e| Failure::Run(e.into()))?;
             model::write_atomic(out, yaml.as_bytes())?;
+            wrote.push(out.clone());
         }
     }
-    if let Some(path) = &args.model.plot {
-        let page = figures::residual_page(
-            &name,
-            outcome.data.as_ref().unwrap_or(&data),
-            &outcome.problem,
-            &outcome.analysis,
-            outcome.calibration.as_ref(),
-        );
-        plot::write_page_png(&page, path).map_err(|e| Failure::Run(e.into()))?;
-    }
-    if let Some(path) = &args.model.json {
-        model::write_json(path, &report)?;
-    }
-    Ok(Outcome { report, code })
+    Ok(wrote)
 }

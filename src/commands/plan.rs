@@ -29,6 +29,8 @@ pub fn run(args: &PlanArgs) -> Result<Planned, Failure> {
     let path = scene::resolve(&args.scene);
     let scene = Scene::load(&path).map_err(|e| Failure::Input(e.into()))?;
     let robot = scene.load_robot().map_err(|e| Failure::Input(e.into()))?;
+    planecal::sim::precheck(&scene, &robot)
+        .map_err(|e| Failure::Run(anyhow!("{}: {e}", path.display())))?;
     let b = scene.perturbation.stated_robot();
     let mut opt = Options::new(Scaling {
         length: b.length,

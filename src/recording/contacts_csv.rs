@@ -95,8 +95,13 @@ pub fn parse_contacts(
         .headers()
         .map_err(|e| fail(0, e.to_string()))?
         .clone();
+    // The header's own line: comments and blank lines may come before it.
+    let hl = 1 + text
+        .lines()
+        .take_while(|l| l.starts_with('#') || l.trim().is_empty())
+        .count() as u64;
     let column = |name: &str| header.iter().position(|h| h == name);
-    let plate_col = column("plate").ok_or_else(|| fail(1, "no `plate` column".into()))?;
+    let plate_col = column("plate").ok_or_else(|| fail(hl, "no `plate` column".into()))?;
     let session_col = column("session");
     let (time_col, payload_col) = (column("time_s"), column("payload_kg"));
     const OPTIONAL: [&str; 4] = ["plate", "session", "time_s", "payload_kg"];
@@ -105,7 +110,7 @@ pub fn parse_contacts(
         .map(|j| {
             column(j).ok_or_else(|| {
                 fail(
-                    1,
+                    hl,
                     format!("no column for joint `{j}` (the URDF's joints: {joints:?})"),
                 )
             })
@@ -115,7 +120,7 @@ pub fn parse_contacts(
         .iter()
         .find(|h| !OPTIONAL.contains(h) && !joints.iter().any(|j| j == h))
     {
-        return Err(fail(1, format!("unknown column `{extra}`")));
+        return Err(fail(hl, format!("unknown column `{extra}`")));
     }
     let mut out = Vec::new();
     for record in reader.records() {
@@ -254,6 +259,8 @@ mod tests {
             ("plate,j1,j2\nfloor,1\n", "c.csv:2", "fields"),
             ("plate,j1\nfloor,1\n", "c.csv:1", "`j2`"),
             ("plate,j1,j2,j3\nfloor,1,2,3\n", "c.csv:1", "`j3`"),
+            // A header after comments is named at its own line.
+            ("# cell A\n# 2026\nplate,j1\nfloor,1\n", "c.csv:3", "`j2`"),
             ("plate,j1,j2\n", "c.csv", "no contacts"),
             (
                 "plate,j1,j2,session\nfloor,1,2,a b\n",

@@ -235,8 +235,19 @@ fn regions(r: &CalibrationReport, o: &mut String) {
 pub fn render_calibration(r: &CalibrationReport) -> String {
     let mut o = String::new();
     o += &format!("data: {}\n", r.inputs.join(", "));
+    // The prior and the loss shape a fit; without one they were not used.
+    let fit = r.solver.as_ref().map_or(String::new(), |_| {
+        let name = |v: serde_json::Result<serde_json::Value>| {
+            v.map_or(String::new(), |v| v.as_str().unwrap_or("").into())
+        };
+        format!(
+            ", prior {}, loss {}",
+            name(serde_json::to_value(r.prior)),
+            name(serde_json::to_value(r.loss))
+        )
+    });
     o += &format!(
-        "planes {}, residuals {}, prior {}, loss {}\n",
+        "planes {}, residuals {}{fit}\n",
         match r.planes {
             PlaneUse::Known => "known",
             PlaneUse::Estimated => "unknown",
@@ -246,8 +257,6 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
         } else {
             "unweighted"
         },
-        serde_json::to_value(r.prior).map_or(String::new(), |v| v.as_str().unwrap_or("").into()),
-        serde_json::to_value(r.loss).map_or(String::new(), |v| v.as_str().unwrap_or("").into()),
     );
     if let Some(n) = &r.noise {
         o += &format!(
@@ -312,7 +321,20 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
             );
         }
     } else {
-        o += "\nverification: no verification plate\n";
+        let planned: Vec<&str> = r
+            .plates
+            .iter()
+            .filter(|p| p.role == crate::scene::Role::Verification)
+            .map(|p| p.name.as_str())
+            .collect();
+        if planned.is_empty() || r.solver.is_some() {
+            o += "\nverification: no verification plate\n";
+        } else {
+            o += &format!(
+                "\nverification on {}: planned poses, nothing measured (the predictions above are for them)\n",
+                planned.join(", ")
+            );
+        }
     }
     super::text_sessions::model_choice(r, &mut o);
     regions(r, &mut o);
@@ -339,9 +361,10 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
     if r.solver.is_some() {
         o += &format!(
             "decision: {}\n",
-            match r.decision.status {
-                Status::Accepted => "ACCEPTED",
-                Status::Rejected => "REJECTED",
+            match (r.decision.status, r.partial) {
+                (Status::Accepted, true) => "ACCEPTED (partial: the identifiable subspace only)",
+                (Status::Accepted, false) => "ACCEPTED",
+                (Status::Rejected, _) => "REJECTED",
             }
         );
         for b in &r.decision.reasons {

@@ -105,42 +105,70 @@ pub fn patch_urdf(
     Ok(out)
 }
 
-/// One joint's correction: calibrated minus nominal written origin.
+/// One joint's correction, calibrated against nominal, as the model
+/// parametrises it: the origin's translation moved in the parent link's
+/// frame, its rotation turned by a small rotation in the joint's own
+/// (nominal origin) frame, and the zero offset apart.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct JointCorrection {
-    /// m.
-    pub xyz: [f64; 3],
-    /// rad, of the URDF roll-pitch-yaw (differences of the angles).
-    pub rpy: [f64; 3],
-    /// The zero offset folded into `xyz`/`rpy` above, rad (m for prismatic).
+    /// t_calibrated − t_nominal, parent frame, mm.
+    pub translation_mm: [f64; 3],
+    /// Rotation vector of R_nominal⁻¹·R_calibrated (axis × angle), the
+    /// nominal joint frame, mrad.
+    pub rotation_mrad: [f64; 3],
+    /// The zero offset's change, mrad (mm for a prismatic joint).
     pub zero_offset: f64,
+    /// Standard errors of the same, where the fit estimated them (absent
+    /// for what it held at nominal).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub translation_se_mm: Option<[Option<f64>; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rotation_se_mrad: Option<[Option<f64>; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zero_offset_se: Option<f64>,
 }
 
 /// `--corrections-out`: every joint on the chain, changed or not.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Corrections {
     pub robot: String,
+    /// What the numbers mean (the file's own statement of its frames).
+    pub frames: String,
     pub joints: BTreeMap<String, JointCorrection>,
 }
 
-pub fn corrections(nominal: &Chain, calibrated: &Chain) -> Corrections {
-    let wrap = |a: f64| {
-        (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-    };
+/// The corrections of `calibrated` against `nominal`; `se(name)` gives a
+/// parameter's standard error (`<joint>.dx` … `.drz`, `.offset`) in the
+/// report's units (mm, mrad), if it was estimated.
+pub fn corrections(
+    nominal: &Chain,
+    calibrated: &Chain,
+    se: &dyn Fn(&str) -> Option<f64>,
+) -> Corrections {
     let joints = (0..calibrated.joints.len())
         .map(|k| {
-            let (xn, rn) = xyz_rpy(&folded(nominal, k));
-            let (xc, rc) = xyz_rpy(&folded(calibrated, k));
-            let c = JointCorrection {
-                xyz: std::array::from_fn(|i| xc[i] - xn[i]),
-                rpy: std::array::from_fn(|i| wrap(rc[i] - rn[i])),
-                zero_offset: calibrated.joints[k].offset - nominal.joints[k].offset,
+            let (n, c) = (&nominal.joints[k], &calibrated.joints[k]);
+            let dt = (c.origin.translation.vector - n.origin.translation.vector) * 1e3;
+            let dr = (n.origin.rotation.inverse() * c.origin.rotation).scaled_axis() * 1e3;
+            let of = |names: [&str; 3]| {
+                let v = names.map(|a| se(&format!("{}.{a}", c.name)));
+                v.iter().any(Option::is_some).then_some(v)
             };
-            (calibrated.joints[k].name.clone(), c)
+            let j = JointCorrection {
+                translation_mm: dt.into(),
+                rotation_mrad: dr.into(),
+                // rad → mrad, or m → mm.
+                zero_offset: (c.offset - n.offset) * 1e3,
+                translation_se_mm: of(["dx", "dy", "dz"]),
+                rotation_se_mrad: of(["drx", "dry", "drz"]),
+                zero_offset_se: se(&format!("{}.offset", c.name)),
+            };
+            (c.name.clone(), j)
         })
         .collect();
     Corrections {
         robot: calibrated.robot_name.clone(),
+        frames: "translation_mm: calibrated minus nominal joint origin translation, in the parent link's frame, mm; rotation_mrad: rotation vector (axis times angle) of R_nominal^-1 * R_calibrated, in the joint's nominal origin frame, mrad; zero_offset: the joint's zero, mrad (mm for a prismatic joint); *_se: standard errors where the fit estimated them. The URDF written with --urdf-out folds the zero offset into the origin.".into(),
         joints,
     }
 }
@@ -201,4 +229,51 @@ pub fn ur_kinematics(calibrated: &Chain) -> Option<UrKinematics> {
 /// comment line.
 pub fn to_yaml<T: Serialize>(value: &T, comment: &str) -> Result<String, yaml_serde::Error> {
     Ok(format!("# {comment}\n{}", yaml_serde::to_string(value)?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Translation3, UnitQuaternion, Vector3};
+
+    /// A known 1 mrad about each axis (and 0.1 mm along it) of the UR5's
+    /// shoulder_lift_joint, whose origin pitches by about π/2 (where
+    /// differences of Euler angles blow up), comes out as exactly that,
+    /// in mrad and mm, with the standard errors given.
+    #[test]
+    fn one_mrad_about_each_axis_reads_one_mrad() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("robots/example-robot-data/robots/ur_description/urdf/ur5_robot.urdf");
+        let (nominal, _) = Chain::from_urdf_file(&path, "base_link", "tool0").unwrap();
+        let k = nominal
+            .joints
+            .iter()
+            .position(|j| j.name == "shoulder_lift_joint")
+            .unwrap();
+        for axis in 0..3 {
+            let mut cal = nominal.clone();
+            let o = cal.joints[k].origin;
+            let (dr, dt) = (Vector3::ith(axis, 1e-3), Vector3::ith(axis, 1e-4));
+            cal.joints[k].origin = nalgebra::Isometry3::from_parts(
+                Translation3::from(o.translation.vector + dt),
+                o.rotation * UnitQuaternion::from_scaled_axis(dr),
+            );
+            cal.joints[k].offset += 2e-3;
+            let se = |name: &str| (name == "shoulder_lift_joint.drx").then_some(0.05);
+            let c = corrections(&nominal, &cal, &se);
+            let j = &c.joints["shoulder_lift_joint"];
+            for i in 0..3 {
+                let want = if i == axis { 1.0 } else { 0.0 };
+                assert!((j.rotation_mrad[i] - want).abs() < 1e-9, "{j:?}");
+                assert!((j.translation_mm[i] - want * 0.1).abs() < 1e-9, "{j:?}");
+            }
+            assert!((j.zero_offset - 2.0).abs() < 1e-9);
+            assert_eq!(j.rotation_se_mrad, Some([Some(0.05), None, None]));
+            assert_eq!(j.translation_se_mm, None);
+            // Every other joint: nothing.
+            let other = &c.joints["elbow_joint"];
+            assert_eq!(other.rotation_mrad, [0.0; 3]);
+            assert_eq!(other.translation_mm, [0.0; 3]);
+        }
+    }
 }

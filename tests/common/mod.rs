@@ -54,6 +54,15 @@ pub fn record(dir: &Path, scene: &str, edits: &[(&str, &str)]) -> PathBuf {
 
 /// Runs `calibrate` with `--json` and returns (exit code, stdout, report).
 pub fn calibrate(dir: &Path, args: &[&str]) -> (Option<i32>, String, serde_json::Value) {
+    let (code, stdout, _, report) = calibrate_stderr(dir, args);
+    (code, stdout, report)
+}
+
+/// [`calibrate`] with its stderr too.
+pub fn calibrate_stderr(
+    dir: &Path,
+    args: &[&str],
+) -> (Option<i32>, String, String, serde_json::Value) {
     let json = dir.join(format!(
         "report-{}.json",
         std::process::id() as u64 * 1000 + rand_suffix()
@@ -67,7 +76,7 @@ pub fn calibrate(dir: &Path, args: &[&str]) -> (Option<i32>, String, serde_json:
     let report = std::fs::read_to_string(&json)
         .map(|t| serde_json::from_str(&t).unwrap())
         .unwrap_or_else(|_| panic!("no JSON report; stderr: {stderr}"));
-    (o.status.code(), stdout, report)
+    (o.status.code(), stdout, stderr, report)
 }
 
 fn rand_suffix() -> u64 {
