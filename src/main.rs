@@ -66,8 +66,8 @@ fn main() -> ExitCode {
                 let wrote: Vec<String> = o.wrote.iter().map(|p| p.display().to_string()).collect();
                 eprintln!("wrote {}", wrote.join(", "));
             }
-            if let Some(w) = &o.withheld {
-                eprintln!("{w}");
+            for line in o.withheld.iter().chain(&o.tool) {
+                eprintln!("{line}");
             }
             o.code
         }),

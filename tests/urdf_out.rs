@@ -218,8 +218,33 @@ fn calibrate_writes_the_patch_and_both_yaml_files() {
         .arg(&ur)
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "{stderr}");
     let text = std::fs::read_to_string(&urdf).unwrap();
+    // The user's probe takes the tool correction: the vendor's tool0 frame
+    // is written as published.
+    let moved = "wrist_3_link-tool0_fixed_joint";
+    assert!(
+        stderr.contains("tool: the correction the fit spread over") && stderr.contains(moved),
+        "{stderr}"
+    );
+    let origin_of = |doc: &str| {
+        let d = roxmltree::Document::parse(doc).unwrap();
+        let j = d
+            .descendants()
+            .find(|n| n.has_tag_name("joint") && n.attribute("name") == Some(moved))
+            .unwrap();
+        let o = j.children().find(|n| n.has_tag_name("origin")).unwrap();
+        (
+            o.attribute("xyz").map(String::from),
+            o.attribute("rpy").map(String::from),
+        )
+    };
+    let vendor = std::fs::read_to_string(
+        "robots/example-robot-data/robots/ur_description/urdf/ur5_robot.urdf",
+    )
+    .unwrap();
+    assert_eq!(origin_of(&text), origin_of(&vendor));
     assert!(
         text.contains("<!-- calibrated by planecal calibrate from "),
         "{}",
@@ -277,6 +302,10 @@ fn calibrate_writes_the_patch_and_both_yaml_files() {
             "drx" | "dry" | "drz" => ("rotation", (what.as_bytes()[2] - b'x') as usize),
             _ => continue,
         };
+        // Moved into the probe's mount: no parameter of the fit says it.
+        if [moved, "probe_mount"].contains(&joint) {
+            continue;
+        }
         let unit = if key == "translation" { "mm" } else { "mrad" };
         let j = &c["joints"][joint];
         let v = j[format!("{key}_{unit}")][i].as_f64().unwrap();

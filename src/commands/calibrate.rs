@@ -9,10 +9,10 @@ use super::model;
 use crate::cli::CalibrateArgs;
 use planecal::identify::Dataset;
 use planecal::identify::data::{from_cell, from_recordings};
-use planecal::pipeline::{Status, Warning, WarningCode};
+use planecal::pipeline::{Warning, WarningCode};
 use planecal::recording::{Recording, Scope};
 use planecal::report::{CalibrationReport, figures, plot};
-use planecal::robot::{Chain, patch};
+use planecal::robot::Chain;
 use planecal::scene::{CellPlates, Scene};
 use planecal::verify::TruthSet;
 
@@ -24,6 +24,8 @@ pub struct Outcome {
     pub wrote: Vec<std::path::PathBuf>,
     /// The model files asked for and not written, and why.
     pub withheld: Option<String>,
+    /// Where the tool correction went, when it was moved into the probe.
+    pub tool: Option<String>,
 }
 
 /// The inputs of a calibration, from recordings or from a real cell's files.
@@ -261,7 +263,7 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
     options.allow_partial = args.allow_partial;
     let (outcome, report) = model::run(&data, &truth, &options, inputs, warnings, &name)?;
     let code = outcome.exit_code();
-    let mut wrote = write_model(args, &data, &outcome, &report)?;
+    let (mut wrote, tool) = super::calibrate_files::write_model(args, &data, &outcome, &report)?;
     if let Some(path) = &args.model.plot {
         let page = figures::residual_page(
             &name,
@@ -304,78 +306,6 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
         code,
         wrote,
         withheld,
+        tool,
     })
-}
-
-/// The model files asked for, written only when the model is accepted: a
-/// rejected or unconverged one must not end up on a robot. Returns the
-/// paths written.
-fn write_model(
-    args: &CalibrateArgs,
-    data: &Dataset,
-    outcome: &planecal::pipeline::Outcome,
-    report: &CalibrationReport,
-) -> Result<Vec<std::path::PathBuf>, Failure> {
-    let mut wrote = Vec::new();
-    if let (Some(c), Status::Accepted) = (&outcome.calibration, outcome.decision.status) {
-        let origin = format!(
-            "calibrated by planecal calibrate from {} (plate-plane residual RMS {:.4} -> {:.4} mm{})",
-            report.inputs.join(", "),
-            c.solver.rms_before_mm,
-            c.solver.rms_after_mm,
-            outcome.predicted_rms_mm.map_or(String::new(), |p| format!(
-                ", predicted RMS 3-D error {p:.4} mm"
-            )),
-        );
-        if let Some(out) = &args.urdf_out {
-            let changed: Vec<&str> = patch::changed_joints(&data.nominal, &c.chain)
-                .into_iter()
-                .map(|k| c.chain.joints[k].name.as_str())
-                .collect();
-            let comment = format!(
-                "{origin}; only the <origin> attributes of these joints were changed: {}",
-                changed.join(", ")
-            );
-            let text = patch::patch_urdf(
-                &data.nominal_urdf,
-                "nominal URDF",
-                &data.nominal,
-                &c.chain,
-                &comment,
-            )
-            .map_err(|e| Failure::Run(e.into()))?;
-            model::write_atomic(out, text.as_bytes())?;
-            wrote.push(out.clone());
-        }
-        if let Some(out) = &args.corrections_out {
-            let yaml = patch::to_yaml(
-                &patch::corrections(&data.nominal, &c.chain, &|name| {
-                    report
-                        .parameters
-                        .iter()
-                        .find(|p| p.name == name)
-                        .and_then(|p| p.standard_error)
-                }),
-                &format!("{origin}: calibrated against nominal joint origins (see frames)"),
-            )
-            .map_err(|e| Failure::Run(e.into()))?;
-            model::write_atomic(out, yaml.as_bytes())?;
-            wrote.push(out.clone());
-        }
-        if let Some(out) = &args.ur_kinematics_out {
-            let k = patch::ur_kinematics(&c.chain).ok_or_else(|| {
-                Failure::Input(anyhow!(
-                    "--ur-kinematics-out: the chain has not the six UR joints (shoulder_pan_joint ... wrist_3_joint)"
-                ))
-            })?;
-            let yaml = patch::to_yaml(
-                &k,
-                &format!("{origin}: Universal Robots kinematics parameters"),
-            )
-            .map_err(|e| Failure::Run(e.into()))?;
-            model::write_atomic(out, yaml.as_bytes())?;
-            wrote.push(out.clone());
-        }
-    }
-    Ok(wrote)
 }

@@ -2,6 +2,7 @@
 
 pub mod analyze;
 pub mod calibrate;
+mod calibrate_files;
 mod cell_input;
 pub mod export;
 pub mod fk;

@@ -10,6 +10,7 @@ pub mod patch;
 mod perturb;
 pub mod probe;
 pub mod statics;
+pub mod tool_frames;
 mod urdf;
 mod xacro;
 
