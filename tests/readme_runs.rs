@@ -1,6 +1,7 @@
-//! The README's quick-start blocks name files that exist: every path a
-//! command reads is shipped, made by an earlier command of the block, or
-//! marked `<…>` as the user's own; outputs follow an output flag.
+//! The README and docs/: the quick-start block names files that exist
+//! (every path a command reads is shipped, made by an earlier command of
+//! the block, or marked `<…>` as the user's own; outputs follow an output
+//! flag), the README stays short, and no link leaves the repository.
 
 use std::path::Path;
 
@@ -77,5 +78,50 @@ fn readme_commands_read_files_that_exist() {
     assert!(
         missing.is_empty(),
         "README names files that do not exist: {missing:#?}"
+    );
+}
+
+/// The README is a short entry (≤ 300 lines); the reference is in docs/.
+/// Every relative link of README.md and docs/*.md resolves to a file of
+/// the repository, and none points outside it.
+#[test]
+fn the_readme_is_short_and_links_stay_in_the_repository() {
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    assert!(
+        readme.lines().count() <= 300,
+        "{} lines",
+        readme.lines().count()
+    );
+    let root = std::fs::canonicalize(".").unwrap();
+    let mut files = vec![Path::new("README.md").to_path_buf()];
+    for e in std::fs::read_dir("docs").unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "md") {
+            files.push(p);
+        }
+    }
+    let mut bad = vec![];
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        let dir = f.parent().unwrap();
+        // Markdown link targets: `](target)`.
+        for part in text.split("](").skip(1) {
+            let target = part.split([')', ' ']).next().unwrap();
+            if target.starts_with("http") || target.starts_with('#') || target.is_empty() {
+                continue;
+            }
+            let path = dir.join(target.split('#').next().unwrap());
+            match std::fs::canonicalize(&path) {
+                Ok(p) if p.starts_with(&root) => {}
+                _ => bad.push(format!("{}: {target}", f.display())),
+            }
+        }
+        if text.contains("../shared") {
+            bad.push(format!("{}: names ../shared", f.display()));
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "links that do not resolve inside the repository: {bad:#?}"
     );
 }

@@ -123,9 +123,9 @@ fn the_readme_picture_is_what_its_command_draws() {
     let out = dir.path().join("cell.png");
     let o = view(&[COMMITTED, "--at", "120", "--png", out.to_str().unwrap()]);
     assert!(o.status.success());
-    let readme = std::fs::read_to_string("README.md").unwrap();
+    let doc = std::fs::read_to_string("docs/recordings.md").unwrap();
     let cmd = "planecal view recordings/three_plates.mcap --at 120 --png recordings/three_plates_view.png";
-    assert!(readme.contains(cmd) && readme.contains("(recordings/three_plates_view.png)"));
+    assert!(doc.contains(cmd) && doc.contains("(../recordings/three_plates_view.png)"));
     assert!(
         std::fs::read(&out).unwrap() == std::fs::read("recordings/three_plates_view.png").unwrap(),
         "recordings/three_plates_view.png is stale: regenerate it with `cargo run {cmd}`"
