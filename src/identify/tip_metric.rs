@@ -29,17 +29,12 @@ impl TipMetric {
         if touches.is_empty() {
             return None;
         }
-        let model = &problem.model;
-        let (tips, _) = lost::tip_columns(problem, touches);
         let mut a = DMatrix::zeros(selected.len(), selected.len());
         let mut reading = 0.0;
-        for (t, cols) in touches.iter().zip(&tips) {
-            let mut g = DMatrix::zeros(3, selected.len());
-            for (i, &k) in selected.iter().enumerate() {
-                if k < model.robot_count {
-                    g.column_mut(i).copy_from(&(cols[k] * scale[k]));
-                }
-            }
+        for (t, g) in touches
+            .iter()
+            .zip(sensitivities(problem, touches, selected, scale))
+        {
             a += g.transpose() * g;
             let (_, jq) = problem.nominal.tip_position_jacobian(&t.q);
             reading += joint * joint / 3.0 * jq.norm_squared();
@@ -78,9 +73,9 @@ impl TipMetric {
         selected: &[usize],
         scale: &[f64],
     ) -> Option<TipMetric> {
-        let plain = TipMetric::new(problem, touches, selected, scale, 0.0)?;
-        let model = &problem.model;
-        let (tips, _) = lost::tip_columns(problem, touches);
+        if touches.is_empty() {
+            return None;
+        }
         let poses: Vec<_> = touches
             .iter()
             .map(|t| problem.nominal.tip_pose(&t.q))
@@ -91,15 +86,14 @@ impl TipMetric {
             .sum::<nalgebra::Vector3<f64>>()
             / poses.len() as f64;
         let m = selected.len();
+        let mut gg = DMatrix::zeros(m, m);
         let mut gn = DMatrix::zeros(m, 9);
         let mut nn = DMatrix::zeros(9, 9);
-        for (pose, cols) in poses.iter().zip(&tips) {
-            let mut g = DMatrix::zeros(3, m);
-            for (i, &k) in selected.iter().enumerate() {
-                if k < model.robot_count {
-                    g.column_mut(i).copy_from(&(cols[k] * scale[k]));
-                }
-            }
+        for (pose, g) in poses
+            .iter()
+            .zip(sensitivities(problem, touches, selected, scale))
+        {
+            gg += g.transpose() * &g;
             let r = pose.translation.vector - centroid;
             let mut n = DMatrix::zeros(3, 9);
             n.fixed_view_mut::<3, 3>(0, 0)
@@ -113,9 +107,34 @@ impl TipMetric {
         }
         // A pseudo-inverse: too few or degenerate poses fix fewer nuisances.
         let inv = nn.pseudo_inverse(1e-12).ok()?;
-        let a = &plain.a - &gn * inv * gn.transpose();
-        Some(TipMetric { a, ..plain })
+        Some(TipMetric {
+            a: gg - &gn * inv * gn.transpose(),
+            reading: 0.0,
+            touches: touches.len(),
+        })
     }
+}
+
+/// G at each touch: d(tip)/d(selected parameters), 3 × selected, scaled
+/// units, plane parameters' columns zero.
+fn sensitivities(
+    problem: &Problem,
+    touches: &[Touch],
+    selected: &[usize],
+    scale: &[f64],
+) -> Vec<DMatrix<f64>> {
+    let (tips, _) = lost::tip_columns(problem, touches);
+    tips.iter()
+        .map(|cols| {
+            let mut g = DMatrix::zeros(3, selected.len());
+            for (i, &k) in selected.iter().enumerate() {
+                if k < problem.model.robot_count {
+                    g.column_mut(i).copy_from(&(cols[k] * scale[k]));
+                }
+            }
+            g
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -140,11 +140,10 @@ pub fn plan(
     let mut seeds = vec![warm, q_now.to_vec()];
     // A stated configuration (a plan's) comes first, and the solution
     // nearest it is taken: its branch and roll.
-    let kinds: Vec<_> = nominal.movable_joints().map(|j| j.kind).collect();
-    let planned = plate
-        .target_joints
-        .get(candidate)
-        .map(|q| from_home_units(q, &kinds));
+    let planned = plate.target_joints.get(candidate).map(|q| {
+        let kinds: Vec<_> = nominal.movable_joints().map(|j| j.kind).collect();
+        from_home_units(q, &kinds)
+    });
     if let Some(q) = &planned {
         seeds.insert(0, q.clone());
     }
