@@ -226,8 +226,8 @@ pub struct CalibrateArgs {
     /// Write the per-joint corrections (calibrated minus nominal origin) as YAML.
     #[arg(long, value_name = "PATH")]
     pub corrections_out: Option<PathBuf>,
-    /// Write Universal Robots' kinematics YAML (x, y, z, roll, pitch, yaw per
-    /// joint) for a UR arm.
+    /// Write a UR arm's kinematics_params YAML for ROS 2's ur_description
+    /// (its convention: every joint about its z; see docs/calibration.md).
     #[arg(long, value_name = "PATH")]
     pub ur_kinematics_out: Option<PathBuf>,
     /// Calibrate the identifiable subspace even when the setup is unobservable.

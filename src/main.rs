@@ -66,7 +66,7 @@ fn main() -> ExitCode {
                 let wrote: Vec<String> = o.wrote.iter().map(|p| p.display().to_string()).collect();
                 eprintln!("wrote {}", wrote.join(", "));
             }
-            for line in o.withheld.iter().chain(&o.tool) {
+            for line in o.withheld.iter().chain(&o.notes) {
                 eprintln!("{line}");
             }
             o.code

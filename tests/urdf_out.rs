@@ -264,21 +264,10 @@ fn calibrate_writes_the_patch_and_both_yaml_files() {
                 == 3,
             "{c}"
         );
-        let e = &k["kinematics"][key];
-        let doc = roxmltree::Document::parse(&text).unwrap();
-        let j = doc
-            .descendants()
-            .find(|n| n.has_tag_name("joint") && n.attribute("name") == Some(joint))
-            .unwrap();
-        let xyz = nums(
-            j.children()
-                .find(|n| n.has_tag_name("origin"))
-                .unwrap()
-                .attribute("xyz")
-                .unwrap(),
-        );
-        for (i, axis) in ["x", "y", "z"].iter().enumerate() {
-            assert_eq!(e[axis].as_f64().unwrap(), xyz[i], "{key}.{axis}");
+        // UR's file is in the ROS 2 convention (tests/ur_ros2_xacro.rs
+        // expands it with the official xacro): every joint about its z.
+        for axis in ["x", "y", "z", "roll", "pitch", "yaw"] {
+            assert!(k["kinematics"][key][axis].as_f64().is_some(), "{k}");
         }
     }
     // The corrections file and the report agree, value and standard error,

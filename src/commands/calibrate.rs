@@ -24,8 +24,9 @@ pub struct Outcome {
     pub wrote: Vec<std::path::PathBuf>,
     /// The model files asked for and not written, and why.
     pub withheld: Option<String>,
-    /// Where the tool correction went, when it was moved into the probe.
-    pub tool: Option<String>,
+    /// What the model files say beyond the report: where the tool
+    /// correction went, which UR convention a kinematics file follows.
+    pub notes: Vec<String>,
 }
 
 /// The inputs of a calibration, from recordings or from a real cell's files.
@@ -263,7 +264,7 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
     options.allow_partial = args.allow_partial;
     let (outcome, report) = model::run(&data, &truth, &options, inputs, warnings, &name)?;
     let code = outcome.exit_code();
-    let (mut wrote, tool) = super::calibrate_files::write_model(args, &data, &outcome, &report)?;
+    let (mut wrote, notes) = super::calibrate_files::write_model(args, &data, &outcome, &report)?;
     if let Some(path) = &args.model.plot {
         let page = figures::residual_page(
             &name,
@@ -306,6 +307,6 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
         code,
         wrote,
         withheld,
-        tool,
+        notes,
     })
 }

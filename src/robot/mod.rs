@@ -11,6 +11,7 @@ mod perturb;
 pub mod probe;
 pub mod statics;
 pub mod tool_frames;
+pub mod ur_ros2;
 mod urdf;
 mod xacro;
 

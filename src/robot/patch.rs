@@ -1,7 +1,7 @@
 //! The calibrated model as the user's own files: the input URDF patched in
 //! place (only the corrected joints' `<origin>` attributes change, plus one
-//! comment), the per-joint corrections as YAML, and Universal Robots'
-//! kinematics YAML.
+//! comment) and the per-joint corrections as YAML (Universal Robots'
+//! kinematics YAML is `ur_ros2`'s).
 
 use std::collections::BTreeMap;
 
@@ -171,58 +171,6 @@ pub fn corrections(
         frames: "translation_mm: calibrated minus nominal joint origin translation, in the parent link's frame, mm; rotation_mrad: rotation vector (axis times angle) of R_nominal^-1 * R_calibrated, in the joint's nominal origin frame, mrad; zero_offset: the joint's zero, mrad (mm for a prismatic joint); *_se: standard errors where the fit estimated them. The URDF written with --urdf-out folds the zero offset into the origin.".into(),
         joints,
     }
-}
-
-/// One entry of Universal Robots' kinematics YAML (`default_kinematics.yaml`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct UrJoint {
-    pub x: f64,
-    pub y: f64,
-    pub z: f64,
-    pub roll: f64,
-    pub pitch: f64,
-    pub yaw: f64,
-}
-
-/// The six UR joints and their entries in the kinematics YAML.
-const UR_JOINTS: [(&str, &str); 6] = [
-    ("shoulder_pan_joint", "shoulder"),
-    ("shoulder_lift_joint", "upper_arm"),
-    ("elbow_joint", "forearm"),
-    ("wrist_1_joint", "wrist_1"),
-    ("wrist_2_joint", "wrist_2"),
-    ("wrist_3_joint", "wrist_3"),
-];
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct UrKinematics {
-    pub kinematics: BTreeMap<String, UrJoint>,
-}
-
-/// The calibrated joint origins in the layout Universal Robots' description
-/// package reads (`kinematics_params`); `None` unless the chain has the six
-/// UR joints (by name, with any prefix).
-pub fn ur_kinematics(calibrated: &Chain) -> Option<UrKinematics> {
-    let mut kinematics = BTreeMap::new();
-    for (joint, key) in UR_JOINTS {
-        let k = calibrated
-            .joints
-            .iter()
-            .position(|j| j.name.ends_with(joint))?;
-        let (xyz, rpy) = xyz_rpy(&folded(calibrated, k));
-        kinematics.insert(
-            key.to_string(),
-            UrJoint {
-                x: xyz[0],
-                y: xyz[1],
-                z: xyz[2],
-                roll: rpy[0],
-                pitch: rpy[1],
-                yaw: rpy[2],
-            },
-        );
-    }
-    Some(UrKinematics { kinematics })
 }
 
 /// YAML text of a serialisable value (through `yaml_serde`), with a leading
