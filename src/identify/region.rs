@@ -4,7 +4,7 @@
 //! truth: the prediction uses them here, and the verification scores the
 //! truth at them.
 
-use nalgebra::{Point3, Unit, Vector3};
+use nalgebra::{Isometry3, Point3, Unit, Vector3};
 use serde::Serialize;
 
 use super::Dataset;
@@ -72,15 +72,12 @@ pub fn regions(data: &Dataset) -> Vec<Region> {
 /// (straight down without contacts). Wider searches (the axes of several
 /// contacts, straight down) reached no more poses of the shipped scenes'
 /// regions, at five times the cost.
-fn targets(
-    region: &Region,
-    chain: &Chain,
-    seeds: &[Vec<f64>],
-) -> Vec<(Point3<f64>, Vec<Unit<Vector3<f64>>>)> {
+fn targets(region: &Region, seeds: &Tips) -> Vec<(Point3<f64>, Vec<Unit<Vector3<f64>>>)> {
     let nearest_axes = |p: &Point3<f64>| -> Vec<Unit<Vector3<f64>>> {
-        nearest(chain, seeds, p, 1)
+        seeds
+            .nearest(p, 1)
             .iter()
-            .map(|q| Unit::new_normalize(chain.tip_pose(q).rotation * Vector3::z()))
+            .map(|&i| Unit::new_normalize(seeds.poses[i].rotation * Vector3::z()))
             .chain(std::iter::once(-Vector3::z_axis()))
             .take(1)
             .collect()
@@ -130,37 +127,69 @@ fn targets(
     }
 }
 
-/// The `k` configurations of `seeds` whose nominal tips lie nearest to `p`.
-fn nearest(chain: &Chain, seeds: &[Vec<f64>], p: &Point3<f64>, k: usize) -> Vec<Vec<f64>> {
-    let mut d: Vec<(f64, &Vec<f64>)> = seeds
-        .iter()
-        .map(|q| ((chain.tip_pose(q).translation.vector - p.coords).norm(), q))
-        .collect();
-    d.sort_by(|a, b| a.0.total_cmp(&b.0));
-    d.into_iter().take(k).map(|(_, q)| q.clone()).collect()
+/// Configurations with their nominal tip poses, computed once (a region's
+/// every pose looks for the nearest among them).
+struct Tips {
+    q: Vec<Vec<f64>>,
+    poses: Vec<Isometry3<f64>>,
+}
+
+impl Tips {
+    fn new(chain: &Chain, q: Vec<Vec<f64>>) -> Tips {
+        let poses = q.iter().map(|q| chain.tip_pose(q)).collect();
+        Tips { q, poses }
+    }
+
+    fn push(&mut self, chain: &Chain, q: Vec<f64>) {
+        self.poses.push(chain.tip_pose(&q));
+        self.q.push(q);
+    }
+
+    /// The indices of the `k` configurations whose tips lie nearest to `p`
+    /// (ties in their order).
+    fn nearest(&self, p: &Point3<f64>, k: usize) -> Vec<usize> {
+        let mut d: Vec<(f64, usize)> = self
+            .poses
+            .iter()
+            .enumerate()
+            .map(|(i, t)| ((t.translation.vector - p.coords).norm(), i))
+            .collect();
+        d.sort_by(|a, b| a.0.total_cmp(&b.0));
+        d.into_iter().take(k).map(|(_, i)| i).collect()
+    }
 }
 
 /// Reaches every pose of `region` with the nominal model, seeded from the
 /// contacts nearest to it (so the arm takes the branch it used there).
 pub fn reach(region: &Region, data: &Dataset) -> RegionPoses {
     let chain = &data.nominal;
-    let seeds: Vec<Vec<f64>> = data.touches.iter().map(|t| t.q.clone()).collect();
-    let targets = targets(region, chain, &seeds);
+    let seeds = Tips::new(chain, data.touches.iter().map(|t| t.q.clone()).collect());
+    let targets = targets(region, &seeds);
     // The last pose reached is a seed too (neighbours on the grid).
     let opt = IkOptions::default();
-    let mut q: Vec<Vec<f64>> = Vec::with_capacity(targets.len());
+    let mut reached = Tips::new(chain, Vec::with_capacity(targets.len()));
     for (p, axes) in &targets {
-        let mut near = nearest(chain, &seeds, p, SEEDS);
-        near.extend(nearest(chain, &q, p, 1));
-        let reached = axes.iter().find_map(|axis| {
+        let near: Vec<&[f64]> = (seeds.nearest(p, SEEDS).into_iter())
+            .map(|i| seeds.q[i].as_slice())
+            .chain(
+                reached
+                    .nearest(p, 1)
+                    .into_iter()
+                    .map(|i| reached.q[i].as_slice()),
+            )
+            .collect();
+        let q = axes.iter().find_map(|axis| {
             let goal = Goal {
                 position: *p,
                 tool_axis: Some(*axis),
             };
-            ik::solve(chain, &goal, near.iter().map(|s| s.as_slice()), &opt).ok()
+            ik::solve(chain, &goal, near.iter().copied(), &opt).ok()
         });
-        q.extend(reached);
+        if let Some(q) = q {
+            reached.push(chain, q);
+        }
     }
+    let q = reached.q;
     let loads = data.loads.first().copied().unwrap_or_default();
     let torque = q.iter().map(|q| loads.torque(chain, q, None)).collect();
     RegionPoses {

@@ -160,8 +160,8 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
     };
     let unobservable = analysis.verdict == Verdict::Unobservable;
     let refit_planes = !estimated.is_empty();
-    let poses = identify::region::plan(data);
     if !opt.solve || (unobservable && !opt.allow_partial) {
+        let poses = identify::region::plan(data);
         let spread = analysis.covariance.as_ref().map(|cov| regions::Spread {
             cov,
             selected: &analysis.selected,
@@ -196,6 +196,21 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
     }
     let verification_touches = data.touches_with(Role::Verification);
     let first_selection = analysis.selected.clone();
+    // The regions' poses (nominal IK) do not depend on the fit: reached on
+    // the other core meanwhile.
+    let (poses, fitted) = rayon::join(
+        || identify::region::plan(data),
+        || {
+            passes::fit(
+                &problem,
+                &estimated,
+                analysis,
+                &verification_touches,
+                how,
+                opt,
+            )
+        },
+    );
     let passes::Passes {
         fit,
         quality,
@@ -204,14 +219,7 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         noise_scale: k,
         how,
         spread,
-    } = passes::fit(
-        &problem,
-        &estimated,
-        analysis,
-        &verification_touches,
-        how,
-        opt,
-    );
+    } = fitted;
     notice::noise(
         &quality,
         &problem,

@@ -118,30 +118,39 @@ pub fn cross_validate(
     let planes: Vec<usize> = (problem.model.robot_count..n).collect();
     let mut e_nom = vec![0.0; problem.rows()];
     let mut e_cal = vec![0.0; problem.rows()];
+    // Per fold (in parallel; gathered in fold order, so the figures do not
+    // depend on the threads): the held-out residuals, calibrated and nominal.
+    use rayon::prelude::*;
+    let per_fold: Vec<(Vec<usize>, DVector<f64>, DVector<f64>)> = (0..folds)
+        .into_par_iter()
+        .filter_map(|f| {
+            let train: Vec<usize> = (0..problem.rows()).filter(|&i| fold[i] != f).collect();
+            let test: Vec<usize> = (0..problem.rows()).filter(|&i| fold[i] == f).collect();
+            if test.is_empty() {
+                return None;
+            }
+            let tp = problem.subset(&train);
+            let tw: Option<Vec<f64>> = rows.map(|w| train.iter().map(|&i| w[i]).collect());
+            let x = refit(&tp, &cal.selected, &cal.x, tw.as_deref(), how);
+            // The nominal robot with its unknown planes (if any) fitted here too.
+            let x0 = vec![0.0; n];
+            let x_nom = if planes.is_empty() {
+                x0
+            } else {
+                let flat = Fitting {
+                    prior: Prior::None,
+                    ..*how
+                };
+                refit(&tp, &planes, &x0, tw.as_deref(), &flat)
+            };
+            let held = problem.subset(&test);
+            let (rc, rn) = (held.raw_residuals(&x), held.raw_residuals(&x_nom));
+            Some((test, rc, rn))
+        })
+        .collect();
     // Per fold: the mean drop of the squared held-out residual.
     let mut drops: Vec<f64> = Vec::with_capacity(folds);
-    for f in 0..folds {
-        let train: Vec<usize> = (0..problem.rows()).filter(|&i| fold[i] != f).collect();
-        let test: Vec<usize> = (0..problem.rows()).filter(|&i| fold[i] == f).collect();
-        if test.is_empty() {
-            continue;
-        }
-        let tp = problem.subset(&train);
-        let tw: Option<Vec<f64>> = rows.map(|w| train.iter().map(|&i| w[i]).collect());
-        let x = refit(&tp, &cal.selected, &cal.x, tw.as_deref(), how);
-        // The nominal robot with its unknown planes (if any) fitted here too.
-        let x0 = vec![0.0; n];
-        let x_nom = if planes.is_empty() {
-            x0
-        } else {
-            let flat = Fitting {
-                prior: Prior::None,
-                ..*how
-            };
-            refit(&tp, &planes, &x0, tw.as_deref(), &flat)
-        };
-        let held = problem.subset(&test);
-        let (rc, rn) = (held.raw_residuals(&x), held.raw_residuals(&x_nom));
+    for (test, rc, rn) in &per_fold {
         for (k, &i) in test.iter().enumerate() {
             e_cal[i] = rc[k];
             e_nom[i] = rn[k];
