@@ -5,6 +5,7 @@
 
 pub mod arm;
 mod cell;
+mod clearance;
 mod convert;
 mod drive;
 pub mod form;

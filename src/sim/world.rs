@@ -9,6 +9,7 @@ use rapier3d_f64::parry::shape::Ball;
 use rapier3d_f64::parry::utils::Array2;
 use rapier3d_f64::prelude::*;
 
+use super::clearance;
 use super::convert::{from_vec, to_iso, to_pose, to_vec};
 use crate::robot::{Chain, Shape};
 
@@ -65,11 +66,11 @@ pub struct World {
     link_of: std::collections::HashMap<ColliderHandle, usize>,
     pedestal: Vec<ColliderHandle>,
     plates: Vec<PlateColliders>,
-    /// Links that may touch a plate as part of probing (the tip and its fixed parent).
-    probe_links: Vec<usize>,
-    /// Links that sit on the pedestal by construction.
-    base_adjacent: Vec<usize>,
     ball: Ball,
+    bounds: clearance::Bounds,
+    /// The link poses last set, and whether rapier has detected at them.
+    poses: Vec<Isometry3<f64>>,
+    detected: bool,
 }
 
 /// The collider of a shape; `None` for a mesh whose hull was not read
@@ -161,6 +162,7 @@ impl World {
             bodies.push(Some(body));
         }
         let mut plate_colliders = Vec::new();
+        let mut boxes = clearance::pedestal(&links[0]);
         for p in plates {
             let body = pw.insert_body(RigidBodyBuilder::fixed().pose(to_pose(&p.pose)));
             // Heightfield rows advance along its z, columns along x, heights along y;
@@ -202,6 +204,10 @@ impl World {
             let block = ColliderBuilder::cuboid(p.size[0] / 2.0, p.size[1] / 2.0, half)
                 .translation(Vector::new(0.0, 0.0, peak - half));
             let block = pw.insert_collider(obstacle(block), Some(body));
+            boxes.push(clearance::Obb::new(
+                p.pose * nalgebra::Translation3::new(0.0, 0.0, peak - half),
+                Vector3::new(p.size[0] / 2.0, p.size[1] / 2.0, half),
+            ));
             plate_colliders.push(PlateColliders { surface, block });
         }
         let tip = n_links - 1;
@@ -216,21 +222,34 @@ impl World {
                 break;
             }
         }
+        // One detection now: every collider's world pose is its body's from
+        // here on (the plates' surfaces are read by the ball casts).
+        pw.detect_collisions(&(), &());
         World {
             pw,
             bodies,
             link_of,
             pedestal,
             plates: plate_colliders,
-            probe_links,
-            base_adjacent,
             ball: Ball::new(ball_radius),
+            bounds: clearance::Bounds {
+                spheres: clearance::spheres(links),
+                pedestal: boxes.len() - plates.len(),
+                boxes,
+                present: vec![true; plates.len()],
+                probe_links,
+                base_adjacent,
+            },
+            poses: vec![Isometry3::identity(); n_links],
+            detected: false,
         }
     }
 
     /// Puts a plate in the cell or takes it out (sequential layout).
     pub fn set_plate_present(&mut self, plate: usize, present: bool) {
         let p = &self.plates[plate];
+        self.bounds.present[plate] = present;
+        self.detected = false;
         for h in [p.surface, p.block] {
             if let Some(c) = self.pw.colliders.get_mut(h) {
                 c.set_enabled(present);
@@ -238,23 +257,35 @@ impl World {
         }
     }
 
-    /// Poses every link (base frame = world frame) and steps the world's
-    /// collision detection. The world holds no dynamic bodies, so rapier's
-    /// collision pipeline is the whole step; unlike a physics step, whose
-    /// narrow phase runs before the kinematic bodies move, it reports the
-    /// contacts of the pose just set.
+    /// Poses every link (base frame = world frame). The rapier bodies are
+    /// posed, and the world's collision detection runs, when
+    /// [`Self::collision`] asks and the clearance test cannot rule a contact
+    /// out. The world holds no dynamic bodies, so
+    /// rapier's collision pipeline is the whole step; unlike a physics step,
+    /// whose narrow phase runs before the kinematic bodies move, it reports
+    /// the contacts of the pose just set.
     pub fn step_to(&mut self, link_poses: &[Isometry3<f64>]) {
-        for (body, pose) in self.bodies.iter().zip(link_poses) {
-            if let Some(h) = body {
-                self.pw.bodies[*h].set_position(to_pose(pose), true);
-            }
-        }
-        self.pw.detect_collisions(&(), &());
+        self.poses.clear();
+        self.poses.extend_from_slice(link_poses);
+        self.detected = false;
     }
 
     /// The first link intersecting the pedestal or a plate, if any. Contacts of
     /// the probe links with plate `probing` are the expected touch and skipped.
-    pub fn collision(&self, probing: Option<usize>) -> Option<Hit> {
+    pub fn collision(&mut self, probing: Option<usize>) -> Option<Hit> {
+        if self.bounds.clear(&self.poses, probing) {
+            return None;
+        }
+        if !self.detected {
+            // The bodies are posed only here: nothing else reads them.
+            for (body, pose) in self.bodies.iter().zip(&self.poses) {
+                if let Some(h) = body {
+                    self.pw.bodies[*h].set_position(to_pose(pose), true);
+                }
+            }
+            self.pw.detect_collisions(&(), &());
+            self.detected = true;
+        }
         let obstacle_of = |h: ColliderHandle| -> Option<Obstacle> {
             if self.pedestal.contains(&h) {
                 return Some(Obstacle::Pedestal);
@@ -277,8 +308,10 @@ impl World {
                 };
                 let obstacle = obstacle_of(other)?;
                 let skip = match obstacle {
-                    Obstacle::Pedestal => self.base_adjacent.contains(&link),
-                    Obstacle::Plate(k) => probing == Some(k) && self.probe_links.contains(&link),
+                    Obstacle::Pedestal => self.bounds.base_adjacent.contains(&link),
+                    Obstacle::Plate(k) => {
+                        probing == Some(k) && self.bounds.probe_links.contains(&link)
+                    }
                 };
                 (!skip).then_some(Hit { link, obstacle })
             })
