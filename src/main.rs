@@ -9,6 +9,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::Parser;
 
+/// mimalloc: the IK and the fits make many small short-lived matrices; the
+/// system allocator cost a fifth of a study run.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use cli::{Cli, Command};
 use commands::Failure;
 
