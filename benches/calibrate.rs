@@ -33,13 +33,18 @@ fn time(runs: usize, mut f: impl FnMut()) -> f64 {
 
 /// Median wall time of `planecal ARGS` as a whole process (exit 0 required).
 fn process(runs: usize, args: &[&str]) -> f64 {
+    process_exit(runs, args, 0)
+}
+
+/// The same, with the exit code `code` required.
+fn process_exit(runs: usize, args: &[&str], code: i32) -> f64 {
     let bin = env!("CARGO_BIN_EXE_planecal");
     time(runs, || {
         let out = std::process::Command::new(bin)
             .args(args)
             .output()
             .expect("run planecal");
-        assert!(out.status.success(), "planecal {args:?}: {out:?}");
+        assert_eq!(out.status.code(), Some(code), "planecal {args:?}: {out:?}");
     })
 }
 
@@ -175,12 +180,20 @@ fn main() {
         "robots/puma560.urdf",
     ];
     let mcap_args = ["calibrate", "recordings/three_plates.mcap"];
-    let (mut p_mcap, mut p_csv) = (vec![], vec![]);
+    // The paper's least squares on the CSV (issue 21's comparison with a
+    // C++ peer): with no cross-validation the decision cannot accept (exit 5).
+    let ls_args: Vec<&str> = csv_args
+        .iter()
+        .copied()
+        .chain(["--prior", "none", "--loss", "none", "--folds", "0"])
+        .collect();
+    let (mut p_mcap, mut p_csv, mut p_ls) = (vec![], vec![], vec![]);
     for _ in 0..9 {
         p_mcap.push(process(1, &mcap_args));
         p_csv.push(process(1, &csv_args));
+        p_ls.push(process_exit(1, &ls_args, 5));
     }
-    let (p_mcap, p_csv) = (median(p_mcap), median(p_csv));
+    let (p_mcap, p_csv, p_ls) = (median(p_mcap), median(p_csv), median(p_ls));
     println!("{:<46} {:>5} {:>10}", "what", "runs", "median");
     println!(
         "{:<46} {:>5} {:>7.1} ms",
@@ -226,6 +239,12 @@ fn main() {
         9,
         p_csv * 1e3,
         p_mcap / p_csv
+    );
+    println!(
+        "{:<46} {:>5} {:>7.1} ms",
+        "process: the CSV, --prior none --loss none --folds 0",
+        9,
+        p_ls * 1e3
     );
     println!(
         "{:<46} {:>5} {:>7.1} ms",
