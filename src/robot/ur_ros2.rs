@@ -145,7 +145,7 @@ impl UrSection {
     /// The six link frames (shoulder_link ... wrist_3_link) and tool0 in
     /// `base_link` at readings `q`, as the ROS 2 xacro's URDF places them.
     pub fn frames(&self, q: &[f64; 6]) -> ([Isometry3<f64>; 6], Isometry3<f64>) {
-        let mut t = rpy(0.0, 0.0, std::f64::consts::PI); // base_link_inertia
+        let mut t = base_link_inertia();
         let mut links = [Isometry3::identity(); 6];
         for (i, j) in self.joints().into_iter().enumerate() {
             t = t * j.origin() * rpy(0.0, 0.0, q[i]);
@@ -153,6 +153,11 @@ impl UrSection {
         }
         (links, t * wrist3_to_tool0())
     }
+}
+
+/// The xacro's fixed base_link → base_link_inertia (π about z).
+fn base_link_inertia() -> Isometry3<f64> {
+    rpy(0.0, 0.0, std::f64::consts::PI)
 }
 
 /// The xacro's fixed wrist_3_link → flange → tool0.
@@ -169,7 +174,9 @@ struct ChainFrames {
     axes: [Vector3<f64>; 6],
 }
 
-fn chain_frames(chain: &Chain) -> Result<ChainFrames, UrError> {
+/// The chain's six moving joints (chain indices) and its tool0 link (link
+/// index), when it is a UR arm's.
+fn ur_chain(chain: &Chain) -> Result<(Vec<usize>, usize), UrError> {
     let moving: Vec<usize> = (0..chain.joints.len())
         .filter(|&k| chain.joints[k].is_movable())
         .collect();
@@ -178,11 +185,16 @@ fn chain_frames(chain: &Chain) -> Result<ChainFrames, UrError> {
             .iter()
             .zip(UR_JOINTS)
             .all(|(&k, (name, _))| chain.joints[k].name.ends_with(name));
-    // links[k + 1] is joints[k]'s child.
     let tool0 = chain.links.iter().position(|l| l.name.ends_with("tool0"));
-    let (true, Some(tool0)) = (named, tool0) else {
-        return Err(UrError::NotUr);
-    };
+    match (named, tool0) {
+        (true, Some(tool0)) => Ok((moving, tool0)),
+        _ => Err(UrError::NotUr),
+    }
+}
+
+fn chain_frames(chain: &Chain) -> Result<ChainFrames, UrError> {
+    let (moving, tool0) = ur_chain(chain)?;
+    // links[k + 1] is joints[k]'s child.
     let poses = chain.link_poses(&[0.0; 6]);
     let mut f = ChainFrames {
         links: [Isometry3::identity(); 6],
@@ -210,12 +222,14 @@ fn ur_type(nominal: &Chain) -> Result<(&'static str, UrKinematics), UrError> {
         [0.3, -1.2, 1.1, -0.7, 0.9, 0.4],
         [-2.0, 0.5, -1.9, 2.2, -0.6, 3.0],
     ];
+    let (_, tool0) = ur_chain(nominal)?;
+    let poses: Vec<Isometry3<f64>> = qs.iter().map(|q| nominal.link_poses(q)[tool0]).collect();
     let mut best = ("", f64::INFINITY);
     for (t, _) in TYPES {
         let k = defaults(t).expect("a listed type");
         let mut err: f64 = 0.0;
-        for q in &qs {
-            let (m, r) = distance(&tool0_pose(nominal, q)?, &k.kinematics.frames(q).1);
+        for (q, pose) in qs.iter().zip(&poses) {
+            let (m, r) = distance(pose, &k.kinematics.frames(q).1);
             err = err.max(m + r);
         }
         if err < 1e-6 {
@@ -231,13 +245,6 @@ fn ur_type(nominal: &Chain) -> Result<(&'static str, UrKinematics), UrError> {
     })
 }
 
-/// The pose of the chain's tool0 link at readings `q`.
-fn tool0_pose(chain: &Chain, q: &[f64; 6]) -> Result<Isometry3<f64>, UrError> {
-    chain_frames(chain)?; // the six joints, a tool0
-    let tool0 = chain.links.iter().position(|l| l.name.ends_with("tool0"));
-    Ok(chain.link_poses(q)[tool0.ok_or(UrError::NotUr)?])
-}
-
 /// `calibrated` (a chain of the same URDF as `nominal`) as the ROS 2 YAML.
 /// Fails unless the nominal chain is a UR type's, and when the calibration
 /// moved tool0 against wrist_3_link (the ROS 2 xacro fixes that frame).
@@ -245,14 +252,14 @@ pub fn ur_kinematics(nominal: &Chain, calibrated: &Chain) -> Result<UrConversion
     let (ur_type, defaults) = ur_type(nominal)?;
     let (n, c) = (chain_frames(nominal)?, chain_frames(calibrated)?);
     let (ros2, _) = defaults.kinematics.frames(&[0.0; 6]);
-    let mut parent = rpy(0.0, 0.0, std::f64::consts::PI);
+    let mut parent = base_link_inertia();
     let mut origins = [UrJoint::from_origin(&Isometry3::identity()); 6];
     for i in 0..6 {
         // C_i turns z onto the joint's axis and moves only along it, so it
         // commutes with the joint's motion; snapped to that exactly (the
-        // published values are rounded: π/2 as 1.570796327).
-        // The last one is where the nominal tool0 needs it (the published
-        // wrist_3 frame is rounded: a 3e-10 rad tilt at tool0).
+        // published values are rounded: π/2 as 1.570796327). The last one
+        // is where the nominal tool0 needs it (the published wrist_3 frame
+        // leaves a 3e-10 rad tilt there).
         let ci = match i {
             5 => n.links[i].inverse() * n.tool0 * wrist3_to_tool0().inverse(),
             _ => n.links[i].inverse() * ros2[i],

@@ -47,7 +47,8 @@ fn the_converted_arm_has_the_calibrated_tool0_everywhere() {
     let mut moved: f64 = 0.0;
     for _ in 0..200 {
         let q = random_q(&mut rng);
-        let want = tool0_pose(&cal, &q).unwrap();
+        let (_, t0) = ur_chain(&cal).unwrap();
+        let want = cal.link_poses(&q)[t0];
         let (m, r) = distance(&k.frames(&q).1, &want);
         // The vendor's own rounding (tool0 turned by 1.57079632679, not π/2,
         // against the xacro's exact flange) leaves 5e-12 rad.
