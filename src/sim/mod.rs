@@ -28,7 +28,7 @@ use crate::scene::{Layout, LoadedRobot, Scene};
 pub use arm::{Arm, Deflection};
 use cell::Cell;
 pub use plan::EDGE_MARGIN;
-pub use prober::Abort;
+pub use prober::{Abort, read, unread};
 pub use setup::Setup;
 use world::{Obstacle, PlateBody, World};
 

@@ -147,6 +147,28 @@ pub fn read_encoders(rng: &mut ChaCha8Rng, q: &[f64], e: &Encoders) -> Vec<f64> 
         .collect()
 }
 
+/// `scene` with exact encoders (no joint noise, no counts). A kinematic
+/// run moves on true angles, so the joint noise and the counts change only
+/// what the encoders read: this scene's run makes the same contacts as
+/// `scene`'s, with the true angles as readings.
+pub fn unread(scene: &crate::scene::Scene) -> crate::scene::Scene {
+    let mut s = scene.clone();
+    s.noise.joint = 0.0;
+    s.noise.counts_per_rev = None;
+    s
+}
+
+/// What `scene`'s encoders read for the contacts of a kinematic run of
+/// [`unread`]`(scene)`, taken in the order the run logged them: the readings
+/// `scene`'s own run logs, bit for bit (the same stream, drawn in turn).
+pub fn read(scene: &crate::scene::Scene, chain: &Chain, contacts: &mut [crate::contact::Contact]) {
+    let mut rng = super::session_rng(scene, super::Stream::ContactNoise);
+    let e = Encoders::of(&scene.noise, chain);
+    for c in contacts {
+        c.readings = read_encoders(&mut rng, &c.readings, &e);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

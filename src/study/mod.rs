@@ -9,6 +9,7 @@ pub mod figures;
 mod planning;
 mod render;
 mod run;
+mod simulated;
 mod table;
 pub mod variant;
 
@@ -17,7 +18,8 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 pub use render::render_markdown;
-pub use run::{SimulateError, Simulated, run_one, simulate, simulate_sessions};
+pub use run::{run_one, run_shared};
+pub use simulated::{SimulateError, Simulated, Unread, simulate, simulate_sessions};
 pub use table::{Cell, Tables, cells};
 pub use variant::{Fault, Method};
 
@@ -338,7 +340,9 @@ pub enum StudyError {
 }
 
 /// Runs `keys` in parallel (rayon); `tick` is called after each run.
-/// Results come back in the order of `keys`, whatever the scheduling.
+/// Results come back in the order of `keys`, whatever the scheduling. The
+/// runs of a cell that differ only in their noise type go together, so that
+/// a kinematic cell is simulated once for all its noises ([`run_shared`]).
 pub fn run_all(
     keys: &[RunKey],
     mode: Mode,
@@ -346,12 +350,35 @@ pub fn run_all(
     tick: &(dyn Fn() + Sync),
 ) -> Vec<Result<RunResult, StudyError>> {
     use rayon::prelude::*;
-    keys.par_iter()
-        .map(|k| {
-            let r = run_one(k, mode, scenes_dir);
-            tick();
-            r
+    let mut groups: Vec<(RunKey, Vec<usize>)> = Vec::new();
+    let mut at = std::collections::HashMap::new();
+    for (i, k) in keys.iter().enumerate() {
+        let cell = RunKey {
+            noise: NoiseType::I,
+            ..k.clone()
+        };
+        let g = *at.entry(cell.clone()).or_insert_with(|| {
+            groups.push((cell, vec![]));
+            groups.len() - 1
+        });
+        groups[g].1.push(i);
+    }
+    let done: Vec<Vec<(usize, Result<RunResult, StudyError>)>> = groups
+        .par_iter()
+        .map(|(_, idx)| {
+            let ks: Vec<RunKey> = idx.iter().map(|&i| keys[i].clone()).collect();
+            idx.iter()
+                .copied()
+                .zip(run_shared(&ks, mode, scenes_dir, tick))
+                .collect()
         })
+        .collect();
+    let mut out: Vec<Option<Result<RunResult, StudyError>>> = keys.iter().map(|_| None).collect();
+    for (i, r) in done.into_iter().flatten() {
+        out[i] = Some(r);
+    }
+    out.into_iter()
+        .map(|r| r.expect("every key is in one group"))
         .collect()
 }
 

@@ -2,155 +2,24 @@
 //! the key's method → verification against the simulator's truth.
 
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 use nalgebra::Vector3;
 use rand::RngExt;
 
+use super::simulated::{SimulateError, Simulated, Unread, shared};
 use super::{Method, RunKey, RunResult, StudyError, variant};
 use crate::contact::{Contact, TruthContact};
 use crate::identify::point::PointProblem;
 use crate::identify::{
-    self, Dataset, Planes, Problem, Scaling, Selection, Thresholds, Touch, Verdict, lm::LmOptions,
+    self, Dataset, Planes, Problem, Scaling, Selection, Thresholds, Verdict, lm::LmOptions,
 };
 use crate::pipeline::{self, Options};
-use crate::scene::{self, Role, Scene};
-use crate::sim::{self, Mode, Setup, Sink, SinkError};
+use crate::scene::{Role, Scene};
+use crate::sim::{self, Mode};
 use crate::verify;
-use crate::verify::TruthSet;
 
-/// Collects contacts in memory.
-#[derive(Default)]
-struct Contacts(Vec<(Contact, TruthContact)>);
-
-impl Sink for Contacts {
-    fn joint_state(&mut self, _: u64, _: &[f64]) -> Result<(), SinkError> {
-        Ok(())
-    }
-    fn contact(&mut self, c: &Contact, t: &TruthContact) -> Result<(), SinkError> {
-        self.0.push((c.clone(), t.clone()));
-        Ok(())
-    }
-}
-
-/// The observed data set and, apart, the truth of a run made in memory.
-fn dataset(
-    scene: &Scene,
-    robot: &scene::LoadedRobot,
-    setup: &Setup,
-    contacts: &[(Contact, TruthContact)],
-) -> (Dataset, TruthSet) {
-    let loads = crate::recording::effects::StatedLoads::of_scene(scene);
-    let touches = contacts
-        .iter()
-        .map(|(c, _)| Touch {
-            session: 0,
-            plate: c.plate,
-            q: c.readings.clone(),
-            torque: vec![],
-            motion: crate::identify::motion::motion(&robot.chain, &c.readings, &c.approach),
-            time: c.time_ns as f64 * 1e-9,
-            approach: crate::identify::motion::Approach::new(
-                &robot.chain,
-                &c.readings,
-                &c.approach,
-                loads.touch_speed,
-                loads.latch_period,
-            ),
-        })
-        .collect();
-    let data = crate::identify::data::from_scene(scene, robot, touches);
-    let truth = TruthSet {
-        tips: contacts.iter().map(|(_, t)| Some(t.tip_center)).collect(),
-        actual: Some(setup.actual.clone()),
-        planes: setup
-            .plates
-            .iter()
-            .map(|p| Some(p.actual_plane()))
-            .collect(),
-        problems: vec![],
-        deflection: setup.deflection.clone(),
-        backlash: scene.backlash.clone(),
-        growth: scene.heat.strain_per_s,
-        pretravel: scene.trigger.pretravel_terms(),
-    };
-    (data, truth)
-}
-
-/// A run made in memory: the observed data set, and apart its truth and
-/// the contacts as the simulator logged them.
-pub struct Simulated {
-    pub data: Dataset,
-    pub truth: TruthSet,
-    pub contacts: Vec<(Contact, TruthContact)>,
-}
-
-/// Simulates `scene` in memory (no recording): what a study run, or a test,
-/// calibrates.
-pub fn simulate(scene: &Scene, mode: Mode) -> Result<Simulated, SimulateError> {
-    let mut robot = scene.load_robot()?;
-    if mode == Mode::Physics {
-        scene.load_meshes(&mut robot, &Default::default())?;
-    }
-    let setup = Setup::new(scene, &robot);
-    let mut sink = Contacts::default();
-    sim::precheck(scene, &robot)?;
-    sim::run_mode(
-        mode,
-        scene,
-        &robot,
-        &setup,
-        &mut sink,
-        &mut |_| {},
-        &AtomicBool::new(false),
-    )?;
-    let (data, truth) = dataset(scene, &robot, &setup, &sink.0);
-    Ok(Simulated {
-        data,
-        truth,
-        contacts: sink.0,
-    })
-}
-
-/// Every session of `scene` simulated in memory (one when it declares
-/// none), pooled as `calibrate` pools their recordings: one data set with
-/// a session each, the truth's tips in the same order, the deflection and
-/// planes of the first session.
-pub fn simulate_sessions(scene: &Scene, mode: Mode) -> Result<Simulated, SimulateError> {
-    let mut first = scene.clone();
-    first.session = 0;
-    let mut all = simulate(&first, mode)?;
-    for k in 1..scene.sessions.len() {
-        let mut s = scene.clone();
-        s.session = k;
-        let next = simulate(&s, mode)?;
-        let id = all.data.sessions.len();
-        all.data.sessions.extend(next.data.sessions);
-        all.data.loads.extend(next.data.loads);
-        all.data.touches.extend(
-            next.data
-                .touches
-                .into_iter()
-                .map(|t| Touch { session: id, ..t }),
-        );
-        all.truth.tips.extend(next.truth.tips);
-        all.contacts.extend(next.contacts);
-    }
-    Ok(all)
-}
-
-/// Why a run could not be simulated.
-#[derive(Debug, thiserror::Error)]
-pub enum SimulateError {
-    #[error(transparent)]
-    Scene(#[from] crate::scene::SceneError),
-    #[error(transparent)]
-    Sim(#[from] sim::SimError),
-}
-
-/// One run: sim → identify → verify.
-/// Long: one study run (sim, then the method, then verification) as one sequence.
-pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult, StudyError> {
+/// The scene `key`'s run simulates.
+fn scene_of(key: &RunKey, scenes_dir: &Path) -> Result<Scene, StudyError> {
     let path = scenes_dir.join(format!("{}.toml", key.setup));
     let mut scene = variant::scene(&path, key.measurements, key.angle_deg)?;
     scene.noise.joint = key.noise.joint_rad();
@@ -165,18 +34,71 @@ pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult,
         scene = super::planning::planned(&scene, key)?;
     }
     scene.seed = key.seed;
-    let Simulated {
-        data,
-        truth,
-        contacts,
-    } = simulate_sessions(&scene, mode).map_err(|e| match e {
+    Ok(scene)
+}
+
+/// Every session of `scene`, simulated for `key`'s run.
+fn simulate_key(key: &RunKey, scene: &Scene, mode: Mode) -> Result<Unread, StudyError> {
+    Unread::sessions(scene, mode).map_err(|e| match e {
         SimulateError::Scene(e) => StudyError::Scene(e),
         SimulateError::Sim(error) => StudyError::Sim {
             setup: key.setup.clone(),
             seed: key.seed,
             error,
         },
-    })?;
+    })
+}
+
+/// One run: sim → identify → verify.
+pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult, StudyError> {
+    let scene = scene_of(key, scenes_dir)?;
+    let sim = simulate_key(key, &scene, mode)?.read(&scene.noise);
+    finish(key, mode, &scene, sim)
+}
+
+/// The runs of `keys` in order, sharing one simulation between consecutive
+/// keys whose scenes differ only in what the encoders read (a kinematic
+/// cell at several joint noises): each result is the one [`run_one`] gives.
+/// `tick` is called after each run.
+pub fn run_shared(
+    keys: &[RunKey],
+    mode: Mode,
+    scenes_dir: &Path,
+    tick: &(dyn Fn() + Sync),
+) -> Vec<Result<RunResult, StudyError>> {
+    let mut last: Option<(Scene, Unread)> = None;
+    let mut one = |key: &RunKey| -> Result<RunResult, StudyError> {
+        let scene = scene_of(key, scenes_dir)?;
+        let same = shared(&scene, mode);
+        if last.as_ref().is_none_or(|(s, _)| *s != same) {
+            last = None;
+            last = Some((same, simulate_key(key, &scene, mode)?));
+        }
+        let (_, unread) = last.as_ref().expect("set above");
+        finish(key, mode, &scene, unread.read(&scene.noise))
+    };
+    keys.iter()
+        .map(|k| {
+            let r = one(k);
+            tick();
+            r
+        })
+        .collect()
+}
+
+/// Identification by `key`'s method on the simulated run, then verification.
+/// Long: the methods' identification and the result's fields, in sequence.
+fn finish(
+    key: &RunKey,
+    mode: Mode,
+    scene: &Scene,
+    sim: Simulated,
+) -> Result<RunResult, StudyError> {
+    let Simulated {
+        data,
+        truth,
+        contacts,
+    } = sim;
     // The bounds the calibration is told: the preset's (a loose-bounds run's
     // arm is better than that), or the scene's statement.
     let bounds = match key.preset {
@@ -245,7 +167,7 @@ pub fn run_one(key: &RunKey, mode: Mode, scenes_dir: &Path) -> Result<RunResult,
         out.rank_plane = id.rank_plane;
         out.rank_point = id.rank_point;
         out.contacts = problem.rows();
-        let pp = point_problem(&problem, &contacts, &data, &scene, key.seed);
+        let pp = point_problem(&problem, &contacts, &data, scene, key.seed);
         let pa = pp.analyse(
             &vec![0.0; problem.model.len()],
             &data.touches_with(Role::Verification),
