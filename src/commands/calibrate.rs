@@ -226,8 +226,8 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
             &chain,
         )?,
     };
-    let data =
-        from_cell((&text, &src), &cell, touches, sessions).map_err(|e| Failure::Input(e.into()))?;
+    let data = from_cell((&text, &src, chain), &cell, touches, sessions)
+        .map_err(|e| Failure::Input(e.into()))?;
     // A contacts file's sessions may state their own payloads.
     let data = Dataset { loads, ..data };
     Ok(Loaded {

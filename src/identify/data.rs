@@ -243,16 +243,16 @@ pub fn from_scene(
     }
 }
 
-/// The data set of a real cell: a nominal URDF (text and name), a plates
-/// file and the contacts' readings (joint order of the URDF).
+/// The data set of a real cell: a nominal URDF (text, name, and the chain
+/// from base to tip the caller read from it, parsed once), a plates file
+/// and the contacts' readings (joint order of the URDF).
 pub fn from_cell(
-    urdf: (&str, &str),
+    urdf: (&str, &str, Chain),
     cell: &crate::scene::CellPlates,
     touches: Vec<Touch>,
     sessions: Vec<String>,
 ) -> Result<Dataset, DataError> {
-    let (text, src) = urdf;
-    let nominal = Chain::from_urdf_str(text, src, &cell.base_link, &cell.tip_link)?;
+    let (text, src, nominal) = urdf;
     let ball_radius = cell
         .ball_radius
         .or_else(|| nominal.tip_ball_radius())

@@ -127,6 +127,62 @@ fn targets(region: &Region, seeds: &Tips) -> Vec<(Point3<f64>, Vec<Unit<Vector3<
     }
 }
 
+/// Most poses the contacts miss are out of reach: each is tried at once
+/// from the nearest pose the contacts reached before it too (`first`: each
+/// pose's configuration from the contacts' seeds), the seed [`reach`]'s pass
+/// takes unless a pose reached only from a neighbour lies nearer (the pass
+/// then solves it itself). Per pose: that pose's index and the solution.
+fn guesses(
+    chain: &Chain,
+    targets: &[(Point3<f64>, Vec<Unit<Vector3<f64>>>)],
+    first: &[Option<Vec<f64>>],
+    opt: &IkOptions,
+) -> Vec<Option<(usize, Option<Vec<f64>>)>> {
+    use rayon::prelude::*;
+    let tips: Vec<Option<Point3<f64>>> = (first.iter())
+        .map(|q| q.as_ref().map(|q| tip_of(chain, q)))
+        .collect();
+    (0..targets.len())
+        .into_par_iter()
+        .map(|i| {
+            let (p, axes) = &targets[i];
+            let [axis] = axes.as_slice() else {
+                return None;
+            };
+            if first[i].is_some() {
+                return None;
+            }
+            let j = nearest(&tips[..i], p)?;
+            let seed = first[j].as_deref()?;
+            let goal = Goal {
+                position: *p,
+                tool_axis: Some(*axis),
+            };
+            Some((j, ik::solve(chain, &goal, [seed], opt).ok()))
+        })
+        .collect()
+}
+
+/// The nominal tip position at `q`, as [`Tips`] holds it.
+fn tip_of(chain: &Chain, q: &[f64]) -> Point3<f64> {
+    Point3::from(chain.tip_pose(q).translation.vector)
+}
+
+/// The index of the tip in `tips` nearest to `p`, as [`Tips::nearest`]
+/// finds it among the same tips (ties: the first).
+fn nearest(tips: &[Option<Point3<f64>>], p: &Point3<f64>) -> Option<usize> {
+    let mut best: Option<(f64, usize)> = None;
+    for (j, t) in tips.iter().enumerate() {
+        if let Some(t) = t {
+            let d = (t.coords - p.coords).norm();
+            if best.is_none_or(|(b, _)| d < b) {
+                best = Some((d, j));
+            }
+        }
+    }
+    best.map(|(_, j)| j)
+}
+
 /// Configurations with their nominal tip poses, computed once (a region's
 /// every pose looks for the nearest among them).
 struct Tips {
@@ -160,33 +216,58 @@ impl Tips {
 }
 
 /// Reaches every pose of `region` with the nominal model, seeded from the
-/// contacts nearest to it (so the arm takes the branch it used there).
+/// contacts nearest to it (so the arm takes the branch it used there), then
+/// from the nearest pose reached before it (neighbours on the grid).
 pub fn reach(region: &Region, data: &Dataset) -> RegionPoses {
+    use rayon::prelude::*;
     let chain = &data.nominal;
     let seeds = Tips::new(chain, data.touches.iter().map(|t| t.q.clone()).collect());
     let targets = targets(region, &seeds);
-    // The last pose reached is a seed too (neighbours on the grid).
     let opt = IkOptions::default();
+    let goal = |p: &Point3<f64>, axis: &Unit<Vector3<f64>>| Goal {
+        position: *p,
+        tool_axis: Some(*axis),
+    };
+    let from_contacts = |p: &Point3<f64>, axis| {
+        let near = seeds.nearest(p, SEEDS);
+        ik::solve(
+            chain,
+            &goal(p, axis),
+            near.iter().map(|&i| seeds.q[i].as_slice()),
+            &opt,
+        )
+        .ok()
+    };
+    // The contacts' seeds do not depend on the poses reached before: every
+    // pose's first axis is tried from them at once (on both cores).
+    let first: Vec<Option<Vec<f64>>> = targets
+        .par_iter()
+        .map(|(p, axes)| axes.first().and_then(|a| from_contacts(p, a)))
+        .collect();
+    let guess = guesses(chain, &targets, &first, &opt);
+    // Then in order, as one pass would: for each axis the contacts' seeds,
+    // then the pose reached before nearest to the target.
     let mut reached = Tips::new(chain, Vec::with_capacity(targets.len()));
-    for (p, axes) in &targets {
-        let near: Vec<&[f64]> = (seeds.nearest(p, SEEDS).into_iter())
-            .map(|i| seeds.q[i].as_slice())
-            .chain(
-                reached
-                    .nearest(p, 1)
-                    .into_iter()
-                    .map(|i| reached.q[i].as_slice()),
-            )
-            .collect();
-        let q = axes.iter().find_map(|axis| {
-            let goal = Goal {
-                position: *p,
-                tool_axis: Some(*axis),
+    let mut reached_at = Vec::with_capacity(targets.len());
+    for (i, ((p, axes), first)) in targets.iter().zip(first).enumerate() {
+        let last = reached.nearest(p, 1).first().copied();
+        let q = axes.iter().enumerate().find_map(|(k, axis)| {
+            let contacts = if k == 0 {
+                first.clone()
+            } else {
+                from_contacts(p, axis)
             };
-            ik::solve(chain, &goal, near.iter().copied(), &opt).ok()
+            contacts.or_else(|| {
+                let r = last?;
+                match &guess[i] {
+                    Some((j, q)) if k == 0 && *j == reached_at[r] => q.clone(),
+                    _ => ik::solve(chain, &goal(p, axis), [reached.q[r].as_slice()], &opt).ok(),
+                }
+            })
         });
         if let Some(q) = q {
             reached.push(chain, q);
+            reached_at.push(i);
         }
     }
     let q = reached.q;
@@ -207,60 +288,5 @@ pub fn plan(data: &Dataset) -> Vec<RegionPoses> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::identify::data::from_recordings;
-    use crate::recording::{Recording, Scope};
-
-    fn committed() -> Dataset {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/three_plates.mcap");
-        let rec = Recording::read_scope(&path, Scope::Contacts).unwrap();
-        from_recordings(&[("three_plates.mcap".into(), rec)], None).unwrap()
-    }
-
-    #[test]
-    fn the_default_region_is_around_the_verification_plate_and_is_reached() {
-        let data = committed();
-        let r = plan(&data);
-        assert_eq!(r.len(), 1);
-        assert_eq!(r[0].name, "verification_box");
-        assert!(!r[0].declared);
-        assert_eq!(r[0].requested, crate::scene::DEFAULT_GRID.pow(3));
-        assert!(
-            r[0].q.len() * 4 >= r[0].requested * 3,
-            "{} of {} reached",
-            r[0].q.len(),
-            r[0].requested
-        );
-        // Every configuration puts the nominal tip inside the box.
-        let RegionShape::Box { min, max, .. } = regions(&data)[0].shape else {
-            panic!()
-        };
-        for q in &r[0].q {
-            let p = Point3::from(data.nominal.tip_pose(q).translation.vector);
-            assert!(
-                p.coords
-                    .iter()
-                    .zip(min.iter().zip(max.iter()))
-                    .all(|(v, (lo, hi))| *v >= lo - 1e-9 && *v <= hi + 1e-9)
-            );
-            assert!(data.nominal.within_limits(q));
-        }
-    }
-
-    #[test]
-    fn a_pose_out_of_reach_is_counted_not_moved() {
-        let mut data = committed();
-        data.regions = vec![Region {
-            name: "far".into(),
-            shape: RegionShape::Poses(vec![nalgebra::Isometry3::translation(5.0, 0.0, 0.0)]),
-            declared: true,
-        }];
-        let r = plan(&data);
-        assert_eq!(
-            (r[0].requested, r[0].q.len(), r[0].unreachable()),
-            (1, 0, 1)
-        );
-    }
-}
+#[path = "region_tests.rs"]
+mod tests;

@@ -15,6 +15,7 @@ mod passes;
 mod predict;
 mod regions;
 pub mod sessions;
+mod stage;
 
 pub use decision::{Decision, Reason, Rules, Status};
 pub use notice::{Warning, WarningCode};
@@ -24,9 +25,8 @@ pub use regions::RegionReport;
 
 use crate::identify::lm::LmOptions;
 use crate::identify::robust::RobustOptions;
-use crate::identify::solve::Fitting;
 use crate::identify::{
-    self, Dataset, IdentifyError, Planes, Prior, Scaling, Selection, Thresholds, Verdict,
+    self, Dataset, IdentifyError, Planes, Prior, Scaling, Selection, Thresholds,
 };
 use crate::scene::Role;
 use crate::verify::{self, TruthSet};
@@ -135,82 +135,38 @@ pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
 /// [`run`] on data whose sessions are settled.
 /// Long: the pipeline's stages in order, each a call; what remains hands their results on.
 fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, IdentifyError> {
-    let (problem, estimated) = identify::build(data, &opt.planes, &opt.selection, opt.weighted)?;
-    identify::check_finite(&problem)?;
-    let th = &opt.thresholds;
-    let analysis = identify::analyse(data, &problem, &estimated, &opt.scaling, th);
-    if problem.rows() < analysis.rank_point {
-        return Err(IdentifyError::TooFewContacts {
-            contacts: problem.rows(),
-            needed: analysis.rank_point,
-        });
-    }
-    let mut warnings = Vec::new();
-    let prior = if problem.weighted {
-        opt.prior
-    } else {
-        Prior::None
-    };
-    let how = Fitting {
-        prior,
-        prior_sigma: crate::identify::solve::PRIOR_SIGMA,
-        scaling: &opt.scaling,
-        thresholds: &opt.thresholds,
-        lm: &opt.lm,
-    };
-    let unobservable = analysis.verdict == Verdict::Unobservable;
-    let refit_planes = !estimated.is_empty();
-    if !opt.solve || (unobservable && !opt.allow_partial) {
-        let poses = identify::region::plan(data);
-        let spread = analysis.covariance.as_ref().map(|cov| regions::Spread {
-            cov,
-            selected: &analysis.selected,
-        });
-        let regions = regions::report(
-            &problem,
-            &poses,
-            &analysis,
-            spread.as_ref(),
-            crate::identify::solve::PRIOR_SIGMA,
-            &opt.scaling,
-        );
-        let truth_regions = verify::regions(&poses, &data.nominal, None, truth);
-        let verification = verify::verify(
-            data,
-            &problem,
-            &analysis,
-            None,
-            &opt.scaling,
-            truth,
-            refit_planes,
-        );
-        return Ok(Outcome::not_calibrated(
+    // The regions' poses (nominal IK) depend on the data alone: reached on
+    // the other core meanwhile.
+    let (poses, staged) = rayon::join(|| identify::region::plan(data), || stage::stage(data, opt));
+    let (problem, estimated, first_selection, fitted, unobservable, prior) = match staged? {
+        stage::Staged::Analysed {
             problem,
             estimated,
             analysis,
-            verification,
-            opt,
             prior,
-            (regions, truth_regions),
-        ));
-    }
+        } => {
+            let parts = (problem, estimated, analysis, prior);
+            return Ok(stage::analysed(data, truth, opt, parts, &poses));
+        }
+        stage::Staged::Fitted {
+            problem,
+            estimated,
+            first_selection,
+            passes,
+            unobservable,
+            prior,
+        } => (
+            problem,
+            estimated,
+            first_selection,
+            passes,
+            unobservable,
+            prior,
+        ),
+    };
+    let mut warnings = Vec::new();
+    let refit_planes = !estimated.is_empty();
     let verification_touches = data.touches_with(Role::Verification);
-    let first_selection = analysis.selected.clone();
-    // The regions' poses (nominal IK) do not depend on the fit: reached on
-    // the other core meanwhile.
-    let (poses, fitted) = rayon::join(
-        || identify::region::plan(data),
-        || {
-            passes::fit(
-                &problem,
-                &estimated,
-                analysis,
-                &verification_touches,
-                how,
-                opt,
-            )
-        },
-    );
     let passes::Passes {
         fit,
         quality,

@@ -1,0 +1,129 @@
+//! The stages of a calibration before the regions' poses are needed: the
+//! problem, its analysis and the fit, staged while the poses are reached;
+//! and the outcome of a setup that is analysed only.
+
+use super::{Options, Outcome, passes, regions};
+use crate::identify::solve::Fitting;
+use crate::identify::{self, Dataset, IdentifyError, Prior, Verdict};
+use crate::scene::Role;
+use crate::verify::{self, TruthSet};
+
+/// What [`run_one`] stages before it needs the regions' poses.
+pub(super) enum Staged<'a> {
+    /// Analysed only (`analyze`, or an unobservable setup): nothing fitted.
+    Analysed {
+        problem: identify::Problem,
+        estimated: Vec<usize>,
+        analysis: identify::Identifiability,
+        prior: Prior,
+    },
+    Fitted {
+        problem: identify::Problem,
+        estimated: Vec<usize>,
+        first_selection: Vec<usize>,
+        passes: passes::Passes<'a>,
+        /// The first analysis found the setup unobservable (a partial fit).
+        unobservable: bool,
+        prior: Prior,
+    },
+}
+
+/// The problem, its analysis and, when the setup allows, the fit.
+pub(super) fn stage<'a>(data: &Dataset, opt: &'a Options) -> Result<Staged<'a>, IdentifyError> {
+    let (problem, estimated) = identify::build(data, &opt.planes, &opt.selection, opt.weighted)?;
+    identify::check_finite(&problem)?;
+    let th = &opt.thresholds;
+    let analysis = identify::analyse(data, &problem, &estimated, &opt.scaling, th);
+    if problem.rows() < analysis.rank_point {
+        return Err(IdentifyError::TooFewContacts {
+            contacts: problem.rows(),
+            needed: analysis.rank_point,
+        });
+    }
+    let prior = if problem.weighted {
+        opt.prior
+    } else {
+        Prior::None
+    };
+    let unobservable = analysis.verdict == Verdict::Unobservable;
+    if !opt.solve || (unobservable && !opt.allow_partial) {
+        return Ok(Staged::Analysed {
+            problem,
+            estimated,
+            analysis,
+            prior,
+        });
+    }
+    let how = Fitting {
+        prior,
+        prior_sigma: crate::identify::solve::PRIOR_SIGMA,
+        scaling: &opt.scaling,
+        thresholds: &opt.thresholds,
+        lm: &opt.lm,
+    };
+    let verification_touches = data.touches_with(Role::Verification);
+    let first_selection = analysis.selected.clone();
+    let passes = passes::fit(
+        &problem,
+        &estimated,
+        analysis,
+        &verification_touches,
+        how,
+        opt,
+    );
+    Ok(Staged::Fitted {
+        problem,
+        estimated,
+        first_selection,
+        passes,
+        unobservable,
+        prior,
+    })
+}
+
+/// The analysed-only outcome, its regions predicted at the nominal model.
+pub(super) fn analysed(
+    data: &Dataset,
+    truth: &TruthSet,
+    opt: &Options,
+    (problem, estimated, analysis, prior): (
+        identify::Problem,
+        Vec<usize>,
+        identify::Identifiability,
+        Prior,
+    ),
+    poses: &[identify::region::RegionPoses],
+) -> Outcome {
+    let spread = analysis.covariance.as_ref().map(|cov| regions::Spread {
+        cov,
+        selected: &analysis.selected,
+    });
+    let regions = regions::report(
+        &problem,
+        poses,
+        &analysis,
+        spread.as_ref(),
+        crate::identify::solve::PRIOR_SIGMA,
+        &opt.scaling,
+    );
+    let truth_regions = verify::regions(poses, &data.nominal, None, truth);
+    let refit_planes = !estimated.is_empty();
+    let verification = verify::verify(
+        data,
+        &problem,
+        &analysis,
+        None,
+        &opt.scaling,
+        truth,
+        refit_planes,
+    );
+    Outcome::not_calibrated(
+        problem,
+        estimated,
+        analysis,
+        verification,
+        opt,
+        prior,
+        (regions, truth_regions),
+    )
+}
