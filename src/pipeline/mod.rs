@@ -138,31 +138,16 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
     // The regions' poses (nominal IK) depend on the data alone: reached on
     // the other core meanwhile.
     let (poses, staged) = rayon::join(|| identify::region::plan(data), || stage::stage(data, opt));
-    let (problem, estimated, first_selection, fitted, unobservable, prior) = match staged? {
-        stage::Staged::Analysed {
-            problem,
-            estimated,
-            analysis,
-            prior,
-        } => {
-            let parts = (problem, estimated, analysis, prior);
-            return Ok(stage::analysed(data, truth, opt, parts, &poses));
-        }
-        stage::Staged::Fitted {
-            problem,
-            estimated,
-            first_selection,
-            passes,
-            unobservable,
-            prior,
-        } => (
-            problem,
-            estimated,
-            first_selection,
-            passes,
-            unobservable,
-            prior,
-        ),
+    let stage::Fitted {
+        problem,
+        estimated,
+        first_selection,
+        passes: fitted,
+        unobservable,
+        prior,
+    } = match staged? {
+        stage::Staged::Analysed(a) => return Ok(stage::analysed(data, truth, opt, a, &poses)),
+        stage::Staged::Fitted(f) => f,
     };
     let mut warnings = Vec::new();
     let refit_planes = !estimated.is_empty();

@@ -8,24 +8,28 @@ use crate::identify::{self, Dataset, IdentifyError, Prior, Verdict};
 use crate::scene::Role;
 use crate::verify::{self, TruthSet};
 
-/// What [`run_one`] stages before it needs the regions' poses.
+/// What [`super::run_one`] stages before it needs the regions' poses.
 pub(super) enum Staged<'a> {
     /// Analysed only (`analyze`, or an unobservable setup): nothing fitted.
-    Analysed {
-        problem: identify::Problem,
-        estimated: Vec<usize>,
-        analysis: identify::Identifiability,
-        prior: Prior,
-    },
-    Fitted {
-        problem: identify::Problem,
-        estimated: Vec<usize>,
-        first_selection: Vec<usize>,
-        passes: passes::Passes<'a>,
-        /// The first analysis found the setup unobservable (a partial fit).
-        unobservable: bool,
-        prior: Prior,
-    },
+    Analysed(Analysed),
+    Fitted(Fitted<'a>),
+}
+
+pub(super) struct Analysed {
+    problem: identify::Problem,
+    estimated: Vec<usize>,
+    analysis: identify::Identifiability,
+    prior: Prior,
+}
+
+pub(super) struct Fitted<'a> {
+    pub problem: identify::Problem,
+    pub estimated: Vec<usize>,
+    pub first_selection: Vec<usize>,
+    pub passes: passes::Passes<'a>,
+    /// The first analysis found the setup unobservable (a partial fit).
+    pub unobservable: bool,
+    pub prior: Prior,
 }
 
 /// The problem, its analysis and, when the setup allows, the fit.
@@ -47,12 +51,12 @@ pub(super) fn stage<'a>(data: &Dataset, opt: &'a Options) -> Result<Staged<'a>, 
     };
     let unobservable = analysis.verdict == Verdict::Unobservable;
     if !opt.solve || (unobservable && !opt.allow_partial) {
-        return Ok(Staged::Analysed {
+        return Ok(Staged::Analysed(Analysed {
             problem,
             estimated,
             analysis,
             prior,
-        });
+        }));
     }
     let how = Fitting {
         prior,
@@ -71,14 +75,14 @@ pub(super) fn stage<'a>(data: &Dataset, opt: &'a Options) -> Result<Staged<'a>, 
         how,
         opt,
     );
-    Ok(Staged::Fitted {
+    Ok(Staged::Fitted(Fitted {
         problem,
         estimated,
         first_selection,
         passes,
         unobservable,
         prior,
-    })
+    }))
 }
 
 /// The analysed-only outcome, its regions predicted at the nominal model.
@@ -86,12 +90,12 @@ pub(super) fn analysed(
     data: &Dataset,
     truth: &TruthSet,
     opt: &Options,
-    (problem, estimated, analysis, prior): (
-        identify::Problem,
-        Vec<usize>,
-        identify::Identifiability,
-        Prior,
-    ),
+    Analysed {
+        problem,
+        estimated,
+        analysis,
+        prior,
+    }: Analysed,
     poses: &[identify::region::RegionPoses],
 ) -> Outcome {
     let spread = analysis.covariance.as_ref().map(|cov| regions::Spread {
