@@ -50,7 +50,7 @@ fn read_urdf(path: &Path) -> Result<String, Failure> {
 fn load_recordings(args: &CalibrateArgs) -> Result<Loaded, Failure> {
     let mut recs = Vec::new();
     let mut warnings = Vec::new();
-    let mut seen: Vec<(String, u32, u64)> = Vec::new();
+    let mut seen: Vec<(String, u64)> = Vec::new();
     for path in &args.recordings {
         let src = path.display().to_string();
         if let Some(first) = same_file(path, &mut seen)?
@@ -119,16 +119,25 @@ fn load_recordings(args: &CalibrateArgs) -> Result<Loaded, Failure> {
 }
 
 /// The earlier input with the same bytes as `path`, if any; records it.
-fn same_file(path: &Path, seen: &mut Vec<(String, u32, u64)>) -> Result<Option<String>, Failure> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| Failure::Input(anyhow!("{}: cannot read: {e}", path.display())))?;
-    let (crc, len) = (crc32fast::hash(&bytes), bytes.len() as u64);
-    for (src, c, l) in seen.iter() {
-        if (*c, *l) == (crc, len) && std::fs::read(src).is_ok_and(|b| b == bytes) {
+/// Only inputs of the same length are read and compared (a single input is
+/// never read twice).
+fn same_file(path: &Path, seen: &mut Vec<(String, u64)>) -> Result<Option<String>, Failure> {
+    let cannot =
+        |e: std::io::Error| Failure::Input(anyhow!("{}: cannot read: {e}", path.display()));
+    let len = std::fs::metadata(path).map_err(cannot)?.len();
+    let mut bytes: Option<Vec<u8>> = None;
+    for (src, l) in seen.iter() {
+        if *l != len {
+            continue;
+        }
+        if bytes.is_none() {
+            bytes = Some(std::fs::read(path).map_err(cannot)?);
+        }
+        if std::fs::read(src).is_ok_and(|b| Some(&b) == bytes.as_ref()) {
             return Ok(Some(src.clone()));
         }
     }
-    seen.push((path.display().to_string(), crc, len));
+    seen.push((path.display().to_string(), len));
     Ok(None)
 }
 
