@@ -48,6 +48,20 @@ fn process_exit(runs: usize, args: &[&str], code: i32) -> f64 {
     })
 }
 
+/// One run of a command line (words split on whitespace), s; it must succeed.
+fn command(line: &str) -> f64 {
+    let mut words = line.split_whitespace();
+    let program = words.next().expect("PLANECAL_PEER names a program");
+    let args: Vec<&str> = words.collect();
+    time(1, || {
+        let out = std::process::Command::new(program)
+            .args(&args)
+            .output()
+            .expect("run the peer");
+        assert!(out.status.success(), "{line}: {out:?}");
+    })
+}
+
 fn main() {
     let scaling = Scaling {
         length: 1e-3,
@@ -187,11 +201,17 @@ fn main() {
         .copied()
         .chain(["--prior", "none", "--loss", "none", "--folds", "0"])
         .collect();
-    let (mut p_mcap, mut p_csv, mut p_ls) = (vec![], vec![], vec![]);
+    // A peer to compare the least squares with (issue 21: a C++ Ceres
+    // program on the same CSV), given as a command line, timed alike.
+    let peer = std::env::var("PLANECAL_PEER").ok();
+    let (mut p_mcap, mut p_csv, mut p_ls, mut p_peer) = (vec![], vec![], vec![], vec![]);
     for _ in 0..9 {
         p_mcap.push(process(1, &mcap_args));
         p_csv.push(process(1, &csv_args));
         p_ls.push(process_exit(1, &ls_args, 5));
+        if let Some(cmd) = &peer {
+            p_peer.push(command(cmd));
+        }
     }
     let (p_mcap, p_csv, p_ls) = (median(p_mcap), median(p_csv), median(p_ls));
     println!("{:<46} {:>5} {:>10}", "what", "runs", "median");
@@ -246,6 +266,16 @@ fn main() {
         9,
         p_ls * 1e3
     );
+    if let Some(cmd) = &peer {
+        let t = median(p_peer);
+        println!(
+            "{:<46} {:>5} {:>7.1} ms  (planecal / peer = {:.2})",
+            format!("process: PLANECAL_PEER ({cmd})"),
+            9,
+            t * 1e3,
+            p_ls / t
+        );
+    }
     println!(
         "{:<46} {:>5} {:>7.1} ms",
         "analyze three_plates: planning the contacts",

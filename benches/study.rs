@@ -1,6 +1,7 @@
 //! `cargo bench --bench study`: times the study's runs (sim → identify →
 //! verify, in memory) in kinematic mode, one at a time and in parallel, and
-//! prints runs per second (median of several repetitions).
+//! prints runs per second (median of several repetitions); then the table
+//! part at five seeds as a whole process.
 
 use std::path::Path;
 use std::time::Instant;
@@ -39,6 +40,23 @@ fn main() {
             })
             .collect(),
     );
+    // Issue 21's figure: the table part at five seeds as a process (its
+    // runs share a cell's simulation across the noise types).
+    let out = std::env::temp_dir().join(format!("planecal-bench-study-{}", std::process::id()));
+    let t0 = Instant::now();
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_planecal"))
+        .args([
+            "study", "--parts", "table", "--seeds", "5", "--quiet", "--out",
+        ])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .expect("run planecal study");
+    let table5 = t0.elapsed().as_secs_f64();
+    assert!(status.success(), "planecal study: {status}");
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_file(out.with_extension("md"));
     let n = keys.len() as f64;
     println!("{:<52} {:>5} {:>12}", "what", "runs", "median");
     println!(
@@ -58,5 +76,12 @@ fn main() {
         ),
         3,
         n / parallel
+    );
+    println!(
+        "{:<52} {:>5} {:>8.1} s  ({:.1} runs/s)",
+        "process: study --parts table --seeds 5 (195 runs)",
+        1,
+        table5,
+        195.0 / table5
     );
 }
