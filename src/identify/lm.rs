@@ -22,7 +22,10 @@ pub struct LmOptions {
     /// Stop when the largest cosine between the residuals and a Jacobian
     /// column is below this (MINPACK gtol). Default 1e-10.
     pub gradient_tolerance: f64,
-    /// Initial damping, relative to the largest diagonal of JᵀJ. Default 1e-3.
+    /// Initial damping, relative to the largest diagonal of JᵀJ. Default
+    /// 1e-8: a calibration's model is nearly linear over its error bounds,
+    /// so Gauss-Newton steps are taken at once (a step that raises the cost
+    /// still raises the damping). 1e-3 took 10 iterations where 5 do.
     pub initial_damping: f64,
     /// A cost at or below this is an exact fit (noise-free data), where the
     /// residuals are rounding and no step can be seen to lower them. Default 0.
@@ -36,7 +39,7 @@ impl Default for LmOptions {
             cost_tolerance: 1e-12,
             step_tolerance: 1e-10,
             gradient_tolerance: 1e-10,
-            initial_damping: 1e-3,
+            initial_damping: 1e-8,
             exact_cost: 0.0,
         }
     }
@@ -290,8 +293,11 @@ mod tests {
 
     #[test]
     fn stops_at_max_iterations() {
+        // Rosenbrock is far from linear: damped from the start, so that
+        // both steps are taken and lower the cost.
         let opt = LmOptions {
             max_iterations: 2,
+            initial_damping: 1e-3,
             ..LmOptions::default()
         };
         let res = minimize(&Rosenbrock, DVector::from_vec(vec![-1.2, 1.0]), &opt);

@@ -107,9 +107,6 @@ pub(crate) struct Fit {
     pub termination: Termination,
 }
 
-/// Initial damping (relative to JᵀJ's largest diagonal) of a warm start.
-const WARM_DAMPING: f64 = 1e-8;
-
 /// Levenberg-Marquardt on `selected` from `x0`; then, when `reselect` is
 /// given, the subset is chosen again at the estimate and the solve continues
 /// from there, until the subset or the estimate stops changing.
@@ -123,16 +120,8 @@ pub(crate) fn fit<P: Residuals>(
     reselect: Option<Reselect>,
 ) -> Fit {
     let params = problem.params();
-    // From a warm start (an earlier solve of nearly these rows) the model is
-    // nearly linear about x0: little damping lets Gauss-Newton take it.
-    let warm = x0.iter().any(|&v| v != 0.0);
     let opt = &LmOptions {
         exact_cost: problem.rounding_cost(),
-        initial_damping: if warm {
-            WARM_DAMPING
-        } else {
-            opt.initial_damping
-        },
         ..*opt
     };
     let mut x = x0.to_vec();
