@@ -249,11 +249,11 @@ pub fn reach(region: &Region, data: &Dataset) -> RegionPoses {
     // then the pose reached before nearest to the target.
     let mut reached = Tips::new(chain, Vec::with_capacity(targets.len()));
     let mut reached_at = Vec::with_capacity(targets.len());
-    for (i, ((p, axes), first)) in targets.iter().zip(first).enumerate() {
+    for (i, ((p, axes), mut first)) in targets.iter().zip(first).enumerate() {
         let last = reached.nearest(p, 1).first().copied();
         let q = axes.iter().enumerate().find_map(|(k, axis)| {
             let contacts = if k == 0 {
-                first.clone()
+                first.take()
             } else {
                 from_contacts(p, axis)
             };

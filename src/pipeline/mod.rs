@@ -28,7 +28,6 @@ use crate::identify::robust::RobustOptions;
 use crate::identify::{
     self, Dataset, IdentifyError, Planes, Prior, Scaling, Selection, Thresholds,
 };
-use crate::scene::Role;
 use crate::verify::{self, TruthSet};
 
 /// What to run; the defaults are documented in the README.
@@ -143,6 +142,7 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         estimated,
         first_selection,
         passes: fitted,
+        verification_touches,
         unobservable,
         prior,
     } = match staged? {
@@ -151,7 +151,6 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
     };
     let mut warnings = Vec::new();
     let refit_planes = !estimated.is_empty();
-    let verification_touches = data.touches_with(Role::Verification);
     let passes::Passes {
         fit,
         quality,

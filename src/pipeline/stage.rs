@@ -27,6 +27,8 @@ pub(super) struct Fitted<'a> {
     pub estimated: Vec<usize>,
     pub first_selection: Vec<usize>,
     pub passes: passes::Passes<'a>,
+    /// The verification contacts (readings only), for predictions there.
+    pub verification_touches: Vec<identify::Touch>,
     /// The first analysis found the setup unobservable (a partial fit).
     pub unobservable: bool,
     pub prior: Prior,
@@ -80,6 +82,7 @@ pub(super) fn stage<'a>(data: &Dataset, opt: &'a Options) -> Result<Staged<'a>, 
         estimated,
         first_selection,
         passes,
+        verification_touches,
         unobservable,
         prior,
     }))

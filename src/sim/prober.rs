@@ -161,7 +161,11 @@ pub fn unread(scene: &crate::scene::Scene) -> crate::scene::Scene {
 /// What `scene`'s encoders read for the contacts of a kinematic run of
 /// [`unread`]`(scene)`, taken in the order the run logged them: the readings
 /// `scene`'s own run logs, bit for bit (the same stream, drawn in turn).
-pub fn read(scene: &crate::scene::Scene, chain: &Chain, contacts: &mut [crate::contact::Contact]) {
+pub fn read<'a>(
+    scene: &crate::scene::Scene,
+    chain: &Chain,
+    contacts: impl IntoIterator<Item = &'a mut crate::contact::Contact>,
+) {
     let mut rng = super::session_rng(scene, super::Stream::ContactNoise);
     let e = Encoders::of(&scene.noise, chain);
     for c in contacts {

@@ -350,22 +350,23 @@ pub fn run_all(
     tick: &(dyn Fn() + Sync),
 ) -> Vec<Result<RunResult, StudyError>> {
     use rayon::prelude::*;
-    let mut groups: Vec<(RunKey, Vec<usize>)> = Vec::new();
+    // The keys' indices, grouped by cell (the key but its noise type).
+    let mut groups: Vec<Vec<usize>> = Vec::new();
     let mut at = std::collections::HashMap::new();
     for (i, k) in keys.iter().enumerate() {
         let cell = RunKey {
             noise: NoiseType::I,
             ..k.clone()
         };
-        let g = *at.entry(cell.clone()).or_insert_with(|| {
-            groups.push((cell, vec![]));
+        let g = *at.entry(cell).or_insert_with(|| {
+            groups.push(vec![]);
             groups.len() - 1
         });
-        groups[g].1.push(i);
+        groups[g].push(i);
     }
     let done: Vec<Vec<(usize, Result<RunResult, StudyError>)>> = groups
         .par_iter()
-        .map(|(_, idx)| {
+        .map(|idx| {
             let ks: Vec<RunKey> = idx.iter().map(|&i| keys[i].clone()).collect();
             idx.iter()
                 .copied()

@@ -71,7 +71,6 @@ pub fn run_shared(
         let scene = scene_of(key, scenes_dir)?;
         let same = shared(&scene, mode);
         if last.as_ref().is_none_or(|(s, _)| *s != same) {
-            last = None;
             last = Some((same, simulate_key(key, &scene, mode)?));
         }
         let (_, unread) = last.as_ref().expect("set above");

@@ -161,11 +161,7 @@ impl Unread {
             let mut contacts = s.contacts.clone();
             if self.mode == Mode::Kinematic {
                 scene.noise = noise.clone();
-                let mut read: Vec<Contact> = contacts.iter().map(|(c, _)| c.clone()).collect();
-                sim::read(&scene, &s.robot.chain, &mut read);
-                for ((c, _), r) in contacts.iter_mut().zip(read) {
-                    *c = r;
-                }
+                sim::read(&scene, &s.robot.chain, contacts.iter_mut().map(|(c, _)| c));
             } else {
                 debug_assert_eq!(&scene.noise, noise, "a physics run is read as it ran");
             }
