@@ -6,6 +6,7 @@
 //! cannot drift apart. The ground truth ([`TruthSet`]) reaches only the
 //! verification.
 
+mod canonical;
 pub mod choice;
 mod decision;
 pub mod effect_groups;
@@ -88,7 +89,30 @@ impl Options {
 
 /// The pipeline on `data`; `truth` only for the verification's true errors.
 /// Sessions that disagree are calibrated on separate planes (see [`sessions`]).
+/// The data are first put in canonical order ([`canonical`]): the same
+/// inputs in any order give the same model and decision.
 pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, IdentifyError> {
+    let canon = canonical::canonical(data, truth);
+    let mut outcome = run_canonical(&canon.data, &canon.truth, opt)?;
+    if canon.reordered && outcome.data.is_none() {
+        outcome.data = Some(canon.data.clone());
+    }
+    // Contacts are named by their index on their plate in the input's order.
+    let calibrated = outcome.data.as_ref().unwrap_or(&canon.data);
+    for o in &mut outcome.outliers {
+        if let Some(i) = canon.input_index(calibrated, &o.plate, o.index) {
+            o.index = i;
+        }
+    }
+    Ok(outcome)
+}
+
+/// [`run`] on data in canonical order.
+fn run_canonical(
+    data: &Dataset,
+    truth: &TruthSet,
+    opt: &Options,
+) -> Result<Outcome, IdentifyError> {
     let (mut d, mut t, mut planes, mut report) = sessions::resolve(data, truth, opt)?;
     // With `--params auto`: sessions the arm's effects reconcile are pooled.
     let mut opt = opt.clone();
