@@ -134,18 +134,21 @@ pub struct ModelArgs {
     /// Plate planes as recorded (`known`, the paper's case) or estimated (`unknown`).
     #[arg(long, default_value = "known", value_enum)]
     pub planes: PlanesArg,
-    /// With --planes unknown: a calibration plate whose plane is known (fixes the scale). Repeatable.
+    /// With --planes unknown: a plate whose plane is known (a calibration
+    /// plate's fixes the scale; a verification plate's is then held as
+    /// stated, not refitted to each model). Repeatable.
     #[arg(long, value_name = "PLATE")]
     pub known_plate: Vec<String>,
-    /// Robot parameters to identify: `all`, `auto` (all, or when the fit
-    /// does not match its noise the first of offsets → +tip → +links →
-    /// all → all with each effect group the data can act on, within one
-    /// standard error of the best held-out score, fold by fold; sessions that disagree
-    /// are pooled when `compliance` or `latency` reconciles them), or a
-    /// comma list of groups (`offsets`, `origins`, `tip`, `links`; beyond
-    /// geometry `compliance`, `backlash`, `thermal`, `pretravel`,
-    /// `latency`) and names (`joint2.dx`, `joint3.offset`).
-    #[arg(long, default_value = "all")]
+    /// Robot parameters to identify: `choose` (default: the geometric
+    /// model `all`, or when the fit does not match its noise or there are
+    /// several sessions, the set among offsets → +tip → +links → all,
+    /// with its session split, that predicts the least error where the
+    /// arm works), `auto` (that choice with every effect group the data
+    /// can act on too), `all` (exactly every origin error and zero
+    /// offset), or a comma list of groups (`offsets`, `origins`, `tip`,
+    /// `links`; beyond geometry `compliance`, `backlash`, `thermal`,
+    /// `pretravel`, `latency`) and names (`joint2.dx`, `joint3.offset`).
+    #[arg(long, default_value = "choose")]
     pub params: String,
     /// Do not weight residuals by the stated noise.
     #[arg(long)]
@@ -164,15 +167,24 @@ pub struct ModelArgs {
     #[arg(long, default_value_t = 5, value_name = "N", value_parser = parse_folds)]
     pub folds: usize,
     /// Sessions (one a recording, or a contacts file's `session` column):
-    /// `auto` tests whether they agree on the plates and calibrates them on
-    /// separate planes when they do not; `pool` pools them anyway; `split`
-    /// always gives each later session's plates planes of their own.
-    #[arg(long, value_enum, default_value_t = SessionsArg::Auto)]
+    /// `choose` chooses with the parameter set among pooled, split as the
+    /// sessions test says and every later plate apart, by the error each
+    /// predicts where the arm works; `auto` tests whether they agree on the
+    /// plates and calibrates them on separate planes when they do not;
+    /// `pool` pools them anyway; `split` always gives each later session's
+    /// plates planes of their own.
+    #[arg(long, value_enum, default_value_t = SessionsArg::Choose)]
     pub sessions: SessionsArg,
     /// The stated noise is not known: its level comes from the residuals,
     /// and a fit far beyond it is not rejected for that.
     #[arg(long)]
     pub noise_unknown: bool,
+    /// Tolerance of a stated verification plane, ± µm at its contacts: the
+    /// plate may lie this far off its statement without refusing a model
+    /// [default: 2 × the stated roughness, at least 5; without a stated
+    /// noise, 3 × the fit's residual RMS].
+    #[arg(long, value_name = "UM", allow_negative_numbers = true)]
+    pub check_tolerance_um: Option<f64>,
     /// Error bound on lengths for column scaling and the practical rank, mm
     /// [default: the scene's perturbation, else 1].
     // A negative value reaches the range check, not clap's "unexpected argument".
@@ -214,6 +226,12 @@ pub struct CalibrateArgs {
     /// The cell's plates (TOML: the scene's [[plates]] keys, [noise], ball_radius_mm).
     #[arg(long, value_name = "PLATES.toml")]
     pub plates: Option<PathBuf>,
+    /// Points a laser tracker measured, as a check where the arm works (CSV:
+    /// the URDF's joints by name, `x_m,y_m,z_m` in the tracker's frame, an
+    /// optional `session`); scored with the tracker's frame and reflector
+    /// fitted on half, never fitted by the calibration.
+    #[arg(long, value_name = "CSV")]
+    pub points: Option<PathBuf>,
     #[command(flatten)]
     pub model: ModelArgs,
     /// Use this nominal URDF instead of the one attached to the recording.
@@ -307,6 +325,7 @@ pub enum PlanesArg {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum SessionsArg {
+    Choose,
     Auto,
     Pool,
     Split,
@@ -316,6 +335,7 @@ impl From<SessionsArg> for planecal::pipeline::sessions::SessionPolicy {
     fn from(s: SessionsArg) -> Self {
         use planecal::pipeline::sessions::SessionPolicy;
         match s {
+            SessionsArg::Choose => SessionPolicy::Choose,
             SessionsArg::Auto => SessionPolicy::Auto,
             SessionsArg::Pool => SessionPolicy::Pool,
             SessionsArg::Split => SessionPolicy::Split,

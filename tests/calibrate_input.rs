@@ -126,7 +126,7 @@ fn bad_flags() {
             "plate9",
         ],
         2,
-        "`plate9`: no calibration plate",
+        "`plate9`: no plate of that name",
     );
     one_line_error(
         &[

@@ -312,3 +312,41 @@ fn one_fold_is_an_error_and_the_same_recording_twice_too() {
             .any(|w| w["code"] == "deficient")
     );
 }
+
+/// A stated verification plane is a statement within a tolerance (issue
+/// 32): a check plate 20 µm off its statement (twice its roughness) does
+/// not refuse a calibration that makes the arm far better there, one half
+/// a millimetre off does, and the reason names the misfit.
+#[test]
+fn a_check_plate_within_its_tolerance_does_not_refuse_a_good_calibration() {
+    let s = scene("four_plates");
+    let sim = simulate(&s, Mode::Kinematic).unwrap();
+    let opt = options(&s);
+    let check = sim
+        .data
+        .plates
+        .iter()
+        .position(|p| p.role == planecal::scene::Role::Verification)
+        .unwrap();
+    let moved = |by: f64| {
+        let mut d = sim.data.clone();
+        d.plates[check].plane.offset += by;
+        run(&sim, &d, &opt)
+    };
+    accepted_and_better(&moved(20e-6), "20 µm off");
+    let o = moved(0.5e-3);
+    assert_eq!(o.decision.status, Status::Rejected, "{:?}", o.decision);
+    let why = &o.decision.reasons[0];
+    assert_eq!(why.code, Reason::VerificationWorse);
+    assert!(
+        why.message.contains("its stated plane is 0.49"),
+        "{}",
+        why.message
+    );
+    // A stated tolerance moves the line: 0.6 mm takes the 0.5 mm.
+    let mut loose = opt.clone();
+    loose.rules.check_tolerance = Some(0.6e-3);
+    let mut d = sim.data.clone();
+    d.plates[check].plane.offset += 0.5e-3;
+    accepted_and_better(&run(&sim, &d, &loose), "0.5 mm off, ±0.6 mm stated");
+}

@@ -15,8 +15,13 @@ use planecal::sim::Mode;
 use planecal::study::simulate_sessions;
 
 fn auto() -> Options {
+    options("auto")
+}
+
+/// The geometric model exactly, its sessions as their test says (before issue 32).
+fn geometric() -> Options {
     let mut o = options("all");
-    o.choose_model = true;
+    o.sessions = planecal::pipeline::sessions::SessionPolicy::Auto;
     o
 }
 
@@ -25,18 +30,24 @@ fn both(name: &str, seed: u64) -> (Outcome, Outcome) {
     let mut s = Scene::load(Path::new(&format!("scenes/{name}.toml"))).unwrap();
     s.seed = seed;
     let sim = simulate_sessions(&s, Mode::Kinematic).unwrap();
-    let all = pipeline::run(&sim.data, &sim.truth, &options("all")).unwrap();
+    let all = pipeline::run(&sim.data, &sim.truth, &geometric()).unwrap();
     let chosen = pipeline::run(&sim.data, &sim.truth, &auto()).unwrap();
     (all, chosen)
 }
 
+/// The parameter set the structure choice calibrated (None: no choice made).
 fn chosen(o: &Outcome) -> Option<&str> {
-    o.model_choice.as_ref().map(|c| c.chosen.as_str())
+    o.structure
+        .as_ref()
+        .and_then(|c| c.chosen())
+        .map(|c| c.params.as_str())
 }
 
+/// Sessions pooled with an effect group: the set chosen, with no plate apart.
 fn explained(o: &Outcome) -> Option<&str> {
-    let e = o.sessions.as_ref()?.explained.as_ref()?;
-    Some(e.params.as_str())
+    let c = o.structure.as_ref()?.chosen()?;
+    (o.sessions.is_some() && c.separate_planes.is_empty() && c.params.starts_with("all,"))
+        .then_some(c.params.as_str())
 }
 
 /// ≈ 1 mm of growth over the run: the geometric fit is flagged and wrong
@@ -126,7 +137,7 @@ fn a_reflectors_weight_shows_and_auto_explains_it() {
         s.seed = seed;
         s.sessions[1].payload.as_mut().unwrap().mass = 2.7;
         let sim = simulate_sessions(&s, Mode::Kinematic).unwrap();
-        let all = pipeline::run(&sim.data, &sim.truth, &options("all")).unwrap();
+        let all = pipeline::run(&sim.data, &sim.truth, &geometric()).unwrap();
         let auto = pipeline::run(&sim.data, &sim.truth, &auto()).unwrap();
         let mut one = s.clone();
         one.sessions.truncate(1);

@@ -223,12 +223,24 @@ fn a_better_arm_than_the_bounds_is_not_made_worse_by_bowed_tables() {
         s.perturbation.robot.length /= 10.0;
         s.perturbation.robot.angle /= 10.0;
         let (_, o) = calibrate(&s, &opt);
-        let (nominal, calibrated) = plate4(&o);
         if o.decision.status == Status::Accepted {
-            let c = calibrated.unwrap();
+            // Better on plate 4 (RMS true 3-D error, as issue 32 counts)
+            // and where the arm works, raw and registered.
+            let v = o.verification.as_ref().unwrap();
+            let (n, c) = (
+                v.nominal.true_error.unwrap().rms_mm,
+                v.calibrated.as_ref().unwrap().true_error.unwrap().rms_mm,
+            );
             assert!(
-                c < nominal,
-                "seed {seed}: accepted, {c:.3} mm against {nominal:.3} nominal"
+                c < n,
+                "seed {seed}: accepted, {c:.3} mm against {n:.3} nominal"
+            );
+            let r = &o.region_truth[0];
+            let rc = r.calibrated.unwrap();
+            assert!(
+                rc.rms_mm < r.nominal.rms_mm && rc.registered_rms_mm < r.nominal.registered_rms_mm,
+                "seed {seed}: accepted, region {rc:?} against {:?}",
+                r.nominal
             );
         }
         // The bowed tables are modelled, and the loose bounds named.

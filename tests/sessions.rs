@@ -33,6 +33,8 @@ fn old(s: &Scene) -> Options {
     let mut o = options(s);
     o.rules = Rules::before_issue_17();
     o.sessions = SessionPolicy::Pool;
+    // Exactly the full set: no structure chosen (issue 32).
+    o.choose_set = false;
     o
 }
 

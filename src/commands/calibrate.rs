@@ -148,7 +148,9 @@ fn check_duplicates(
     allow: bool,
     warnings: &mut Vec<Warning>,
 ) -> Result<(), Failure> {
-    let (same, close) = planecal::identify::data::duplicates(&data.touches, 1e-6);
+    // Rounding to 5 decimals moves a reading by 5 µrad at most; real
+    // repeated touches differ by tens of µrad (the encoders and the arm).
+    let (same, close) = planecal::identify::data::duplicates(&data.touches, NEAR);
     let name = |i: usize| {
         let t = &data.touches[i];
         let index = data.touches[..i]
@@ -172,12 +174,33 @@ fn check_duplicates(
             if pairs.len() > 3 { "; ..." } else { "" }
         )
     };
-    if !same.is_empty() {
-        let message = format!(
+    // Contacts with a twin: identical, or as close as rounding makes them.
+    let mut twinned: Vec<usize> = same
+        .iter()
+        .chain(&close)
+        .flat_map(|&(i, j)| [i, j])
+        .collect();
+    twinned.sort_unstable();
+    twinned.dedup();
+    let repeated = 2 * twinned.len() >= data.touches.len();
+    let message = if !same.is_empty() {
+        Some(format!(
             "{} pair(s) of contacts with identical readings ({}): the same data read twice?",
             same.len(),
             list(&same)
-        );
+        ))
+    } else if repeated {
+        Some(format!(
+            "{} of {} contacts have a twin within {:.0} µrad on every joint ({}): the same contacts given twice, rounded?",
+            twinned.len(),
+            data.touches.len(),
+            NEAR * 1e6,
+            list(&close)
+        ))
+    } else {
+        None
+    };
+    if let Some(message) = message {
         if !allow {
             return Err(Failure::Input(anyhow!(
                 "{message} (--allow-duplicate to use them anyway)"
@@ -185,18 +208,22 @@ fn check_duplicates(
         }
         warnings.push(Warning::new(WarningCode::DuplicateContacts, message));
     }
-    if !close.is_empty() {
+    if !close.is_empty() && !repeated {
         warnings.push(Warning::new(
             WarningCode::DuplicateContacts,
             format!(
-                "{} pair(s) of contacts whose readings agree within 1 µrad on every joint ({}): real readings carry noise; repeated rows?",
+                "{} pair(s) of contacts whose readings agree within {:.0} µrad on every joint ({}): real readings carry noise; repeated rows?",
                 close.len(),
+                NEAR * 1e6,
                 list(&close)
             ),
         ));
     }
     Ok(())
 }
+
+/// Readings this close on every joint (rad, or m) are one reading rounded.
+const NEAR: f64 = 1e-5;
 
 /// Where a real cell's contacts come from.
 enum Source<'a> {
@@ -269,6 +296,10 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
     };
     let mut warnings = warnings;
     check_duplicates(&data, args.allow_duplicate, &mut warnings)?;
+    let data = match &args.points {
+        Some(path) => super::cell_input::with_points(data, path)?,
+        None => data,
+    };
     let mut options = model::options(&args.model, scene.as_ref())?;
     options.allow_partial = args.allow_partial;
     let (outcome, report) = model::run(&data, &truth, &options, inputs, warnings, &name)?;

@@ -1,7 +1,8 @@
 //! A real cell's contacts for `calibrate`: a CSV file or a ROS 2 bag, each
 //! contact checked against the URDF's limits and given its joint torques
 //! under the loads the plates file's `[tool]` states (for `compliance`),
-//! and the approach along the plate's normal (for `backlash`, `pretravel`).
+//! and the approach along the plate's normal (for `backlash`, `pretravel`);
+//! and a tracker's points (`--points`).
 
 use std::path::Path;
 
@@ -9,9 +10,9 @@ use anyhow::anyhow;
 use nalgebra::Vector3;
 
 use super::Failure;
-use planecal::identify::Touch;
 use planecal::identify::data::check_limits;
 use planecal::identify::motion::{self, Approach};
+use planecal::identify::{Dataset, Touch};
 use planecal::recording::effects::StatedLoads;
 use planecal::recording::{contacts_csv, rosbag};
 use planecal::robot::Chain;
@@ -124,4 +125,51 @@ fn along_normal(
         motion::motion(chain, q, &dir),
         Approach::new(chain, q, &dir, loads.touch_speed, loads.latch_period),
     )
+}
+
+/// `data` with the tracker points of `path` (`--points`): their sessions by
+/// name (a file without a `session` column belongs to the only session),
+/// their readings within the URDF's limits, their torques under their
+/// session's stated loads.
+pub fn with_points(mut data: Dataset, path: &Path) -> Result<Dataset, Failure> {
+    let src = path.display().to_string();
+    let joints = data.nominal.joint_names();
+    let rows = planecal::recording::points_csv::read_points(path, &joints)
+        .map_err(|e| Failure::Input(e.into()))?;
+    for r in rows {
+        let at = format!("{src}:{}", r.line);
+        let session = match &r.session {
+            Some(name) => data
+                .sessions
+                .iter()
+                .position(|s| s == name)
+                .ok_or_else(|| {
+                    Failure::Input(anyhow!(
+                        "{at}: session `{name}` is none of the contacts' sessions ({})",
+                        data.sessions.join(", ")
+                    ))
+                })?,
+            None if data.sessions.len() == 1 => 0,
+            None => {
+                return Err(Failure::Input(anyhow!(
+                    "{src}: no `session` column, and the contacts come in {} sessions ({}): name each point's",
+                    data.sessions.len(),
+                    data.sessions.join(", ")
+                )));
+            }
+        };
+        check_limits(&data.nominal, &r.q, &at).map_err(|e| Failure::Input(e.into()))?;
+        let torque = data
+            .loads
+            .get(session)
+            .map(|l| l.torque(&data.nominal, &r.q, None))
+            .unwrap_or_default();
+        data.points.push(planecal::identify::TrackerPoint {
+            q: r.q,
+            session,
+            torque,
+            point: nalgebra::Point3::new(r.point[0], r.point[1], r.point[2]),
+        });
+    }
+    Ok(data)
 }

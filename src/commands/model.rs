@@ -47,10 +47,12 @@ pub fn scaling(args: &ModelArgs, scene: Option<&Scene>) -> Result<Scaling, Failu
 pub fn options(args: &ModelArgs, scene: Option<&Scene>) -> Result<Options, Failure> {
     let mut o = Options::new(scaling(args, scene)?);
     o.planes = planes(args)?;
-    // `auto`: every parameter, or a smaller nested set where held-out
-    // scores say so (fits that do not match their noise).
+    // `choose` (default): the geometric set chosen with the sessions when
+    // there is anything to choose; `auto`: with the effect groups too;
+    // anything else exactly as given.
     o.choose_model = args.params == "auto";
-    o.selection = if o.choose_model {
+    o.choose_set = matches!(args.params.as_str(), "choose" | "auto");
+    o.selection = if o.choose_set {
         Selection::All
     } else {
         Selection::parse(&args.params)
@@ -61,6 +63,14 @@ pub fn options(args: &ModelArgs, scene: Option<&Scene>) -> Result<Options, Failu
     o.folds = args.folds;
     o.noise_unknown = args.noise_unknown;
     o.sessions = args.sessions.into();
+    if let Some(t) = args.check_tolerance_um {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(Failure::Input(anyhow!(
+                "--check-tolerance-um: must be a number of micrometres, at least 0"
+            )));
+        }
+        o.rules.check_tolerance = Some(t * 1e-6);
+    }
     Ok(o)
 }
 

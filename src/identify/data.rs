@@ -194,6 +194,7 @@ pub fn from_recordings(
         regions: vec![],
         sessions,
         loads,
+        points: vec![],
     })
 }
 
@@ -240,6 +241,7 @@ pub fn from_scene(
                 .map_or_else(|| scene.name.clone(), |s| s.name.clone()),
         ],
         loads: vec![loads],
+        points: vec![],
     }
 }
 
@@ -278,14 +280,18 @@ pub fn from_cell(
         regions: cell.regions.clone(),
         loads: vec![StatedLoads::of_tool(&cell.tool, None); sessions.len()],
         sessions,
+        points: vec![],
     })
 }
+
+/// Index pairs of contacts.
+pub type Pairs = Vec<(usize, usize)>;
 
 /// Pairs (i, j), i < j, of `touches` on the same plate whose readings are
 /// identical bit for bit, and those within `near` (rad, or m) on every joint
 /// but not identical: the same data read twice, and contacts suspiciously
 /// alike (real readings carry noise).
-pub fn duplicates(touches: &[Touch], near: f64) -> (Vec<(usize, usize)>, Vec<(usize, usize)>) {
+pub fn duplicates(touches: &[Touch], near: f64) -> (Pairs, Pairs) {
     // Sorted by the first reading, a pair can only be near within a window.
     let mut order: Vec<usize> = (0..touches.len()).collect();
     let first = |i: usize| touches[i].q.first().copied().unwrap_or(0.0);

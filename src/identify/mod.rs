@@ -41,6 +41,20 @@ pub struct DataPlate {
     pub plane: Plane,
 }
 
+/// A point a laser tracker measured with the arm still at readings `q`,
+/// in the tracker's frame (`calibrate --points`): a check, never fitted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackerPoint {
+    pub q: Vec<f64>,
+    /// Index into `Dataset::sessions`.
+    pub session: usize,
+    /// The joints' torques under the session's stated loads (N·m; empty
+    /// without), for a compliance.
+    pub torque: Vec<f64>,
+    /// m, tracker frame.
+    pub point: nalgebra::Point3<f64>,
+}
+
 /// What a real cell provides: the nominal robot and plates, the ball
 /// radius, the stated noise and the contacts' joint readings.
 #[derive(Debug, Clone)]
@@ -59,6 +73,8 @@ pub struct Dataset {
     pub sessions: Vec<String>,
     /// The loads each session states (payload, trigger force), same order.
     pub loads: Vec<crate::recording::effects::StatedLoads>,
+    /// Points a tracker measured (`--points`): checks only.
+    pub points: Vec<TrackerPoint>,
 }
 
 impl Dataset {
@@ -81,6 +97,22 @@ pub enum Planes {
     },
 }
 
+impl Planes {
+    /// Whether the verification plates' stated planes are only guesses
+    /// (`--planes unknown` naming none of them known): the verification
+    /// then takes each model's residuals about a plane fitted to its own
+    /// ball centres. A stated plane is never refitted otherwise.
+    pub fn verification_unknown(&self, data: &Dataset) -> bool {
+        match self {
+            Planes::Known => false,
+            Planes::Unknown { known } => !data
+                .plates
+                .iter()
+                .any(|p| p.role == Role::Verification && known.contains(&p.name)),
+        }
+    }
+}
+
 /// Problems that stop the identification before it starts.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -89,7 +121,7 @@ pub enum IdentifyError {
     NoCalibrationContacts,
     #[error("no contacts on a verification plate: a plan has nowhere to predict its error")]
     NoVerificationContacts,
-    #[error("--known-plate `{0}`: no calibration plate of that name")]
+    #[error("--known-plate `{0}`: no plate of that name")]
     UnknownPlate(String),
     #[error(transparent)]
     Param(#[from] model::UnknownParam),
@@ -132,12 +164,10 @@ pub fn build(
     let estimated: Vec<usize> = match planes {
         Planes::Known => vec![],
         Planes::Unknown { known } => {
+            // A verification plate may be named too: its plane is then a
+            // statement the verification holds the models to.
             for k in known {
-                if !data
-                    .plates
-                    .iter()
-                    .any(|p| &p.name == k && p.role == Role::Calibration)
-                {
+                if !data.plates.iter().any(|p| &p.name == k) {
                     return Err(IdentifyError::UnknownPlate(k.clone()));
                 }
             }

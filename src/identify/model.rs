@@ -148,6 +148,14 @@ impl Selection {
         }
     }
 
+    /// The `--params` text that parses back to this selection.
+    pub fn text(&self) -> String {
+        match self {
+            Selection::All => "all".into(),
+            Selection::Some(items) => items.join(","),
+        }
+    }
+
     fn keeps(&self, p: &Param, chain: &Chain) -> bool {
         let tip_joint = chain.joints.len() - 1;
         // A component the nominal origin has, above rounding (m or rad).

@@ -90,6 +90,23 @@ pub fn canonical(data: &Dataset, truth: &TruthSet) -> Canonical {
             .then_with(|| touches(x, y))
     });
     out.touches = input.iter().map(|&i| moved[i].clone()).collect();
+    // Tracker points by session, readings and measurement.
+    let mut points: Vec<crate::identify::TrackerPoint> = data
+        .points
+        .iter()
+        .map(|p| crate::identify::TrackerPoint {
+            session: session_rank.get(p.session).copied().unwrap_or(p.session),
+            ..p.clone()
+        })
+        .collect();
+    points.sort_by(|a, b| {
+        a.session
+            .cmp(&b.session)
+            .then_with(|| slices(&a.q, &b.q))
+            .then_with(|| slices(a.point.coords.as_slice(), b.point.coords.as_slice()))
+    });
+    let points_moved = points != data.points;
+    out.points = points;
     let mut t = truth.clone();
     if truth.tips.len() == data.touches.len() {
         t.tips = input.iter().map(|&i| truth.tips[i]).collect();
@@ -97,7 +114,8 @@ pub fn canonical(data: &Dataset, truth: &TruthSet) -> Canonical {
     if truth.planes.len() == data.plates.len() {
         t.planes = placed(&truth.planes, &plate_rank);
     }
-    let reordered = input.iter().enumerate().any(|(k, &i)| k != i)
+    let reordered = points_moved
+        || input.iter().enumerate().any(|(k, &i)| k != i)
         || plate_rank.iter().enumerate().any(|(k, &r)| k != r)
         || session_rank.iter().enumerate().any(|(k, &r)| k != r);
     Canonical {

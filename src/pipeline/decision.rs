@@ -18,71 +18,7 @@ use crate::identify::quality::FitQuality;
 use crate::identify::{Calibration, Identifiability, Problem, Scaling, Verdict};
 use crate::verify::{CrossValidation, Verification};
 
-/// Decision settings; the defaults are documented in the README.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Rules {
-    /// Reject when a correction exceeds this many error bounds. Default 5.
-    pub max_bounds: f64,
-    /// Warn of corrections beyond this many bounds. Default 3.
-    pub flag_bounds: f64,
-    /// Reject when the calibrated tips' spread is below this fraction of
-    /// the nominal tips'. Default 0.5.
-    pub min_spread: f64,
-    /// Reject unless the cross-validated improvement exceeds this many
-    /// standard errors. Default 2.
-    pub min_improvement_sigma: f64,
-    /// Reject unless the cross-validated RMS drops by at least this
-    /// fraction of the nominal one. Default 0.05.
-    pub min_effect: f64,
-    /// Reject when the verification plate's mean squared plane residual
-    /// grows, nominal to calibrated, by more than this many standard
-    /// errors. Default 2.
-    pub verification_sigma: f64,
-    /// Reject when the verification plate's variance factor (its residuals
-    /// against the calibrated model's prediction there) exceeds the fit's
-    /// by more than this factor, significantly (F test at 0.1 %). Default 2.
-    pub max_verification_ratio: f64,
-    /// Judge the cross-validated improvement over the contacts' standard
-    /// error, as before issue 17 (for comparisons only). Default false.
-    pub contact_level: bool,
-    /// Reject a fit whose variance factor exceeds this (residuals 100× the
-    /// stated noise: no statement, or no model), unless the noise is
-    /// declared unknown. Default 1e4.
-    pub max_variance_factor: f64,
-}
-
-impl Default for Rules {
-    fn default() -> Self {
-        Self {
-            max_bounds: 5.0,
-            flag_bounds: 3.0,
-            min_spread: 0.5,
-            min_improvement_sigma: 2.0,
-            min_effect: 0.05,
-            verification_sigma: 2.0,
-            max_verification_ratio: 2.0,
-            max_variance_factor: 1e4,
-            contact_level: false,
-        }
-    }
-}
-
-impl Rules {
-    /// The decision as it was before issue 17: the cross-validation's
-    /// improvement over the contacts' standard error and no minimum effect,
-    /// no verification plate, no variance-factor limit. For the tests and
-    /// the study that show what it accepted.
-    pub fn before_issue_17() -> Rules {
-        Rules {
-            min_effect: 0.0,
-            verification_sigma: f64::INFINITY,
-            max_verification_ratio: f64::INFINITY,
-            max_variance_factor: f64::INFINITY,
-            contact_level: true,
-            ..Rules::default()
-        }
-    }
-}
+pub use super::rules::Rules;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -108,6 +44,12 @@ pub enum Reason {
     BeyondBounds,
     /// `analyze`: nothing was calibrated.
     NotCalibrated,
+    /// No structure predicts less error where the arm works than nominal.
+    RegionNotImproved,
+    /// The tracker's points are no better with the calibrated model.
+    PointsWorse,
+    /// A calibration plate's stated plane does not fit its contacts.
+    PlateStatement,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -153,7 +95,7 @@ impl Decision {
 
 /// RMS distance (m) of the ball centres of `chain` at the contacts from their centroid.
 fn spread(problem: &Problem, chain: &crate::robot::Chain) -> f64 {
-    let pts: Vec<Point3<f64>> = problem.touches.iter().map(|t| t.centre(&chain)).collect();
+    let pts: Vec<Point3<f64>> = problem.touches.iter().map(|t| t.centre(chain)).collect();
     let n = pts.len().max(1) as f64;
     let mean = pts.iter().map(|p| p.coords).sum::<nalgebra::Vector3<f64>>() / n;
     (pts.iter()
@@ -170,10 +112,16 @@ pub struct Evidence<'a> {
     pub cal: &'a Calibration,
     pub cv: Option<&'a CrossValidation>,
     pub verification: Option<&'a Verification>,
+    /// The tracker's points (`--points`).
+    pub points: Option<&'a crate::verify::PointsCheck>,
+    /// The stated calibration plates' tests.
+    pub statements: &'a [super::statements::StatementTest],
     /// Against the stated noise (weighted fits).
     pub fit: Option<&'a FitQuality>,
     /// The user says the noise is not known: no variance-factor limit.
     pub noise_unknown: bool,
+    /// The structures scored, when they were.
+    pub structure: Option<&'a super::structure::StructureChoice>,
 }
 
 /// The cross-validation's rule: significant, and at least the minimum effect.
@@ -211,13 +159,31 @@ fn verified(v: &Verification, rules: &Rules) -> Option<Because> {
         return Some(Because {
             code: Reason::VerificationWorse,
             message: format!(
-                "the verification plate ({}) does not fit the calibrated model as its own plates do: variance factor {:.2} against the calibration's prediction there (its uncertainty included), where the fit's is {:.2}: {:.1} times (limit {}, p = {:.1e}); a plate statement or the model is wrong (plane residual RMS {:.4} mm calibrated, {:.4} mm nominal)",
+                "the verification plate ({}) does not fit the calibrated model as its own plates do: variance factor {:.2} against the calibration's prediction there (its uncertainty included{}), where the fit's is {:.2}{}: {:.1} times (limit {}, p = {:.1e}); {} (plane residual RMS {:.4} mm calibrated, {:.4} mm nominal)",
                 v.plates.join(", "),
                 k.variance_factor,
+                if k.tolerance_mm > 0.0 {
+                    format!(", the statement held to ±{:.3} mm", k.tolerance_mm)
+                } else {
+                    String::new()
+                },
                 k.fit_variance_factor,
+                if k.empirical_noise {
+                    " (no stated noise: at the fit's own residual RMS)"
+                } else {
+                    ""
+                },
                 k.ratio,
                 rules.max_verification_ratio,
                 k.p_value,
+                if k.tolerance_mm > 0.0 {
+                    format!(
+                        "its stated plane is {:.3} mm and {:.3} mrad off the calibrated ball centres: the plate's statement is wrong, or the model is",
+                        k.statement_offset_mm, k.statement_tilt_mrad
+                    )
+                } else {
+                    "the model is wrong there".to_string()
+                },
                 c.plane_rms_mm,
                 v.nominal.plane_rms_mm
             ),
@@ -265,8 +231,52 @@ pub fn decide(
         });
     }
     reasons.extend(e.cv.and_then(|cv| cross_validated(cv, rules)));
+    if let Some(c) = e.structure.filter(|c| c.chosen.is_none()) {
+        let best = &c.candidates[c.fallback()];
+        reasons.push(Because {
+            code: Reason::RegionNotImproved,
+            message: format!(
+                "no structure of the {} scored predicts less error where the arm works than the nominal model ({:.4} mm from its held-out residuals; `{}` {:.4} mm: fold spread {:.4}, held-out bias {:.4}): the data do not say how to make this arm better",
+                c.candidates.len(),
+                c.nominal.predicted_mm,
+                best.params,
+                best.predicted_mm,
+                best.spread_mm,
+                best.bias_mm
+            ),
+        });
+    }
     reasons.extend(e.verification.and_then(|v| verified(v, rules)));
-    let checked = e.cv.is_some() || e.verification.is_some_and(|v| v.calibrated.is_some());
+    if let Some(p) = e.points
+        && let Some(c) = p.calibrated
+        && c.rms_mm >= p.nominal.rms_mm
+    {
+        reasons.push(Because {
+            code: Reason::PointsWorse,
+            message: format!(
+                "the tracker's {} points are no better calibrated: RMS 3-D error {:.4} mm against {:.4} mm nominal (frame and reflector fitted on half, scored on the other half); the model is not better where the arm works",
+                p.points, c.rms_mm, p.nominal.rms_mm
+            ),
+        });
+    }
+    let wrong: Vec<String> = e
+        .statements
+        .iter()
+        .filter(|t| t.wrong && rules.statements)
+        .map(|t| t.to_string())
+        .collect();
+    if !wrong.is_empty() {
+        reasons.push(Because {
+            code: Reason::PlateStatement,
+            message: format!(
+                "a stated plane does not fit its plate's contacts under the calibrated model: {}; the plate is not where its statement says (measure it again, or --planes unknown with the plates that are known as --known-plate)",
+                wrong.join("; ")
+            ),
+        });
+    }
+    let checked = e.cv.is_some()
+        || e.verification.is_some_and(|v| v.calibrated.is_some())
+        || e.points.is_some_and(|p| p.calibrated.is_some());
     if !checked {
         reasons.push(Because {
             code: Reason::NoCheck,

@@ -1,15 +1,12 @@
 //! The groups beyond geometry that `--params auto` may add: only those the
 //! data give something to act on (stated loads, joint motions, times,
 //! approach directions, touch speeds), scored like the geometric sets.
-//! Sessions that disagree on the geometric model are tried again with each
-//! group that a difference between sessions can explain (another payload:
-//! `compliance`; another touch speed: `latency`): when they agree with it,
-//! they are pooled and calibrated with it, rather than split.
+//! The structure choice (`pipeline::structure`) scores each with the
+//! sessions pooled and split: another payload (`compliance`) or another
+//! touch speed (`latency`) may explain sessions that disagree on the
+//! geometric model.
 
-use super::Options;
-use super::sessions::{self, Explained, SessionPolicy, SessionsReport};
-use crate::identify::{Dataset, IdentifyError, Planes, Selection};
-use crate::verify::TruthSet;
+use crate::identify::Dataset;
 
 /// Touch speeds closer than this, m/s, are one speed.
 const SAME_SPEED: f64 = 1e-6;
@@ -53,49 +50,20 @@ pub fn applicable(data: &Dataset) -> Vec<&'static str> {
     .collect()
 }
 
-/// The groups a difference between sessions can explain: the arm under
-/// another stated load, a latch at another touch speed.
-fn between_sessions(data: &Dataset) -> Vec<&'static str> {
-    applicable(data)
-        .into_iter()
-        .filter(|g| matches!(*g, "compliance" | "latency"))
-        .collect()
-}
-
-/// What [`sessions::resolve`] gives.
-pub type Resolved = (Dataset, TruthSet, Planes, Option<SessionsReport>);
-
-/// With `--params auto` on the full geometric model, sessions that
-/// disagree: the first group under which they agree, its options (the
-/// group added, no further choice) and the sessions resolved with it.
-pub fn explain_sessions(
-    data: &Dataset,
-    truth: &TruthSet,
-    opt: &Options,
-    report: Option<&SessionsReport>,
-) -> Result<Option<(Explained, Options, Resolved)>, IdentifyError> {
-    let Some(geometric) = report.and_then(|r| r.test).filter(|t| !t.agree) else {
-        return Ok(None);
+/// The groups a stated difference between sessions calls for: another
+/// payload (`compliance`), another touch speed (`latency`).
+pub fn between_sessions(data: &Dataset) -> Vec<&'static str> {
+    let differ = |f: &dyn Fn(&crate::recording::effects::StatedLoads) -> f64| {
+        data.loads
+            .windows(2)
+            .any(|w| (f(&w[0]) - f(&w[1])).abs() > 1e-9)
     };
-    if !opt.choose_model || opt.selection != Selection::All || opt.sessions != SessionPolicy::Auto {
-        return Ok(None);
+    let mut out = Vec::new();
+    if differ(&|l| l.payload_kg) || differ(&|l| l.trigger_force) {
+        out.push("compliance");
     }
-    for g in between_sessions(data) {
-        let params = format!("all,{g}");
-        let o = Options {
-            selection: Selection::parse(&params),
-            choose_model: false,
-            ..opt.clone()
-        };
-        let resolved = sessions::resolve(data, truth, &o)?;
-        if resolved
-            .3
-            .as_ref()
-            .and_then(|r| r.test)
-            .is_some_and(|t| t.agree)
-        {
-            return Ok(Some((Explained { params, geometric }, o, resolved)));
-        }
+    if differ(&|l| l.touch_speed) {
+        out.push("latency");
     }
-    Ok(None)
+    out
 }

@@ -7,16 +7,20 @@
 //! verification.
 
 mod canonical;
-pub mod choice;
 mod decision;
 pub mod effect_groups;
+mod jackknife;
 mod notice;
 mod outcome;
 mod passes;
+mod pick;
 mod predict;
 mod regions;
+mod rules;
 pub mod sessions;
 mod stage;
+pub mod statements;
+pub mod structure;
 
 pub use decision::{Decision, Reason, Rules, Status};
 pub use notice::{Warning, WarningCode};
@@ -57,10 +61,13 @@ pub struct Options {
     pub noise_unknown: bool,
     /// How sessions are combined. Default: tested, split when they disagree.
     pub sessions: sessions::SessionPolicy,
-    /// Choose among nested parameter sets when the fit does not match the
-    /// stated noise ([`choice`]; `--params auto`). Default false: on the
-    /// shipped scenes the held-out scores chose smaller sets that were
-    /// worse where the arm works, at five times the cost (README).
+    /// With `selection` all: choose among the nested geometric sets when
+    /// there is anything to choose (several sessions, a fit that does not
+    /// match the stated noise; [`structure`]). Default true (`--params
+    /// choose`); false calibrates exactly the set given (`--params all`).
+    pub choose_set: bool,
+    /// The effect groups the data act on are candidates too (`--params
+    /// auto`). Default false.
     pub choose_model: bool,
 }
 
@@ -81,7 +88,8 @@ impl Options {
             rules: Rules::default(),
             lm: LmOptions::default(),
             noise_unknown: false,
-            sessions: sessions::SessionPolicy::Auto,
+            sessions: sessions::SessionPolicy::Choose,
+            choose_set: true,
             choose_model: false,
         }
     }
@@ -107,60 +115,86 @@ pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
     Ok(outcome)
 }
 
-/// [`run`] on data in canonical order.
+/// [`run`] on data in canonical order: the structure (parameter set and
+/// session split) chosen once ([`structure`]) when there is anything to
+/// choose, then its fit, every check on that fit, one decision.
 fn run_canonical(
     data: &Dataset,
     truth: &TruthSet,
     opt: &Options,
 ) -> Result<Outcome, IdentifyError> {
-    let (mut d, mut t, mut planes, mut report) = sessions::resolve(data, truth, opt)?;
-    // With `--params auto`: sessions the arm's effects reconcile are pooled.
-    let mut opt = opt.clone();
-    if let Some((e, o, r)) = effect_groups::explain_sessions(data, truth, &opt, report.as_ref())? {
-        (d, t, planes, report) = r;
-        if let Some(r) = report.as_mut() {
-            r.explained = Some(e);
+    // The regions' poses (nominal IK) depend on the data alone: reached
+    // beside the fit of the user's structure, sessions pooled.
+    let (poses, staged) = rayon::join(|| identify::region::plan(data), || stage::stage(data, opt));
+    let staged = staged?;
+    let several = data.sessions.len() > 1;
+    let inconsistent = match &staged {
+        stage::Staged::Fitted(f) => f.problem.weighted && !f.passes.quality.consistent,
+        stage::Staged::Analysed(_) => false,
+    };
+    let fitted = matches!(staged, stage::Staged::Fitted(_));
+    if fitted && (several || inconsistent) {
+        let chosen = structure::choose(data, truth, opt, staged, &poses)?;
+        let mut outcome = finish(
+            &chosen.variant.data,
+            &chosen.variant.truth,
+            &chosen.options,
+            chosen.staged,
+            &poses,
+            Some(&chosen.choice),
+        );
+        notice::structure(&chosen.choice, &mut outcome.warnings);
+        if let Some(r) = &chosen.variant.report {
+            notice::sessions(r, &mut outcome.warnings);
         }
-        opt = o;
+        if !chosen.variant.separate.is_empty() {
+            outcome.data = Some(chosen.variant.data.clone());
+        }
+        outcome.sessions = chosen.variant.report.clone();
+        outcome.structure = Some(chosen.choice);
+        return Ok(outcome);
     }
-    let split = report
-        .as_ref()
-        .is_some_and(|r| !r.separate_planes.is_empty());
+    if !several {
+        return Ok(finish(data, truth, opt, staged, &poses, None));
+    }
+    // Several sessions, nothing fitted (analysis only): as the test says.
+    let v = structure::Variant::of(data, truth, opt)?;
     let o = Options {
-        planes,
+        planes: v.planes.clone(),
         ..opt.clone()
     };
-    let data = if split { &d } else { data };
-    let mut outcome = run_one(data, &t, &o)?;
-    // A smaller model where the full one extrapolates worse (see `choice`).
-    if let Some(c) = outcome.model_choice.clone()
-        && c.chosen != "all"
-    {
-        let smaller = Options {
-            selection: Selection::parse(&c.chosen),
-            choose_model: false,
-            ..o.clone()
-        };
-        outcome = run_one(data, &t, &smaller)?;
-        notice::model_choice(&c, &mut outcome.warnings);
-        outcome.model_choice = Some(c);
-    }
-    if let Some(r) = &report {
+    let mut outcome = run_one(&v.data, &v.truth, &o, &poses)?;
+    if let Some(r) = &v.report {
         notice::sessions(r, &mut outcome.warnings);
     }
-    outcome.sessions = report;
-    if split {
-        outcome.data = Some(d);
+    if !v.separate.is_empty() {
+        outcome.data = Some(v.data.clone());
     }
+    outcome.sessions = v.report;
     Ok(outcome)
 }
 
 /// [`run`] on data whose sessions are settled.
+fn run_one(
+    data: &Dataset,
+    truth: &TruthSet,
+    opt: &Options,
+    poses: &[identify::region::RegionPoses],
+) -> Result<Outcome, IdentifyError> {
+    let staged = stage::stage(data, opt)?;
+    Ok(finish(data, truth, opt, staged, poses, None))
+}
+
+/// The checks and the decision on a staged fit of `data` (made with `opt`).
 /// Long: the pipeline's stages in order, each a call; what remains hands their results on.
-fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, IdentifyError> {
-    // The regions' poses (nominal IK) depend on the data alone: reached on
-    // the other core meanwhile.
-    let (poses, staged) = rayon::join(|| identify::region::plan(data), || stage::stage(data, opt));
+fn finish(
+    data: &Dataset,
+    truth: &TruthSet,
+    opt: &Options,
+    staged: stage::Staged,
+    poses: &[identify::region::RegionPoses],
+    structure: Option<&structure::StructureChoice>,
+) -> Outcome {
     let stage::Fitted {
         problem,
         estimated,
@@ -169,12 +203,12 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         verification_touches,
         unobservable,
         prior,
-    } = match staged? {
-        stage::Staged::Analysed(a) => return Ok(stage::analysed(data, truth, opt, a, &poses)),
+    } = match staged {
+        stage::Staged::Analysed(a) => return stage::analysed(data, truth, opt, a, poses),
         stage::Staged::Fitted(f) => f,
     };
     let mut warnings = Vec::new();
-    let refit_planes = !estimated.is_empty();
+    let refit_planes = opt.planes.verification_unknown(data);
     let passes::Passes {
         fit,
         quality,
@@ -195,12 +229,6 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
     notice::outliers(&fit, opt.robust.gross, &mut warnings);
     notice::verdict(&analysis, &mut warnings);
     notice::bounds(spread, how.prior_sigma, &mut warnings);
-    let model_choice = (opt.choose_model
-        && opt.selection == Selection::All
-        && problem.weighted
-        && !quality.consistent)
-        .then(|| choice::choose(data, &opt.planes, opt.weighted, (&fit.kept, k), &how))
-        .flatten();
     let kept = scaled.subset(&fit.kept);
     let cross_validation = verify::cross_validate(
         &kept,
@@ -210,6 +238,16 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         opt.folds,
     );
     notice::cross_validation(cross_validation.as_ref(), opt.folds, &mut warnings);
+    let tolerance = opt
+        .rules
+        .statement_tolerance(data.noise.as_ref(), &fit.calibration, k);
+    let statements = statements::test(
+        &kept,
+        &fit.calibration,
+        &how,
+        &opt.scaling,
+        (tolerance, &quality.plates),
+    );
     let mut verification = verify::verify(
         data,
         &problem,
@@ -220,16 +258,30 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         refit_planes,
     );
     if let Some(v) = verification.as_mut() {
+        // Judged at the stated noise, or without one at the fit's own.
+        let noise = if problem.weighted {
+            verify::FitNoise::Stated {
+                variance_factor: quality.variance_factor,
+                dof: quality.dof,
+            }
+        } else {
+            verify::FitNoise::Empirical {
+                rms: fit.calibration.solver.rms_after_mm * 1e-3,
+                dof: quality.dof,
+            }
+        };
         v.consistency = verify::consistency(
             data,
             &kept,
             &fit.calibration,
             &opt.scaling,
-            (quality.variance_factor, quality.dof),
+            noise,
             refit_planes,
+            tolerance,
         );
     }
-    if verification.is_none() {
+    let points = verify::points::check(data, Some(&fit.calibration.chain));
+    if verification.is_none() && points.is_none() {
         warnings.push(Warning::new(
             WarningCode::NoVerification,
             "no verification plate: the cross-validation over the calibration contacts is the only check",
@@ -245,7 +297,7 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
     let predicted_rms_mm = at.rms_mm(&fit.calibration, &analysis, &mut warnings);
     let regions = regions::report(
         &kept,
-        &poses,
+        poses,
         &analysis,
         Some(&regions::Spread {
             cov: &fit.calibration.covariance,
@@ -254,15 +306,18 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         how.prior_sigma,
         &opt.scaling,
     );
-    let region_truth = verify::regions(&poses, &data.nominal, Some(&fit.calibration.chain), truth);
+    let region_truth = verify::regions(poses, &data.nominal, Some(&fit.calibration.chain), truth);
     let decision = decision::decide(
         &decision::Evidence {
             problem: &problem.subset(&fit.kept),
             cal: &fit.calibration,
             cv: cross_validation.as_ref(),
             verification: verification.as_ref(),
+            points: points.as_ref(),
+            statements: &statements,
             fit: problem.weighted.then_some(&quality),
             noise_unknown: opt.noise_unknown,
+            structure,
         },
         &opt.scaling,
         &opt.rules,
@@ -270,7 +325,7 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
     );
     // χ² means nothing without a stated noise.
     let weighted = problem.weighted;
-    Ok(Outcome {
+    Outcome {
         problem,
         estimated,
         analysis,
@@ -281,6 +336,8 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         outliers: fit.outliers,
         cross_validation,
         verification,
+        points,
+        statements,
         predicted_rms_mm,
         decision,
         warnings,
@@ -292,6 +349,6 @@ fn run_one(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, I
         region_truth,
         sessions: None,
         data: None,
-        model_choice,
-    })
+        structure: None,
+    }
 }

@@ -44,9 +44,6 @@ pub enum WarningCode {
     SessionsDisagree,
     /// Another parameter set than all was chosen (smaller, or with effects).
     ModelChosen,
-    /// Sessions that disagree on the geometric model agree with an effect
-    /// group (`--params auto`): pooled with it.
-    SessionsExplained,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -170,22 +167,33 @@ pub(super) fn noise(
     }
 }
 
-/// A smaller model than all was chosen.
-pub(super) fn model_choice(c: &super::choice::ModelChoice, warnings: &mut Vec<Warning>) {
+/// The structure chosen, or none better than nominal.
+pub(super) fn structure(c: &super::structure::StructureChoice, warnings: &mut Vec<Warning>) {
+    let Some(k) = c.chosen() else {
+        return;
+    };
+    if k.params == "all" && k.separate_planes.is_empty() {
+        return;
+    }
     warnings.push(Warning::new(
         WarningCode::ModelChosen,
         format!(
-            "the fit does not match its noise, and held out by region of joint space and by plate the parameters `{}` predict as well as the best set, fold by fold within one standard error ({}): calibrated with those{}",
-            c.chosen,
-            c.candidates
-                .iter()
-                .map(|k| format!("{} {:.3} ± {:.3}", k.params, k.score, k.standard_error))
-                .collect::<Vec<_>>()
-                .join(", "),
-            if c.chosen.starts_with("all,") {
-                " (beyond geometry)"
+            "calibrated with `{}`{}: of the {} structures scored it predicts the least error where the arm works ({:.4} mm: fold spread {:.4}, held-out bias {:.4}; nominal {:.4} mm){}",
+            k.params,
+            if k.separate_planes.is_empty() {
+                String::new()
             } else {
-                ", the rest at nominal"
+                format!(", separate planes for {}", k.separate_planes.join(", "))
+            },
+            c.candidates.len(),
+            k.predicted_mm,
+            k.spread_mm,
+            k.bias_mm,
+            c.nominal.predicted_mm,
+            if k.params.starts_with("all,") || k.params == "all" {
+                ""
+            } else {
+                "; the rest at nominal"
             }
         ),
     ));
@@ -193,23 +201,6 @@ pub(super) fn model_choice(c: &super::choice::ModelChoice, warnings: &mut Vec<Wa
 
 /// Sessions that disagree, and what was done.
 pub(super) fn sessions(r: &super::sessions::SessionsReport, warnings: &mut Vec<Warning>) {
-    if let (Some(e), Some(t)) = (&r.explained, r.test) {
-        let g = &e.geometric;
-        warnings.push(Warning::new(
-            WarningCode::SessionsExplained,
-            format!(
-                "the sessions ({}) disagree on the plates with the geometric model (F = {:.1}, p = {:.1e}) and agree with `{}` (F = {:.1}, p = {:.1e}): the arm changed between them as their stated loads or touch speeds say; pooled and calibrated with `{}`",
-                r.names.join(", "),
-                g.statistic,
-                g.p_value,
-                e.params,
-                t.statistic,
-                t.p_value,
-                e.params
-            ),
-        ));
-        return;
-    }
     let Some(t) = r.test.filter(|t| !t.agree) else {
         return;
     };
@@ -224,8 +215,10 @@ pub(super) fn sessions(r: &super::sessions::SessionsReport, warnings: &mut Vec<W
             t.dof[0],
             t.dof[1],
             t.p_value,
-            if r.separate_planes.is_empty() {
+            if r.separate_planes.is_empty() && r.policy == super::sessions::SessionPolicy::Pool {
                 "pooled anyway (--sessions pool)".to_string()
+            } else if r.separate_planes.is_empty() {
+                "pooled: of the structures scored, a pooled one predicts the least error where the arm works (the arm's change is in its parameters)".to_string()
             } else {
                 format!(
                     "calibrated on separate planes ({}; the first session's plates keep their statement)",

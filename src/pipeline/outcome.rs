@@ -27,6 +27,10 @@ pub struct Outcome {
     pub outliers: Vec<Outlier>,
     pub cross_validation: Option<CrossValidation>,
     pub verification: Option<Verification>,
+    /// The tracker's points (`--points`), scored for both models.
+    pub points: Option<crate::verify::PointsCheck>,
+    /// Each stated calibration plate's plane tested against its contacts.
+    pub statements: Vec<super::statements::StatementTest>,
     /// Predicted RMS 3-D error at the verification contacts of the
     /// calibrated model (its covariance at the noise used; lost directions
     /// at their bounds), mm.
@@ -52,9 +56,9 @@ pub struct Outcome {
     /// The data set calibrated, when it is not the one given: sessions on
     /// separate planes (plates `name@session` added).
     pub data: Option<Dataset>,
-    /// The nested parameter sets' scores and the one chosen (fits that do
-    /// not match the stated noise).
-    pub model_choice: Option<super::choice::ModelChoice>,
+    /// The structures scored and the one chosen (several sessions, a fit
+    /// that does not match the stated noise, or `--params auto`).
+    pub structure: Option<super::structure::StructureChoice>,
 }
 
 impl Outcome {
@@ -75,7 +79,7 @@ impl Outcome {
             region_truth,
             sessions: None,
             data: None,
-            model_choice: None,
+            structure: None,
             problem,
             estimated,
             predicted_rms_mm: analysis.predicted_verification_rms_mm,
@@ -88,6 +92,8 @@ impl Outcome {
             outliers: vec![],
             cross_validation: None,
             verification,
+            points: None,
+            statements: vec![],
             warnings,
             partial: false,
             scaling: opt.scaling,

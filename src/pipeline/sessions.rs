@@ -29,8 +29,12 @@ pub const ALPHA: f64 = 1e-3;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SessionPolicy {
-    /// Tested; pooled when they agree, on separate planes when they do not.
+    /// Chosen with the parameter set (`pipeline::structure`): pooled, split
+    /// as the test says, or every later plate apart, whichever predicts the
+    /// regions best.
     #[default]
+    Choose,
+    /// Tested; pooled when they agree, on separate planes when they do not.
     Auto,
     /// Pooled whatever the test says (it still runs and warns).
     Pool,
@@ -62,19 +66,6 @@ pub struct SessionsReport {
     /// (`plate@session`), when the sessions were not pooled.
     pub separate_planes: Vec<String>,
     pub policy: SessionPolicy,
-    /// Sessions that disagreed on the geometric model and agree with an
-    /// effect group (`--params auto`), pooled with it.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub explained: Option<Explained>,
-}
-
-/// Sessions that disagreed on the geometric model and agree with a group.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Explained {
-    /// `--params` the sessions agree under (`all,<group>`).
-    pub params: String,
-    /// The test on the geometric model, which disagreed.
-    pub geometric: SessionTest,
 }
 
 /// `data` with every calibration plate that a later session touches again
@@ -120,11 +111,13 @@ pub fn split(data: &Dataset, only: Option<&[(usize, usize)]>) -> (Dataset, Vec<S
 /// The planes option on split data: the copies are estimated.
 fn split_planes(planes: &Planes, data: &Dataset) -> Planes {
     match planes {
+        // Every plate the user stated keeps its statement (the
+        // verification plates' included); only the copies are estimated.
         Planes::Known => Planes::Unknown {
             known: data
                 .plates
                 .iter()
-                .filter(|p| p.role == Role::Calibration && !p.name.contains('@'))
+                .filter(|p| !p.name.contains('@'))
                 .map(|p| p.name.clone())
                 .collect(),
         },
@@ -279,14 +272,20 @@ fn disagreeing(
     Ok((together, alone))
 }
 
-/// The data the pipeline calibrates, and the report on its sessions: the
-/// input as it is, or split into separate planes when the sessions
-/// disagree (or `--sessions split`). `truth` follows the split.
-pub fn resolve(
-    data: &Dataset,
-    truth: &TruthSet,
-    opt: &Options,
-) -> Result<(Dataset, TruthSet, Planes, Option<SessionsReport>), IdentifyError> {
+/// The sessions test of a data set under `opt`'s parameter set: the test
+/// of every later plate apart and the pairs that disagree alone (None with
+/// fewer than two sessions touching plates).
+#[derive(Debug, Clone)]
+pub struct Tested {
+    test: Option<SessionTest>,
+    /// The pairs a split makes, and those that disagree on their own.
+    all: Vec<(usize, usize)>,
+    alone: Vec<(usize, usize)>,
+    contacts: Vec<usize>,
+}
+
+/// Runs the sessions test (None: fewer than two sessions).
+pub fn test(data: &Dataset, opt: &Options) -> Result<Option<Tested>, IdentifyError> {
     let used: Vec<usize> = {
         let mut v: Vec<usize> = data.touches.iter().map(|t| t.session).collect();
         v.sort_unstable();
@@ -294,7 +293,7 @@ pub fn resolve(
         v
     };
     if used.len() < 2 {
-        return Ok((data.clone(), truth.clone(), opt.planes.clone(), None));
+        return Ok(None);
     }
     let all = pairs(data);
     let contacts = (0..data.sessions.len())
@@ -305,41 +304,67 @@ pub fn resolve(
                 .count()
         })
         .collect();
-    // Every later plate together, then each alone: the plates that disagree.
-    let (test, chosen) = if all.is_empty() || opt.sessions == SessionPolicy::Split {
-        (None, all.clone())
+    let (test, alone) = if all.is_empty() {
+        (None, vec![])
     } else {
         let (together, alone) = disagreeing(data, opt, &all)?;
-        (
-            Some(together),
-            if alone.is_empty() { all.clone() } else { alone },
-        )
+        (Some(together), alone)
     };
-    let separate = !all.is_empty()
+    Ok(Some(Tested {
+        test,
+        all,
+        alone,
+        contacts,
+    }))
+}
+
+/// What [`resolve`] gives: the data calibrated, its truth, the planes
+/// option and the report.
+pub type Resolved = (Dataset, TruthSet, Planes, Option<SessionsReport>);
+
+/// The data the pipeline calibrates, and the report on its sessions: the
+/// input as it is, or split into separate planes when the sessions
+/// disagree (or `--sessions split`). `truth` follows the split.
+pub fn resolve(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Resolved, IdentifyError> {
+    let tested = test(data, opt)?;
+    Ok(apply(data, truth, opt, tested.as_ref()))
+}
+
+/// [`resolve`] with the sessions already `tested`, as `opt.sessions` says.
+pub fn apply(data: &Dataset, truth: &TruthSet, opt: &Options, tested: Option<&Tested>) -> Resolved {
+    let Some(t) = tested else {
+        return (data.clone(), truth.clone(), opt.planes.clone(), None);
+    };
+    // The plates that disagree (all of them when none does alone).
+    let chosen = if t.alone.is_empty() || opt.sessions == SessionPolicy::Split {
+        t.all.clone()
+    } else {
+        t.alone.clone()
+    };
+    let separate = !t.all.is_empty()
         && match opt.sessions {
             SessionPolicy::Split => true,
             SessionPolicy::Pool => false,
-            SessionPolicy::Auto => test.is_some_and(|t| !t.agree),
+            SessionPolicy::Auto | SessionPolicy::Choose => t.test.is_some_and(|t| !t.agree),
         };
     let (split_data, names) = split(data, Some(&chosen));
     let report = SessionsReport {
         names: data.sessions.clone(),
-        contacts,
-        test,
+        contacts: t.contacts.clone(),
+        test: t.test,
         separate_planes: if separate { names } else { vec![] },
         policy: opt.sessions,
-        explained: None,
     };
     if !separate {
-        return Ok((
+        return (
             data.clone(),
             truth.clone(),
             opt.planes.clone(),
             Some(report),
-        ));
+        );
     }
-    let mut t = truth.clone();
-    t.planes.resize(split_data.plates.len(), None);
+    let mut tr = truth.clone();
+    tr.planes.resize(split_data.plates.len(), None);
     let planes = split_planes(&opt.planes, &split_data);
-    Ok((split_data, t, planes, Some(report)))
+    (split_data, tr, planes, Some(report))
 }

@@ -36,7 +36,16 @@ pub(super) struct Fitted<'a> {
 
 /// The problem, its analysis and, when the setup allows, the fit.
 pub(super) fn stage<'a>(data: &Dataset, opt: &'a Options) -> Result<Staged<'a>, IdentifyError> {
-    let (problem, estimated) = identify::build(data, &opt.planes, &opt.selection, opt.weighted)?;
+    stage_with(data, opt, (&opt.planes, &opt.selection))
+}
+
+/// [`stage`] with another structure (planes, parameter set) than `opt`'s.
+pub(super) fn stage_with<'a>(
+    data: &Dataset,
+    opt: &'a Options,
+    (planes, selection): (&identify::Planes, &identify::Selection),
+) -> Result<Staged<'a>, IdentifyError> {
+    let (problem, estimated) = identify::build(data, planes, selection, opt.weighted)?;
     identify::check_finite(&problem)?;
     let th = &opt.thresholds;
     let analysis = identify::analyse(data, &problem, &estimated, &opt.scaling, th);
@@ -114,7 +123,7 @@ pub(super) fn analysed(
         &opt.scaling,
     );
     let truth_regions = verify::regions(poses, &data.nominal, None, truth);
-    let refit_planes = !estimated.is_empty();
+    let refit_planes = opt.planes.verification_unknown(data);
     let verification = verify::verify(
         data,
         &problem,
@@ -124,7 +133,7 @@ pub(super) fn analysed(
         truth,
         refit_planes,
     );
-    Outcome::not_calibrated(
+    let mut o = Outcome::not_calibrated(
         problem,
         estimated,
         analysis,
@@ -132,5 +141,7 @@ pub(super) fn analysed(
         opt,
         prior,
         (regions, truth_regions),
-    )
+    );
+    o.points = verify::points::check(data, None);
+    o
 }

@@ -71,6 +71,39 @@ pub fn plate_names(text: &str, src: &str) -> Result<Vec<String>, RecordingError>
     Ok(names)
 }
 
+/// A `src:line` format error (line 0: the file itself).
+pub(super) fn at_line(src: &str, line: u64, message: String) -> RecordingError {
+    RecordingError::Format {
+        path: if line > 0 {
+            format!("{src}:{line}")
+        } else {
+            src.to_string()
+        },
+        message,
+    }
+}
+
+/// A CSV reader on `text` (comments `#`, fields trimmed), its header and
+/// the header's own line (comments and blank lines may come before it).
+pub(super) fn open<'t>(
+    text: &'t str,
+    src: &str,
+) -> Result<(csv::Reader<&'t [u8]>, csv::StringRecord, u64), RecordingError> {
+    let mut reader = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header = reader
+        .headers()
+        .map_err(|e| at_line(src, 0, e.to_string()))?
+        .clone();
+    let hl = 1 + text
+        .lines()
+        .take_while(|l| l.starts_with('#') || l.trim().is_empty())
+        .count() as u64;
+    Ok((reader, header, hl))
+}
+
 /// [`read_contacts`] on text already read; `src` names it in errors.
 /// Long: the header's columns, then each row's plate, readings and session, every check with its line.
 pub fn parse_contacts(
@@ -79,27 +112,8 @@ pub fn parse_contacts(
     plates: &[String],
     joints: &[String],
 ) -> Result<Vec<CsvContact>, RecordingError> {
-    let fail = |line: u64, message: String| RecordingError::Format {
-        path: if line > 0 {
-            format!("{src}:{line}")
-        } else {
-            src.to_string()
-        },
-        message,
-    };
-    let mut reader = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let header = reader
-        .headers()
-        .map_err(|e| fail(0, e.to_string()))?
-        .clone();
-    // The header's own line: comments and blank lines may come before it.
-    let hl = 1 + text
-        .lines()
-        .take_while(|l| l.starts_with('#') || l.trim().is_empty())
-        .count() as u64;
+    let fail = |line: u64, message: String| at_line(src, line, message);
+    let (mut reader, header, hl) = open(text, src)?;
     let column = |name: &str| header.iter().position(|h| h == name);
     let plate_col = column("plate").ok_or_else(|| fail(hl, "no `plate` column".into()))?;
     let session_col = column("session");

@@ -12,6 +12,7 @@ pub mod foxglove;
 mod foxglove_schema;
 mod indexed;
 mod parts;
+pub mod points_csv;
 mod reader;
 mod recorded;
 mod records;

@@ -101,14 +101,20 @@ pub struct CalibrationReport {
     /// contacts (at the noise used), mm.
     pub predicted_rms_mm: Option<f64>,
     pub verification: Option<Verification>,
+    /// The tracker's points (`--points`), nominal and calibrated.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub points: Option<crate::verify::PointsCheck>,
+    /// Each stated calibration plate's plane tested against its contacts.
+    pub statements: Vec<crate::pipeline::statements::StatementTest>,
     /// The regions where accuracy matters, with their predicted errors.
     pub regions: Vec<RegionReport>,
     /// What only the simulator knows (absent for a real cell's data).
     pub truth: Option<TruthReport>,
     /// The sessions and their agreement (several sessions only).
     pub sessions: Option<crate::pipeline::sessions::SessionsReport>,
-    /// The nested parameter sets' held-out scores and the one chosen.
-    pub model_choice: Option<crate::pipeline::choice::ModelChoice>,
+    /// The structures scored by the error each predicts where the arm
+    /// works, and the one chosen.
+    pub structure: Option<crate::pipeline::structure::StructureChoice>,
     pub decision: Decision,
     /// `analyze` of a setup that loses directions: the plate to add.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -217,12 +223,14 @@ impl CalibrationReport {
             cross_validation: o.cross_validation.clone(),
             predicted_rms_mm: o.predicted_rms_mm,
             verification: o.verification.clone(),
+            points: o.points.clone(),
+            statements: o.statements.clone(),
             regions: o.regions.clone(),
             truth: (!o.region_truth.is_empty()).then(|| TruthReport {
                 regions: o.region_truth.clone(),
             }),
             sessions: o.sessions.clone(),
-            model_choice: o.model_choice.clone(),
+            structure: o.structure.clone(),
             decision: o.decision.clone(),
             proposal: None,
         }

@@ -192,44 +192,6 @@ fn quality(r: &CalibrationReport, o: &mut String) {
     }
 }
 
-/// The regions where accuracy matters: predicted, and scored by the truth.
-fn regions(r: &CalibrationReport, o: &mut String) {
-    let truth = r.truth.as_ref().map_or(&[][..], |t| &t.regions[..]);
-    for g in &r.regions {
-        *o += &format!(
-            "\nregion {}{} ({} of {} poses reached)\n",
-            g.name,
-            if g.declared {
-                ""
-            } else {
-                " (default: no [[regions]] declared)"
-            },
-            g.reached,
-            g.requested
-        );
-        let mm = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
-        if g.predicted_nominal_rms_mm.is_some() || g.predicted_calibrated_rms_mm.is_some() {
-            *o += &format!(
-                "  predicted RMS 3-D error: nominal {} mm, calibrated {} mm\n",
-                mm(g.predicted_nominal_rms_mm),
-                mm(g.predicted_calibrated_rms_mm)
-            );
-        }
-        if let Some(t) = truth.iter().find(|t| t.name == g.name) {
-            let line = |s: &crate::verify::TrackerScore| {
-                format!(
-                    "rms {:.4} / max {:.4} mm; registered (rigid + tool point) rms {:.4} / max {:.4} mm",
-                    s.rms_mm, s.max_mm, s.registered_rms_mm, s.registered_max_mm
-                )
-            };
-            *o += &format!("  true error, nominal:    {}\n", line(&t.nominal));
-            if let Some(c) = &t.calibrated {
-                *o += &format!("  true error, calibrated: {}\n", line(c));
-            }
-        }
-    }
-}
-
 /// The human-readable report.
 /// Long: the report's sections in reading order, a few lines of text each.
 pub fn render_calibration(r: &CalibrationReport) -> String {
@@ -336,8 +298,41 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
             );
         }
     }
-    super::text_sessions::model_choice(r, &mut o);
-    regions(r, &mut o);
+    if !r.statements.is_empty() {
+        o += "\nstated planes (each plate's offset and tilts freed under the calibrated model; F test at 0.1 %)\n";
+        for t in &r.statements {
+            o += &format!(
+                "  {:<12} offset {:+.4} ± {:.4} mm  tilt {:.4} ± {:.4} mrad ({:.4} mm at its contacts)  F {:.1}  p {:.1e}{}\n",
+                t.plate,
+                t.offset_mm,
+                t.offset_se_mm,
+                t.tilt_mrad,
+                t.tilt_se_mrad,
+                t.tilt_at_contacts_mm,
+                t.statistic,
+                t.p_value,
+                if t.wrong { "  WRONG" } else { "" }
+            );
+        }
+    }
+    if let Some(p) = &r.points {
+        o += &format!(
+            "\ntracker points ({}; frame and reflector fitted on half, scored on the other half)\n  nominal:    RMS 3-D error {:.4} / max {:.4} mm\n",
+            p.points, p.nominal.rms_mm, p.nominal.max_mm
+        );
+        if let Some(c) = p.calibrated {
+            o += &format!(
+                "  calibrated: RMS 3-D error {:.4} / max {:.4} mm{}\n",
+                c.rms_mm,
+                c.max_mm,
+                p.resolution_mm.map_or(String::new(), |r| format!(
+                    " (the points resolve a change of {r:.4} mm)"
+                ))
+            );
+        }
+    }
+    super::text_sessions::structure(r, &mut o);
+    super::text_sessions::regions(r, &mut o);
     let partial_model = r
         .warnings
         .iter()

@@ -1,4 +1,4 @@
-//! The report's sessions line and model choice, as text.
+//! The report's sessions line, structure choice and regions, as text.
 
 use super::calibrate::CalibrationReport;
 
@@ -15,7 +15,7 @@ pub(super) fn sessions(r: &CalibrationReport, o: &mut String) {
                 .join(", "),
             match (&s.test, s.separate_planes.is_empty()) {
                 (Some(t), true) => format!(
-                    "; {} (F = {:.1}, p = {:.1e}): pooled{}",
+                    "; {} (F = {:.1}, p = {:.1e}): pooled",
                     if t.agree {
                         "they agree on the plates"
                     } else {
@@ -23,10 +23,6 @@ pub(super) fn sessions(r: &CalibrationReport, o: &mut String) {
                     },
                     t.statistic,
                     t.p_value,
-                    s.explained.as_ref().map_or(String::new(), |e| format!(
-                        " with `{}` (geometric: F = {:.1}, p = {:.1e})",
-                        e.params, e.geometric.statistic, e.geometric.p_value
-                    ))
                 ),
                 (Some(t), false) => format!(
                     "; they DISAGREE on the plates (F = {:.1}, p = {:.1e}): separate planes for {}",
@@ -41,34 +37,108 @@ pub(super) fn sessions(r: &CalibrationReport, o: &mut String) {
     }
 }
 
-/// The nested sets' held-out scores and the one chosen (`--params auto`).
-pub(super) fn model_choice(r: &CalibrationReport, o: &mut String) {
-    if let Some(c) = &r.model_choice {
-        *o += &format!(
-            "\nmodel choice ({} folds: regions of joint space and known plates held out; mean held-out squared residual in noise units, ± its standard error; then its excess over the best, fold by fold, ± that one's): nominal {:.3}\n",
-            c.folds, c.nominal_score
-        );
-        let w = c
-            .candidates
-            .iter()
-            .map(|k| k.params.len())
-            .max()
-            .unwrap_or(0);
-        for k in &c.candidates {
-            *o += &format!(
-                "  {:<w$} {:>3} parameters  {:.3} ± {:.3}  {:+.3} ± {:.3}{}\n",
+/// The structures' predicted errors and the one chosen.
+pub(super) fn structure(r: &CalibrationReport, o: &mut String) {
+    let Some(c) = &r.structure else {
+        return;
+    };
+    *o += &format!(
+        "\nstructure ({} folds: a strip of every plate held out; predicted error where the arm works over {} region poses, mm: E = √(J² + B²), J the spread of the region's tips across the folds, registered, B the held-out residual's excess over the best, ×√3{})\n",
+        c.folds,
+        c.poses,
+        if c.nominal.points_mm.is_some() {
+            "; with tracker points, E is their RMS error"
+        } else {
+            ""
+        }
+    );
+    let label = |k: &crate::pipeline::structure::Candidate| {
+        if k.params == "nominal" {
+            "nominal".to_string()
+        } else {
+            format!(
+                "{} ({})",
                 k.params,
-                k.parameters,
-                k.score,
-                k.standard_error,
-                k.versus_best[0],
-                k.versus_best[1],
-                if k.params == c.chosen {
-                    "  <- chosen: the first within its standard error of the best"
-                } else {
-                    ""
-                }
+                format!("{:?}", k.sessions).to_lowercase()
+            )
+        }
+    };
+    let w = c
+        .candidates
+        .iter()
+        .map(|k| label(k).len())
+        .max()
+        .unwrap_or(0)
+        .max(7);
+    let mut line = |k: &crate::pipeline::structure::Candidate, mark: &str| {
+        *o += &format!(
+            "  {:<w$} {:>3} parameters  held-out {:.4}  J {:.4}  B {:.4}{}  E {:.4}{}{}\n",
+            label(k),
+            k.parameters,
+            k.held_out_rms_mm,
+            k.spread_mm,
+            k.bias_mm,
+            k.points_mm
+                .map_or(String::new(), |p| format!("  points {p:.4}")),
+            k.predicted_mm,
+            if k.separate_planes.is_empty() {
+                String::new()
+            } else {
+                format!("  apart: {}", k.separate_planes.join(", "))
+            },
+            mark
+        );
+    };
+    line(&c.nominal, "");
+    for (i, k) in c.candidates.iter().enumerate() {
+        line(
+            k,
+            if c.chosen == Some(i) {
+                "  <- chosen"
+            } else {
+                ""
+            },
+        );
+    }
+    if c.chosen.is_none() {
+        *o += "  none predicts less than nominal\n";
+    }
+}
+
+/// The regions where accuracy matters: predicted, and scored by the truth.
+pub(super) fn regions(r: &CalibrationReport, o: &mut String) {
+    let truth = r.truth.as_ref().map_or(&[][..], |t| &t.regions[..]);
+    for g in &r.regions {
+        *o += &format!(
+            "\nregion {}{} ({} of {} poses reached)\n",
+            g.name,
+            if g.declared {
+                ""
+            } else {
+                " (default: no [[regions]] declared)"
+            },
+            g.reached,
+            g.requested
+        );
+        let mm = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
+        if g.predicted_nominal_rms_mm.is_some() || g.predicted_calibrated_rms_mm.is_some() {
+            *o += &format!(
+                "  predicted RMS 3-D error: nominal {} mm, calibrated {} mm\n",
+                mm(g.predicted_nominal_rms_mm),
+                mm(g.predicted_calibrated_rms_mm)
             );
+        }
+        if let Some(t) = truth.iter().find(|t| t.name == g.name) {
+            let line = |s: &crate::verify::TrackerScore| {
+                format!(
+                    "rms {:.4} / max {:.4} mm; registered (rigid + tool point) rms {:.4} / max {:.4} mm",
+                    s.rms_mm, s.max_mm, s.registered_rms_mm, s.registered_max_mm
+                )
+            };
+            *o += &format!("  true error, nominal:    {}\n", line(&t.nominal));
+            if let Some(c) = &t.calibrated {
+                *o += &format!("  true error, calibrated: {}\n", line(c));
+            }
         }
     }
 }

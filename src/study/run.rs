@@ -113,6 +113,11 @@ fn finish(
         options.rules = crate::pipeline::Rules::before_issue_17();
         options.sessions = crate::pipeline::sessions::SessionPolicy::Pool;
     }
+    // The effects part compares the geometric model as such (`--params
+    // all`) with the effect's groups: no choice between them.
+    if let (Method::KnownPlanes, Some(_)) = (key.method, key.fault) {
+        options.choose_set = false;
+    }
     if let (Method::WithEffects, Some(f)) = (key.method, key.fault) {
         options.selection = Selection::parse(&format!("all,{}", f.groups()));
     }

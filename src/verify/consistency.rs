@@ -9,7 +9,14 @@
 //! statement bent into the robot fits them well) shows here, on a plate it
 //! never saw, a far larger one. With unknown planes the residuals are about
 //! a plane fitted to the model's own centres, so r and C are first projected
-//! off what that fit removes (offset and tilts per plate).
+//! off what that fit removes (offset and tilts per plate). A stated plane
+//! is a statement within a tolerance (± `tolerance` m at the plate's
+//! contacts): the residuals' offset and tilts (least squares) are taken
+//! off as far as the tolerance reaches and the rest counts in full, so
+//! that a plate a few micrometres off its statement does not refuse a good
+//! calibration and one half a millimetre off does; the statement's misfit
+//! (offset, tilt) is reported. Without a stated noise
+//! (unweighted, or noise-free) the noise is the fit's own residual RMS.
 
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -36,6 +43,25 @@ pub struct Consistency {
     pub ratio: f64,
     /// The probability of a ratio this large if it held (F test).
     pub p_value: f64,
+    /// The stated plane's misfit to the calibrated ball centres: offset,
+    /// mm, and tilt, mrad (least squares over the plate's contacts; 0 when
+    /// refitted).
+    pub statement_offset_mm: f64,
+    pub statement_tilt_mrad: f64,
+    /// The tolerance the statement was held to, ± mm at the contacts.
+    pub tolerance_mm: f64,
+    /// Whether the noise is the fit's residual RMS (no stated noise).
+    pub empirical_noise: bool,
+}
+
+/// The noise the test is made at.
+#[derive(Debug, Clone, Copy)]
+pub enum FitNoise {
+    /// The problem's stated noise at its noise scale; the fit's variance
+    /// factor at the stated noise and its degrees of freedom.
+    Stated { variance_factor: f64, dof: f64 },
+    /// No stated noise: the fit's residual RMS, m, and its degrees of freedom.
+    Empirical { rms: f64, dof: f64 },
 }
 
 /// Residuals, their sensitivity rows (scaled parameters) and noise σ at the
@@ -93,22 +119,39 @@ fn rows(
 }
 
 /// The test of the verification plate against the fit (see the module
-/// doc); None without a stated noise, or with too few verification
-/// contacts. `problem` is the fit's (weights' noise and noise scale),
-/// `fit` its (variance factor at the stated noise, dof).
+/// doc); None with too few verification contacts. `problem` is the fit's
+/// (weights' noise and noise scale), `noise` what the fit showed;
+/// `tolerance` the statement's, ± m.
+/// Long: the rows, the covariance with the statement's prior, the projection of refitted planes, the test.
 pub fn consistency(
     data: &Dataset,
     problem: &Problem,
     cal: &Calibration,
     scaling: &Scaling,
-    fit: (f64, f64),
+    noise: FitNoise,
     refit: bool,
+    tolerance: f64,
 ) -> Option<Consistency> {
-    let noise = problem.noise.filter(|_| problem.weighted)?;
-    let k = problem.noise_scale;
-    let at_k = NoiseModel {
-        joint: noise.joint * k,
-        roughness: noise.roughness * k,
+    let (at_k, unit) = match (noise, problem.noise.filter(|_| problem.weighted)) {
+        (FitNoise::Stated { .. }, Some(n)) => {
+            let k = problem.noise_scale;
+            (
+                NoiseModel {
+                    joint: n.joint * k,
+                    roughness: n.roughness * k,
+                },
+                1.0,
+            )
+        }
+        // Each residual as noisy as the fit's; its covariance in those units.
+        (FitNoise::Empirical { rms, .. }, _) => (
+            NoiseModel {
+                joint: 0.0,
+                roughness: rms * 3f64.sqrt(),
+            },
+            rms,
+        ),
+        (FitNoise::Stated { .. }, None) => return None,
     };
     let all = rows(data, problem, cal, scaling, &at_k);
     // False triggers on the verification plate stay out of the test.
@@ -124,51 +167,117 @@ pub fn consistency(
     }
     let mut c = DMatrix::from_fn(n, n, |i, j| {
         let (a, b) = (keep[i], keep[j]);
-        (all.g[a].transpose() * &cal.covariance * &all.g[b])[(0, 0)]
+        (all.g[a].transpose() * &cal.covariance * &all.g[b])[(0, 0)] * unit * unit
     });
     for (i, &a) in keep.iter().enumerate() {
         c[(i, i)] += all.sigma[a].powi(2);
     }
     let mut r = DVector::from_iterator(n, keep.iter().map(|&a| all.r[a]));
+    // Each plate's offset and tilts, about its contacts' centroid, scaled
+    // to the plate's extent (a tilt moves its contacts by about that).
+    let mut plates: Vec<usize> = keep.iter().map(|&a| all.plate[a]).collect();
+    plates.sort_unstable();
+    plates.dedup();
+    let a = DMatrix::from_fn(n, 3 * plates.len(), |i, j| {
+        let p = plates
+            .iter()
+            .position(|&s| s == all.plate[keep[i]])
+            .unwrap_or(0);
+        if j / 3 != p {
+            return 0.0;
+        }
+        let mine: Vec<usize> = keep
+            .iter()
+            .copied()
+            .filter(|&b| all.plate[b] == plates[p])
+            .collect();
+        let m = mine.len() as f64;
+        let (cu, cw) = (
+            mine.iter().map(|&b| all.at[b].0).sum::<f64>() / m,
+            mine.iter().map(|&b| all.at[b].1).sum::<f64>() / m,
+        );
+        let extent = (mine
+            .iter()
+            .map(|&b| (all.at[b].0 - cu).powi(2) + (all.at[b].1 - cw).powi(2))
+            .sum::<f64>()
+            / m)
+            .sqrt()
+            .max(1e-3);
+        let (u, w) = all.at[keep[i]];
+        [1.0, (u - cu) / extent, (w - cw) / extent][j % 3]
+    });
     let mut dof = n as f64;
+    let (mut offset, mut tilt) = (0.0, 0.0);
     if refit {
         // Project off each plate's offset and tilts, which the plane fit removes.
-        let mut plates: Vec<usize> = keep.iter().map(|&a| all.plate[a]).collect();
-        plates.sort_unstable();
-        plates.dedup();
-        let a = DMatrix::from_fn(n, 3 * plates.len(), |i, j| {
-            let p = plates
-                .iter()
-                .position(|&s| s == all.plate[keep[i]])
-                .unwrap_or(0);
-            if j / 3 != p {
-                return 0.0;
-            }
-            let (u, w) = all.at[keep[i]];
-            [1.0, u, w][j % 3]
-        });
         let pinv = a.clone().pseudo_inverse(1e-12).ok()?;
         let proj = DMatrix::identity(n, n) - &a * pinv;
         r = &proj * r;
         c = &proj * c * &proj;
         dof -= 3.0 * plates.len() as f64;
+    } else {
+        // The statement's misfit; what lies within the tolerance (offset,
+        // and the tilts' reach at the contacts) is taken off, the rest counts.
+        let fit = a.clone().pseudo_inverse(1e-12).ok()? * &r;
+        let mut within = fit.clone();
+        for p in 0..plates.len() {
+            offset = f64::max(offset, fit[3 * p].abs());
+            let reach = fit[3 * p + 1].hypot(fit[3 * p + 2]);
+            tilt = f64::max(tilt, reach);
+            within[3 * p] = fit[3 * p].clamp(-tolerance, tolerance);
+            let keep = if reach > tolerance {
+                tolerance / reach
+            } else {
+                1.0
+            };
+            within[3 * p + 1] *= keep;
+            within[3 * p + 2] *= keep;
+        }
+        r -= &a * within;
     }
     if dof < 2.0 {
         return None;
     }
     let chi2 = (r.transpose() * c.pseudo_inverse(1e-10).ok()? * &r)[(0, 0)];
     let variance_factor = chi2 / dof;
-    let (fit_vf, fit_dof) = fit;
-    let fit_variance_factor = fit_vf / (k * k);
+    let (fit_variance_factor, fit_dof, empirical_noise) = match noise {
+        FitNoise::Stated {
+            variance_factor,
+            dof,
+        } => {
+            let k = problem.noise_scale;
+            (variance_factor / (k * k), dof, false)
+        }
+        FitNoise::Empirical { dof, .. } => (1.0, dof, true),
+    };
     let ratio = variance_factor / fit_variance_factor.max(1e-300);
     let p_value = FisherSnedecor::new(dof, fit_dof.max(1.0))
         .map(|f| 1.0 - f.cdf(ratio))
         .unwrap_or(1.0);
+    // The tilt term is in metres at the plate's extent: as an angle, over it.
+    let extent = {
+        let m = keep.len() as f64;
+        let (cu, cw) = (
+            keep.iter().map(|&b| all.at[b].0).sum::<f64>() / m,
+            keep.iter().map(|&b| all.at[b].1).sum::<f64>() / m,
+        );
+        (keep
+            .iter()
+            .map(|&b| (all.at[b].0 - cu).powi(2) + (all.at[b].1 - cw).powi(2))
+            .sum::<f64>()
+            / m)
+            .sqrt()
+            .max(1e-3)
+    };
     Some(Consistency {
         variance_factor,
         dof,
         fit_variance_factor,
         ratio,
         p_value,
+        statement_offset_mm: offset * 1e3,
+        statement_tilt_mrad: tilt / extent * 1e3,
+        tolerance_mm: if refit { 0.0 } else { tolerance * 1e3 },
+        empirical_noise,
     })
 }

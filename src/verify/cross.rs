@@ -78,6 +78,14 @@ fn folds_of(problem: &Problem, folds: usize) -> (Vec<usize>, Vec<usize>) {
     (fold, small)
 }
 
+/// The fold of each contact of `problem` as [`cross_validate`] makes them
+/// (`usize::MAX`: a small plate's contact, in every training set); None
+/// when no plate has `folds` contacts.
+pub fn strip_folds(problem: &Problem, folds: usize) -> Option<Vec<usize>> {
+    let (fold, _) = folds_of(problem, folds);
+    (folds >= 2 && fold.iter().any(|&f| f != ALWAYS_TRAIN)).then_some(fold)
+}
+
 /// Unit direction of largest spread of 2-D points.
 fn principal_axis(p: &[(f64, f64)]) -> (f64, f64) {
     let n = p.len() as f64;

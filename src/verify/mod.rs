@@ -5,11 +5,12 @@
 
 mod consistency;
 mod cross;
+pub mod points;
 mod tracker;
 mod truth;
 
-pub use consistency::{Consistency, consistency};
-pub use cross::{CrossValidation, cross_validate};
+pub use consistency::{Consistency, FitNoise, consistency};
+pub use cross::{CrossValidation, cross_validate, strip_folds};
 
 use nalgebra::{DMatrix, DVector, Point3, UnitQuaternion};
 use serde::Serialize;
@@ -18,6 +19,7 @@ use crate::identify::model::Kind;
 use crate::identify::{Calibration, Dataset, Identifiability, Problem, Scaling};
 use crate::robot::Chain;
 use crate::scene::Role;
+pub use points::PointsCheck;
 pub use tracker::{TrackerScore, registered_residuals};
 pub use truth::TruthSet;
 

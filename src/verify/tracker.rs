@@ -47,20 +47,18 @@ fn kabsch(a: &[Point3<f64>], b: &[Point3<f64>]) -> Isometry3<f64> {
     )
 }
 
-/// Residuals (m) of the measured points `truth` against the model's tip
-/// poses `model` after the registration T and tool point c minimising
+/// The registration T (tracker → base) and tool point c minimising
 /// Σ |T·truth_i − model_i·c|²: alternately T by Kabsch for fixed c, and c
 /// by least squares for fixed T (the mean of R_iᵀ(T·truth_i − p_i)).
-pub fn registered_residuals(truth: &[Point3<f64>], model: &[Isometry3<f64>]) -> Vec<f64> {
-    if truth.len() < 3 {
-        return truth
-            .iter()
-            .zip(model)
-            .map(|(a, m)| (a.coords - m.translation.vector).norm())
-            .collect();
-    }
+pub fn registration(
+    truth: &[Point3<f64>],
+    model: &[Isometry3<f64>],
+) -> (Isometry3<f64>, Vector3<f64>) {
     let mut c = Vector3::zeros();
     let mut t = Isometry3::identity();
+    if truth.len() < 3 {
+        return (t, c);
+    }
     for _ in 0..ROUNDS {
         let targets: Vec<Point3<f64>> = model.iter().map(|m| m * Point3::from(c)).collect();
         let t_next = kabsch(truth, &targets);
@@ -78,11 +76,33 @@ pub fn registered_residuals(truth: &[Point3<f64>], model: &[Isometry3<f64>]) -> 
             break;
         }
     }
+    (t, c)
+}
+
+/// |T·truth_i − model_i·c| for a registration (T, c), m.
+pub fn residuals_at(
+    (t, c): &(Isometry3<f64>, Vector3<f64>),
+    truth: &[Point3<f64>],
+    model: &[Isometry3<f64>],
+) -> Vec<f64> {
     truth
         .iter()
         .zip(model)
-        .map(|(a, m)| ((t * a) - m * Point3::from(c)).norm())
+        .map(|(a, m)| ((t * a) - m * Point3::from(*c)).norm())
         .collect()
+}
+
+/// Residuals (m) of the measured points `truth` against the model's tip
+/// poses `model` after their [`registration`] on the same points.
+pub fn registered_residuals(truth: &[Point3<f64>], model: &[Isometry3<f64>]) -> Vec<f64> {
+    if truth.len() < 3 {
+        return truth
+            .iter()
+            .zip(model)
+            .map(|(a, m)| (a.coords - m.translation.vector).norm())
+            .collect();
+    }
+    residuals_at(&registration(truth, model), truth, model)
 }
 
 fn rms_max(e: &[f64]) -> (f64, f64) {

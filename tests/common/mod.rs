@@ -211,13 +211,21 @@ pub fn no_run() -> planecal::sim::SimSummary {
     }
 }
 
-/// Pipeline options at the default bounds (1 mm, 0.1°) with `--params`.
+/// Pipeline options at the default bounds (1 mm, 0.1°) with `--params`
+/// (`choose`: the default structure choice; `auto`: with effect groups;
+/// else exactly that set).
 pub fn options(params: &str) -> planecal::pipeline::Options {
     let mut o = planecal::pipeline::Options::new(planecal::identify::Scaling {
         length: 1e-3,
         angle: 0.1f64.to_radians(),
     });
-    o.selection = planecal::identify::Selection::parse(params);
+    o.choose_model = params == "auto";
+    o.choose_set = matches!(params, "choose" | "auto");
+    o.selection = if o.choose_set {
+        planecal::identify::Selection::All
+    } else {
+        planecal::identify::Selection::parse(params)
+    };
     o
 }
 
