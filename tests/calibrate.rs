@@ -247,10 +247,7 @@ fn allow_partial_calibrates_the_identifiable_subspace_and_says_so() {
     let rec = record(
         dir.path(),
         "single_plate",
-        &[
-            ("points = 120", "points = 30"),
-            ("points = 20", "points = 5"),
-        ],
+        &[("points = 120", "points = 30")],
     );
     let urdf = dir.path().join("partial.urdf");
     let (code, stdout, stderr, r) = common::calibrate_stderr(
@@ -262,19 +259,26 @@ fn allow_partial_calibrates_the_identifiable_subspace_and_says_so() {
             urdf.to_str().unwrap(),
         ],
     );
-    assert_eq!(code, Some(3), "still unobservable: {stdout}");
     assert_eq!(r["partial"], true);
     assert!(stdout.contains("--allow-partial: only the identifiable subspace was calibrated"));
-    // Accepted, exit 3: the decision line says partial, the URDF is written.
-    assert!(stdout.contains("decision: ACCEPTED (partial"), "{stdout}");
-    assert!(
-        stderr.contains(&format!("wrote {}", urdf.display())),
-        "{stderr}"
-    );
     assert!(r["solver"]["converged"].as_bool().unwrap());
     // The plate itself fits; plate 4 cannot be trusted, but it is reported.
     assert!(f(&r, &["solver", "rms_after_mm"]) < 0.05);
     assert!(r["verification"]["calibrated"].is_object());
+    // What the one plate leaves open moves plate 4 by about as much as the
+    // calibration claims to remove there: plate 4 could not have refuted
+    // the partial model, so it is no check, and nothing is written.
+    let power = &r["verification"]["power"];
+    assert_eq!(power["counts"], false, "{stdout}");
+    assert!(
+        f(&r, &["verification", "power", "detectable_mm"])
+            > 0.5 * f(&r, &["verification", "power", "claimed_mm"])
+    );
+    assert_eq!(code, Some(3), "still unobservable: {stdout}");
+    assert_eq!(r["decision"]["reasons"][0]["code"], "no_check", "{stdout}");
+    assert!(stdout.contains("decision: REJECTED"), "{stdout}");
+    assert!(stderr.contains("not written"), "{stderr}");
+    assert!(!urdf.exists());
 }
 
 #[test]
@@ -354,7 +358,9 @@ fn a_robot_already_calibrated_is_rejected_and_no_urdf_is_written() {
         .iter()
         .map(|b| b["code"].as_str().unwrap())
         .collect();
-    assert_eq!(reasons, ["no_improvement"], "{stdout}");
+    // Nothing to remove: no improvement, and the verification plate could
+    // not have confirmed one (it sees only its noise).
+    assert_eq!(reasons, ["no_improvement", "no_check"], "{stdout}");
     assert!(stdout.contains("decision: REJECTED"), "{stdout}");
     assert!(!urdf.exists(), "a rejected model was written");
 }

@@ -208,7 +208,7 @@ fn a_plates_file_array_with_extra_elements_is_an_error() {
 }
 
 #[test]
-fn without_a_verification_plate_the_cross_validation_checks_alone() {
+fn without_a_verification_plate_the_cross_validation_alone_is_no_check() {
     let dir = tempfile::tempdir().unwrap();
     export_cell(dir.path());
     let plates = dir.path().join("plates.toml");
@@ -232,7 +232,15 @@ fn without_a_verification_plate_the_cross_validation_checks_alone() {
             "robots/puma560.urdf",
         ],
     );
-    assert_eq!(code, Some(0), "{stdout}");
+    // The cross-validation looks along the normals the fit did: the model
+    // improves there, and is still refused for want of a check.
+    assert_eq!(code, Some(5), "{stdout}");
+    assert_eq!(r["decision"]["reasons"][0]["code"], "no_check", "{stdout}");
+    assert_eq!(
+        r["decision"]["reasons"].as_array().unwrap().len(),
+        1,
+        "{stdout}"
+    );
     assert!(r["verification"].is_null());
     assert!(stdout.contains("no verification plate"), "{stdout}");
     assert!(!stdout.contains("-0.0000"), "{stdout}");

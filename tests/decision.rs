@@ -199,11 +199,18 @@ fn no_check_at_all_is_a_rejection() {
     let s = scene("three_plates");
     let sim = simulate(&s, Mode::Kinematic).unwrap();
     let mut data = sim.data.clone();
-    // No verification plate's contacts, and no cross-validation.
+    // No verification plate's contacts: the cross-validation alone looks
+    // along the normals the fit did, and is no independent check.
     data.touches
         .retain(|t| data.plates[t.plate].role == planecal::scene::Role::Calibration);
     let mut opt = options(&s);
-    let with = pipeline::run(&data, &planecal::verify::TruthSet::none(&data), &opt).unwrap();
+    let none = planecal::verify::TruthSet::none(&data);
+    let o = pipeline::run(&data, &none, &opt).unwrap();
+    assert_eq!(reasons(&o), vec![Reason::NoCheck], "{:?}", o.decision);
+    // Where the rules count it (as before issue 17), the same data pass:
+    // the refusal is for the missing check, not for the model.
+    opt.rules.cv_counts = true;
+    let with = pipeline::run(&data, &none, &opt).unwrap();
     assert_eq!(
         with.decision.status,
         Status::Accepted,
@@ -211,8 +218,7 @@ fn no_check_at_all_is_a_rejection() {
         with.decision
     );
     opt.folds = 0;
-    let o = pipeline::run(&data, &planecal::verify::TruthSet::none(&data), &opt).unwrap();
-    assert_eq!(o.decision.status, Status::Rejected);
+    let o = pipeline::run(&data, &none, &opt).unwrap();
     assert_eq!(reasons(&o), vec![Reason::NoCheck]);
     assert!(
         o.warnings
@@ -220,8 +226,45 @@ fn no_check_at_all_is_a_rejection() {
             .any(|w| w.code == WarningCode::NoCrossValidation)
     );
     // With the verification plate, folds 0 decides on it alone.
+    opt.rules.cv_counts = false;
     let o = run(&sim, &sim.data, &opt);
     assert_eq!(o.decision.status, Status::Accepted, "{:?}", o.decision);
+    let v = o.verification.as_ref().unwrap();
+    assert!(v.power.is_some_and(|p| p.counts), "{:?}", v.power);
+}
+
+/// A check plate probed once, or four times, could not have failed: it is
+/// no check, and the model is refused for want of one; the whole plate is.
+#[test]
+fn a_check_plate_probed_a_few_times_is_no_check() {
+    let s = scene("three_plates");
+    let sim = simulate(&s, Mode::Kinematic).unwrap();
+    let opt = options(&s);
+    let full = run(&sim, &sim.data, &opt);
+    assert_eq!(
+        full.decision.status,
+        Status::Accepted,
+        "{:?}",
+        full.decision
+    );
+    for keep in [1, 4] {
+        let mut data = sim.data.clone();
+        let mut seen = 0;
+        data.touches.retain(|t| {
+            let check = data.plates[t.plate].role == planecal::scene::Role::Verification;
+            seen += check as usize;
+            !check || seen <= keep
+        });
+        let o = run(&sim, &data, &opt);
+        assert_eq!(
+            reasons(&o),
+            vec![Reason::NoCheck],
+            "{keep}: {:?}",
+            o.decision
+        );
+        let v = o.verification.as_ref().unwrap();
+        assert!(v.power.is_some_and(|p| !p.counts), "{keep}: {:?}", v.power);
+    }
 }
 
 #[test]

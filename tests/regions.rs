@@ -225,6 +225,8 @@ fn a_configuration_the_fit_bends_away_from_is_not_left_out() {
     // Before issue 32 too: the full set, stated planes not tested.
     before.choose_set = false;
     before.rules.statements = false;
+    before.rules.cv_counts = true;
+    before.rules.check_power = f64::INFINITY;
     let sim = simulate(&s, Mode::Kinematic).unwrap();
     // Left out and not a false trigger: the true tip on its true plane
     // (within the 0.42 mm the sag leaves about the best-fit plane).

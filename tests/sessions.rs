@@ -137,6 +137,7 @@ fn a_plate_moved_between_sessions_gets_a_plane_of_its_own() {
         pipeline::run(&sim.data, &sim.truth, &options(&a)).unwrap()
     };
     let (mut pooled, mut monday) = (vec![], vec![]);
+    let mut accepted = 0;
     for seed in 1..=5 {
         let mut s = base.clone();
         s.seed = seed;
@@ -150,12 +151,22 @@ fn a_plate_moved_between_sessions_gets_a_plane_of_its_own() {
             "seed {seed}"
         );
         let (n, c) = region(&o);
-        assert_eq!(
-            o.decision.status,
-            Status::Accepted,
-            "seed {seed}: {:?}",
-            o.decision
-        );
+        // Accepted, or refused only because plate 4 could not have seen
+        // half of what the calibration claims to remove (fail closed).
+        match o.decision.status {
+            Status::Accepted => accepted += 1,
+            Status::Rejected => {
+                let codes: Vec<_> = o.decision.reasons.iter().map(|r| r.code).collect();
+                assert_eq!(
+                    codes,
+                    [pipeline::Reason::NoCheck],
+                    "seed {seed}: {:?}",
+                    o.decision
+                );
+                let p = o.verification.as_ref().unwrap().power.unwrap();
+                assert!(!p.counts, "seed {seed}: {p:?}");
+            }
+        }
         assert!(
             c < 0.7 * n,
             "seed {seed}: region {c:.4} against {n:.4} nominal"
@@ -175,6 +186,7 @@ fn a_plate_moved_between_sessions_gets_a_plane_of_its_own() {
         pooled.push(c);
         monday.push(alone);
     }
+    assert!(accepted >= 3, "accepted in {accepted} of 5 seeds");
     // Against monday alone: no worse in the median (measured 0.1251 against
     // 0.1265 mm; seed by seed worse in 2 of the 5, by up to 0.021 mm).
     pooled.sort_by(f64::total_cmp);

@@ -10,7 +10,7 @@ use serde::Serialize;
 use super::Dataset;
 use crate::robot::Chain;
 use crate::robot::ik::{self, Goal, IkOptions};
-use crate::scene::{Region, RegionShape, Role};
+use crate::scene::{Orientations, Region, RegionShape, Role};
 
 /// Margin of the default box around the contacts it is made from, m.
 pub const DEFAULT_MARGIN: f64 = 0.05;
@@ -26,6 +26,8 @@ pub struct RegionPoses {
     pub declared: bool,
     /// Poses asked for.
     pub requested: usize,
+    /// The tool orientations they are scored at, in words.
+    pub orientations: String,
     /// The nominal IK's configuration of every pose it reached within the
     /// joint limits (rad, or m for prismatic joints).
     #[serde(skip)]
@@ -88,6 +90,7 @@ fn targets(region: &Region, seeds: &Tips) -> Vec<(Point3<f64>, Vec<Unit<Vector3<
             max,
             grid,
             tool_axis,
+            orientations,
         } => {
             let at = |k: usize, lo: f64, hi: f64| {
                 if *grid == 1 {
@@ -105,11 +108,18 @@ fn targets(region: &Region, seeds: &Tips) -> Vec<(Point3<f64>, Vec<Unit<Vector3<
                             at(j, min.y, max.y),
                             at(k, min.z, max.z),
                         );
-                        let axes = match tool_axis {
-                            Some(a) => vec![*a],
-                            None => nearest_axes(&p),
-                        };
-                        out.push((p, axes));
+                        match (orientations, tool_axis) {
+                            (Orientations::AsProbed, Some(a)) => out.push((p, vec![*a])),
+                            (Orientations::AsProbed, None) => out.push((p, nearest_axes(&p))),
+                            (Orientations::Cone(half), a) => out.extend(
+                                cone(a.unwrap_or(-Vector3::z_axis()), *half)
+                                    .into_iter()
+                                    .map(|a| (p, vec![a])),
+                            ),
+                            (Orientations::Any, _) => {
+                                out.extend(any().into_iter().map(|a| (p, vec![a])))
+                            }
+                        }
                     }
                 }
             }
@@ -125,6 +135,61 @@ fn targets(region: &Region, seeds: &Tips) -> Vec<(Point3<f64>, Vec<Unit<Vector3<
             })
             .collect(),
     }
+}
+
+/// The orientations `region` is scored at, in words (the report's).
+fn orientations(region: &Region) -> String {
+    match &region.shape {
+        RegionShape::Box {
+            orientations: Orientations::Any,
+            ..
+        } => "any reachable (14 axes a point)".into(),
+        RegionShape::Box {
+            orientations: Orientations::Cone(h),
+            ..
+        } => format!(
+            "a {:.0}° cone about the tool axis (7 axes a point)",
+            h.to_degrees()
+        ),
+        RegionShape::Box {
+            tool_axis: Some(a), ..
+        } => format!("tool axis [{:.3}, {:.3}, {:.3}]", a.x, a.y, a.z),
+        RegionShape::Box { .. } => "as probed (the nearest contact's axis)".into(),
+        RegionShape::Poses(_) => "the listed poses'".into(),
+    }
+}
+
+/// `axis` and six axes about it at `half` rad (every 60°).
+fn cone(axis: Unit<Vector3<f64>>, half: f64) -> Vec<Unit<Vector3<f64>>> {
+    let (u, w) = crate::identify::model::tangents(&axis);
+    std::iter::once(axis)
+        .chain((0..6).map(|k| {
+            let phi = k as f64 * std::f64::consts::PI / 3.0;
+            Unit::new_normalize(
+                axis.into_inner() * half.cos() + (u * phi.cos() + w * phi.sin()) * half.sin(),
+            )
+        }))
+        .collect()
+}
+
+/// Fourteen probe axes spread over the sphere: a cube's faces and corners.
+fn any() -> Vec<Unit<Vector3<f64>>> {
+    let mut out = Vec::with_capacity(14);
+    for k in 0..3 {
+        for s in [-1.0, 1.0] {
+            let mut v = Vector3::zeros();
+            v[k] = s;
+            out.push(Unit::new_normalize(v));
+        }
+    }
+    for x in [-1.0, 1.0] {
+        for y in [-1.0, 1.0] {
+            for z in [-1.0, 1.0] {
+                out.push(Unit::new_normalize(Vector3::new(x, y, z)));
+            }
+        }
+    }
+    out
 }
 
 /// Most poses the contacts miss are out of reach: each is tried at once
@@ -277,6 +342,7 @@ pub fn reach(region: &Region, data: &Dataset) -> RegionPoses {
         name: region.name.clone(),
         declared: region.declared,
         requested: targets.len(),
+        orientations: orientations(region),
         q,
         torque,
     }

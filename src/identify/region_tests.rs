@@ -137,3 +137,37 @@ fn poses_reached_on_both_cores_are_those_of_one_pass() {
     }
     assert_eq!(cases, 3);
 }
+
+#[test]
+fn a_cone_and_any_orientation_give_their_axes_a_point() {
+    let axis = -Vector3::z_axis();
+    let c = cone(axis, 0.3);
+    assert_eq!(c.len(), 7);
+    assert!((c[0].dot(&axis) - 1.0).abs() < 1e-12);
+    for a in &c[1..] {
+        assert!((a.dot(&axis).acos() - 0.3).abs() < 1e-12, "{a:?}");
+    }
+    let all = any();
+    assert_eq!(all.len(), 14);
+    for (i, a) in all.iter().enumerate() {
+        for b in &all[i + 1..] {
+            assert!(a.dot(b) < 0.9, "{a:?} {b:?}");
+        }
+    }
+    // A box at any orientation asks for 14 poses a grid point.
+    let shape = RegionShape::Box {
+        min: Point3::new(0.3, -0.1, -0.5),
+        max: Point3::new(0.5, 0.1, -0.3),
+        grid: 2,
+        tool_axis: None,
+        orientations: crate::scene::Orientations::Any,
+    };
+    let region = Region {
+        name: "any".into(),
+        shape,
+        declared: true,
+    };
+    let data = committed();
+    let seeds = Tips::new(&data.nominal, vec![]);
+    assert_eq!(targets(&region, &seeds).len(), 8 * 14);
+}

@@ -1,97 +1,28 @@
 //! Accept or reject: a calibration tool that is wrong must say so, and its
-//! decision fails closed. A calibrated model is rejected when the
+//! decision fails closed. One decision on the final fit sees every check
+//! computed on it ([`Evidence`]). A calibrated model is rejected when the
 //! cross-validated residual does not improve on nominal by more than its
-//! uncertainty and by a minimum effect, when the verification plate gets
-//! worse than nominal beyond its noise, when the fit's variance factor says
-//! the stated noise (or the model) is far off, when the computed tips
-//! collapse (every contact mapped to nearly one spot fits any plane), when
-//! corrections leave the error bounds far behind, when the solver did not
-//! converge, or when no independent check could run at all (a check that
-//! could not run never turns a rejection into an acceptance); an
-//! unobservable setup is not calibrated at all.
+//! uncertainty and by a minimum effect, when no structure predicts less
+//! error where the arm works than the nominal arm, when the verification
+//! plate or the tracker's points get worse, when a stated plane does not
+//! fit its plate, when no check could have failed (a verification plate or
+//! points with the power to see a fraction of the claimed improvement: a
+//! check that could not run, or could not have failed, never turns a
+//! rejection into an acceptance), when the robust fit left out too many
+//! contacts, when the fit's variance factor says the stated noise (or the
+//! model) is far off, when the computed tips collapse (every contact mapped
+//! to nearly one spot fits any plane), when corrections leave the error
+//! bounds far behind, or when the solver did not converge; an unobservable
+//! setup is not calibrated at all.
 
 use nalgebra::Point3;
-use serde::Serialize;
 
+use super::checks::{cross_validated, no_check, verified};
+pub use super::verdict::{Because, Decision, Evidence, Reason, Status};
 use super::{Warning, WarningCode};
-use crate::identify::quality::FitQuality;
-use crate::identify::{Calibration, Identifiability, Problem, Scaling, Verdict};
-use crate::verify::{CrossValidation, Verification};
+use crate::identify::{Problem, Scaling};
 
 pub use super::rules::Rules;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Status {
-    Accepted,
-    Rejected,
-}
-
-/// Why a model was rejected (JSON `decision.reasons[].code`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Reason {
-    Unobservable,
-    NotConverged,
-    NoImprovement,
-    /// The verification plate is worse with the calibrated model.
-    VerificationWorse,
-    /// The residuals are far beyond the stated noise.
-    VarianceFactor,
-    /// No independent check (cross-validation, verification plate) ran.
-    NoCheck,
-    TipCollapse,
-    BeyondBounds,
-    /// `analyze`: nothing was calibrated.
-    NotCalibrated,
-    /// No structure predicts less error where the arm works than nominal.
-    RegionNotImproved,
-    /// The tracker's points are no better with the calibrated model.
-    PointsWorse,
-    /// A calibration plate's stated plane does not fit its contacts.
-    PlateStatement,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Because {
-    pub code: Reason,
-    pub message: String,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Decision {
-    pub status: Status,
-    pub reasons: Vec<Because>,
-}
-
-impl Decision {
-    fn from(reasons: Vec<Because>) -> Decision {
-        Decision {
-            status: if reasons.is_empty() {
-                Status::Accepted
-            } else {
-                Status::Rejected
-            },
-            reasons,
-        }
-    }
-
-    /// No calibration was made: the setup is unobservable, or none was asked for.
-    pub fn not_calibrated(analysis: &Identifiability, asked: bool) -> Decision {
-        let because = if asked && analysis.verdict == Verdict::Unobservable {
-            Because {
-                code: Reason::Unobservable,
-                message: "the setup is unobservable: no calibrated model".into(),
-            }
-        } else {
-            Because {
-                code: Reason::NotCalibrated,
-                message: "analysis only: nothing was calibrated".into(),
-            }
-        };
-        Decision::from(vec![because])
-    }
-}
 
 /// RMS distance (m) of the ball centres of `chain` at the contacts from their centroid.
 fn spread(problem: &Problem, chain: &crate::robot::Chain) -> f64 {
@@ -103,115 +34,6 @@ fn spread(problem: &Problem, chain: &crate::robot::Chain) -> f64 {
         .sum::<f64>()
         / n)
         .sqrt()
-}
-
-/// What the decision weighs.
-pub struct Evidence<'a> {
-    /// The problem on the contacts the fit kept.
-    pub problem: &'a Problem,
-    pub cal: &'a Calibration,
-    pub cv: Option<&'a CrossValidation>,
-    pub verification: Option<&'a Verification>,
-    /// The tracker's points (`--points`).
-    pub points: Option<&'a crate::verify::PointsCheck>,
-    /// The stated calibration plates' tests.
-    pub statements: &'a [super::statements::StatementTest],
-    /// Against the stated noise (weighted fits).
-    pub fit: Option<&'a FitQuality>,
-    /// The user says the noise is not known: no variance-factor limit.
-    pub noise_unknown: bool,
-    /// The structures scored, when they were.
-    pub structure: Option<&'a super::structure::StructureChoice>,
-}
-
-/// The cross-validation's rule: significant, and at least the minimum effect.
-fn cross_validated(cv: &CrossValidation, rules: &Rules) -> Option<Because> {
-    let sigma = if rules.contact_level {
-        cv.improvement_sigma_contacts
-    } else {
-        cv.improvement_sigma
-    };
-    let significant =
-        sigma > rules.min_improvement_sigma && cv.calibrated_rms_mm < cv.nominal_rms_mm;
-    let large = cv.calibrated_rms_mm <= (1.0 - rules.min_effect) * cv.nominal_rms_mm;
-    (!(significant && large)).then(|| Because {
-        code: Reason::NoImprovement,
-        message: format!(
-            "cross-validated plane residual {:.4} mm against {:.4} mm nominal: an improvement of {:.1} standard errors (needs more than {}) and of {:.1} % (needs at least {:.0} %)",
-            cv.calibrated_rms_mm,
-            cv.nominal_rms_mm,
-            sigma,
-            rules.min_improvement_sigma,
-            100.0 * (1.0 - cv.calibrated_rms_mm / cv.nominal_rms_mm.max(1e-300)),
-            100.0 * rules.min_effect
-        ),
-    })
-}
-
-/// The verification plate's rule: the calibrated model's squared plane
-/// residuals must not grow beyond their standard error.
-fn verified(v: &Verification, rules: &Rules) -> Option<Because> {
-    let c = v.calibrated.as_ref()?;
-    if let Some(k) = v
-        .consistency
-        .filter(|k| k.ratio > rules.max_verification_ratio && k.p_value < 1e-3)
-    {
-        return Some(Because {
-            code: Reason::VerificationWorse,
-            message: format!(
-                "the verification plate ({}) does not fit the calibrated model as its own plates do: variance factor {:.2} against the calibration's prediction there (its uncertainty included{}), where the fit's is {:.2}{}: {:.1} times (limit {}, p = {:.1e}); {} (plane residual RMS {:.4} mm calibrated, {:.4} mm nominal)",
-                v.plates.join(", "),
-                k.variance_factor,
-                if k.tolerance_mm > 0.0 {
-                    format!(", the statement held to ±{:.3} mm", k.tolerance_mm)
-                } else {
-                    String::new()
-                },
-                k.fit_variance_factor,
-                if k.empirical_noise {
-                    " (no stated noise: at the fit's own residual RMS)"
-                } else {
-                    ""
-                },
-                k.ratio,
-                rules.max_verification_ratio,
-                k.p_value,
-                if k.tolerance_mm > 0.0 {
-                    format!(
-                        "its stated plane is {:.3} mm and {:.3} mrad off the calibrated ball centres: the plate's statement is wrong, or the model is",
-                        k.statement_offset_mm, k.statement_tilt_mrad
-                    )
-                } else {
-                    "the model is wrong there".to_string()
-                },
-                c.plane_rms_mm,
-                v.nominal.plane_rms_mm
-            ),
-        });
-    }
-    let d: Vec<f64> = c
-        .residuals
-        .iter()
-        .zip(&v.nominal.residuals)
-        .map(|(a, b)| a * a - b * b)
-        .collect();
-    if d.len() < 2 {
-        return None;
-    }
-    let m = d.len() as f64;
-    let mean = d.iter().sum::<f64>() / m;
-    let se = (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (m - 1.0) / m).sqrt();
-    (mean > rules.verification_sigma * se && mean > 0.0).then(|| Because {
-        code: Reason::VerificationWorse,
-        message: format!(
-            "the verification plate ({}) is worse calibrated than nominal: plane residual RMS {:.4} mm against {:.4} mm ({:.1} standard errors{}); the calibration does not hold where it was not fitted",
-            v.plates.join(", "),
-            c.plane_rms_mm,
-            v.nominal.plane_rms_mm,
-            if se > 0.0 { mean / se } else { f64::INFINITY },
-            if v.plane_refitted { ", about planes fitted to each model's ball centres" } else { "" }
-        ),
-    })
 }
 
 /// The decision on `e.cal`, fitted on `e.problem`'s contacts.
@@ -274,13 +96,15 @@ pub fn decide(
             ),
         });
     }
-    let checked = e.cv.is_some()
-        || e.verification.is_some_and(|v| v.calibrated.is_some())
-        || e.points.is_some_and(|p| p.calibrated.is_some());
-    if !checked {
+    reasons.extend(no_check(e, rules));
+    let (out, of) = e.left_out;
+    if of > 0 && out as f64 > rules.max_left_out * of as f64 {
         reasons.push(Because {
-            code: Reason::NoCheck,
-            message: "no independent check could run (no cross-validation, no verification plate): a model nothing has tested is not accepted".into(),
+            code: Reason::TooManyLeftOut,
+            message: format!(
+                "the robust fit left out {out} of {of} contacts (more than {:.0} %): it fitted another data set than the one given (false triggers, a plate moved, wrong labels)",
+                100.0 * rules.max_left_out
+            ),
         });
     }
     if let Some(f) = e

@@ -7,6 +7,8 @@
 //! verification.
 
 mod canonical;
+pub mod changes;
+mod checks;
 mod decision;
 pub mod effect_groups;
 mod jackknife;
@@ -21,6 +23,7 @@ pub mod sessions;
 mod stage;
 pub mod statements;
 pub mod structure;
+mod verdict;
 
 pub use decision::{Decision, Reason, Rules, Status};
 pub use notice::{Warning, WarningCode};
@@ -279,8 +282,16 @@ fn finish(
             refit_planes,
             tolerance,
         );
+        v.power = Some(verify::power::of_plate(
+            v,
+            opt.rules.max_verification_ratio,
+            opt.rules.check_power,
+        ));
     }
-    let points = verify::points::check(data, Some(&fit.calibration.chain));
+    let mut points = verify::points::check(data, Some(&fit.calibration.chain));
+    if let Some(p) = points.as_mut() {
+        p.power = Some(verify::power::of_points(p, opt.rules.check_power));
+    }
     if verification.is_none() && points.is_none() {
         warnings.push(Warning::new(
             WarningCode::NoVerification,
@@ -318,11 +329,13 @@ fn finish(
             fit: problem.weighted.then_some(&quality),
             noise_unknown: opt.noise_unknown,
             structure,
+            left_out: (problem.rows() - fit.kept.len(), problem.rows()),
         },
         &opt.scaling,
         &opt.rules,
         &mut warnings,
     );
+    let changes = changes::of(data, &problem, &fit.calibration, &opt.scaling);
     // χ² means nothing without a stated noise.
     let weighted = problem.weighted;
     Outcome {
@@ -348,6 +361,7 @@ fn finish(
         regions,
         region_truth,
         sessions: None,
+        changes,
         data: None,
         structure: None,
     }

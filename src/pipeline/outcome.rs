@@ -53,6 +53,8 @@ pub struct Outcome {
     pub region_truth: Vec<RegionTruth>,
     /// The sessions and their test (several sessions only).
     pub sessions: Option<sessions::SessionsReport>,
+    /// What changed between the sessions under the chosen model.
+    pub changes: Option<super::changes::Changes>,
     /// The data set calibrated, when it is not the one given: sessions on
     /// separate planes (plates `name@session` added).
     pub data: Option<Dataset>,
@@ -78,6 +80,7 @@ impl Outcome {
             regions,
             region_truth,
             sessions: None,
+            changes: None,
             data: None,
             structure: None,
             problem,

@@ -21,6 +21,8 @@ pub struct RegionReport {
     /// Poses asked for, and reached by the nominal IK within the limits.
     pub requested: usize,
     pub reached: usize,
+    /// The tool orientations it is scored at (the truth and the prediction alike).
+    pub orientations: String,
     /// Predicted RMS 3-D error over the reached poses, mm: of the nominal
     /// model (the error bounds' prior mapped to the tip) and of the
     /// calibrated one (its covariance at the noise used), both with the
@@ -144,6 +146,7 @@ pub(super) fn report(
             declared: r.declared,
             requested: r.requested,
             reached: r.q.len(),
+            orientations: r.orientations.clone(),
             predicted_nominal_rms_mm: predicted(problem, r, &nominal, &[], scaling),
             predicted_calibrated_rms_mm: calibrated
                 .and_then(|s| predicted(problem, r, s, &analysis.lost_directions, scaling)),

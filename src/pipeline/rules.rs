@@ -42,6 +42,18 @@ pub struct Rules {
     /// Reject when a stated calibration plane does not fit its contacts
     /// ([`crate::pipeline::statements`]). Default true.
     pub statements: bool,
+    /// A verification plate or the tracker's points count as a check only
+    /// when the smallest error they could detect is at most this fraction
+    /// of what the calibration claims to remove there
+    /// ([`crate::verify::power`]). Default 0.5.
+    pub check_power: f64,
+    /// The cross-validation over the calibration contacts counts as an
+    /// independent check (it looks along the same plate normals the fit
+    /// did). Default false; true before issue 17.
+    pub cv_counts: bool,
+    /// Reject when the robust fit leaves out more than this fraction of
+    /// the contacts (it then fits a different data set). Default 0.2.
+    pub max_left_out: f64,
 }
 
 impl Default for Rules {
@@ -58,6 +70,9 @@ impl Default for Rules {
             contact_level: false,
             check_tolerance: None,
             statements: true,
+            check_power: 0.5,
+            cv_counts: false,
+            max_left_out: 0.2,
         }
     }
 }
@@ -90,6 +105,9 @@ impl Rules {
             max_variance_factor: f64::INFINITY,
             contact_level: true,
             statements: false,
+            check_power: f64::INFINITY,
+            cv_counts: true,
+            max_left_out: 1.0,
             ..Rules::default()
         }
     }

@@ -96,46 +96,60 @@ pub fn plates_toml(obs: &Observed, regions: &[Region]) -> String {
         let _ = writeln!(o, "translation_mm = [{:?}, {:?}, {:?}]", t.x, t.y, t.z);
     }
     for r in regions.iter().filter(|r| r.declared) {
-        let _ = writeln!(o, "\n[[regions]]\nname = {:?}", r.name);
-        let mm = |v: nalgebra::Vector3<f64>| {
-            format!("[{:?}, {:?}, {:?}]", v.x * 1e3, v.y * 1e3, v.z * 1e3)
-        };
-        match &r.shape {
-            RegionShape::Box {
-                min,
-                max,
-                grid,
-                tool_axis,
-            } => {
-                let _ = writeln!(
-                    o,
-                    "min_mm = {}\nmax_mm = {}\ngrid = {grid}",
-                    mm(min.coords),
-                    mm(max.coords)
-                );
-                if let Some(a) = tool_axis {
-                    let _ = writeln!(o, "tool_axis = [{:?}, {:?}, {:?}]", a.x, a.y, a.z);
-                }
-            }
-            RegionShape::Poses(poses) => {
-                let _ = writeln!(o, "poses = [");
-                for p in poses {
-                    // The URDF's roll-pitch-yaw, as the scene reads it back.
-                    let (a, b, c) = p.rotation.euler_angles();
-                    let _ = writeln!(
-                        o,
-                        "  {{ xyz_mm = {}, rpy_deg = [{:?}, {:?}, {:?}] }},",
-                        mm(p.translation.vector),
-                        a.to_degrees(),
-                        b.to_degrees(),
-                        c.to_degrees()
-                    );
-                }
-                let _ = writeln!(o, "]");
-            }
-        }
+        region_toml(&mut o, r);
     }
     o
+}
+
+/// One `[[regions]]` table, as the scene reads it back.
+fn region_toml(o: &mut String, r: &Region) {
+    let _ = writeln!(o, "\n[[regions]]\nname = {:?}", r.name);
+    let mm =
+        |v: nalgebra::Vector3<f64>| format!("[{:?}, {:?}, {:?}]", v.x * 1e3, v.y * 1e3, v.z * 1e3);
+    match &r.shape {
+        RegionShape::Box {
+            min,
+            max,
+            grid,
+            tool_axis,
+            orientations,
+        } => {
+            let _ = writeln!(
+                o,
+                "min_mm = {}\nmax_mm = {}\ngrid = {grid}",
+                mm(min.coords),
+                mm(max.coords)
+            );
+            if let Some(a) = tool_axis {
+                let _ = writeln!(o, "tool_axis = [{:?}, {:?}, {:?}]", a.x, a.y, a.z);
+            }
+            match orientations {
+                crate::scene::Orientations::AsProbed => {}
+                crate::scene::Orientations::Cone(h) => {
+                    let _ = writeln!(o, "cone_deg = {:?}", h.to_degrees());
+                }
+                crate::scene::Orientations::Any => {
+                    let _ = writeln!(o, "orientations = \"any\"");
+                }
+            }
+        }
+        RegionShape::Poses(poses) => {
+            let _ = writeln!(o, "poses = [");
+            for p in poses {
+                // The URDF's roll-pitch-yaw, as the scene reads it back.
+                let (a, b, c) = p.rotation.euler_angles();
+                let _ = writeln!(
+                    o,
+                    "  {{ xyz_mm = {}, rpy_deg = [{:?}, {:?}, {:?}] }},",
+                    mm(p.translation.vector),
+                    a.to_degrees(),
+                    b.to_degrees(),
+                    c.to_degrees()
+                );
+            }
+            let _ = writeln!(o, "]");
+        }
+    }
 }
 
 #[cfg(test)]
@@ -179,6 +193,7 @@ mod tests {
                     max: Point3::new(0.6, 0.4, -0.15),
                     grid: 6,
                     tool_axis: Some(nalgebra::Vector3::z_axis()),
+                    orientations: crate::scene::Orientations::Cone(0.3),
                 },
                 declared: true,
             },
@@ -204,14 +219,19 @@ mod tests {
                     max,
                     grid,
                     tool_axis,
+                    orientations,
                 },
                 RegionShape::Box {
                     min: m0,
                     max: x0,
                     grid: g0,
                     tool_axis: t0,
+                    orientations: o0,
                 },
             ) => {
+                assert!(
+                    matches!((orientations, o0), (crate::scene::Orientations::Cone(a), crate::scene::Orientations::Cone(b)) if (a - b).abs() < 1e-12)
+                );
                 assert!((min - m0).norm() < 1e-15 && (max - x0).norm() < 1e-15);
                 assert_eq!((grid, tool_axis), (g0, t0));
             }

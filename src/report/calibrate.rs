@@ -112,6 +112,8 @@ pub struct CalibrationReport {
     pub truth: Option<TruthReport>,
     /// The sessions and their agreement (several sessions only).
     pub sessions: Option<crate::pipeline::sessions::SessionsReport>,
+    /// What changed between the sessions (plates moved, the arm's loads).
+    pub changes: Option<crate::pipeline::changes::Changes>,
     /// The structures scored by the error each predicts where the arm
     /// works, and the one chosen.
     pub structure: Option<crate::pipeline::structure::StructureChoice>,
@@ -230,6 +232,7 @@ impl CalibrationReport {
                 regions: o.region_truth.clone(),
             }),
             sessions: o.sessions.clone(),
+            changes: o.changes.clone(),
             structure: o.structure.clone(),
             decision: o.decision.clone(),
             proposal: None,

@@ -9,6 +9,7 @@ pub mod plot;
 mod projection;
 mod sim;
 mod text;
+mod text_checks;
 mod text_plan;
 mod text_sessions;
 

@@ -3,21 +3,6 @@
 use super::calibrate::{CalibrationReport, ParameterValue, PlaneUse, Unit};
 use crate::identify::analysis::Reason;
 use crate::pipeline::Status;
-use crate::verify::ModelCheck;
-
-fn fmt_check(c: &ModelCheck) -> String {
-    let mut s = format!(
-        "plane residual mean {:.4} / rms {:.4} / max {:.4} mm",
-        c.plane_mean_mm, c.plane_rms_mm, c.plane_max_mm
-    );
-    if let Some(t) = c.true_error {
-        s += &format!(
-            "; true 3-D error mean {:.4} / rms {:.4} / max {:.4} mm",
-            t.mean_mm, t.rms_mm, t.max_mm
-        );
-    }
-    s
-}
 
 /// The warnings, one line each (for stderr).
 pub fn render_warnings(r: &CalibrationReport) -> String {
@@ -258,80 +243,9 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
             "predicted RMS 3-D error of the calibrated model at the verification points, from its covariance at the noise used: {p:.4} mm (the figure to compare with the achieved RMS of the verification below, where a ground truth gives it)\n"
         );
     }
-    if let Some(v) = &r.verification {
-        o += &format!(
-            "\nverification on {} ({} points{})\n",
-            v.plates.join(", "),
-            v.points,
-            if v.plane_refitted {
-                "; planes fitted to each model's ball centres"
-            } else {
-                ""
-            }
-        );
-        o += &format!("  nominal:    {}\n", fmt_check(&v.nominal));
-        if let Some(c) = &v.calibrated {
-            o += &format!("  calibrated: {}\n", fmt_check(c));
-        }
-        if let Some(f) = v.improvement {
-            o += &format!("  improvement ×{f:.1}\n");
-        }
-        if let Some(e) = v.parameter_error {
-            o += &format!(
-                "  parameter error in the identifiable subspace: {:.4} → {:.4} (RMS, in units of the bounds)\n",
-                e.nominal_bounds, e.calibrated_bounds
-            );
-        }
-    } else {
-        let planned: Vec<&str> = r
-            .plates
-            .iter()
-            .filter(|p| p.role == crate::scene::Role::Verification)
-            .map(|p| p.name.as_str())
-            .collect();
-        if planned.is_empty() || r.solver.is_some() {
-            o += "\nverification: no verification plate\n";
-        } else {
-            o += &format!(
-                "\nverification on {}: planned poses, nothing measured (the predictions above are for them)\n",
-                planned.join(", ")
-            );
-        }
-    }
-    if !r.statements.is_empty() {
-        o += "\nstated planes (each plate's offset and tilts freed under the calibrated model; F test at 0.1 %)\n";
-        for t in &r.statements {
-            o += &format!(
-                "  {:<12} offset {:+.4} ± {:.4} mm  tilt {:.4} ± {:.4} mrad ({:.4} mm at its contacts)  F {:.1}  p {:.1e}{}\n",
-                t.plate,
-                t.offset_mm,
-                t.offset_se_mm,
-                t.tilt_mrad,
-                t.tilt_se_mrad,
-                t.tilt_at_contacts_mm,
-                t.statistic,
-                t.p_value,
-                if t.wrong { "  WRONG" } else { "" }
-            );
-        }
-    }
-    if let Some(p) = &r.points {
-        o += &format!(
-            "\ntracker points ({}; frame and reflector fitted on half, scored on the other half)\n  nominal:    RMS 3-D error {:.4} / max {:.4} mm\n",
-            p.points, p.nominal.rms_mm, p.nominal.max_mm
-        );
-        if let Some(c) = p.calibrated {
-            o += &format!(
-                "  calibrated: RMS 3-D error {:.4} / max {:.4} mm{}\n",
-                c.rms_mm,
-                c.max_mm,
-                p.resolution_mm.map_or(String::new(), |r| format!(
-                    " (the points resolve a change of {r:.4} mm)"
-                ))
-            );
-        }
-    }
+    super::text_checks::checks(r, &mut o);
     super::text_sessions::structure(r, &mut o);
+    super::text_sessions::changes(r, &mut o);
     super::text_sessions::regions(r, &mut o);
     let partial_model = r
         .warnings

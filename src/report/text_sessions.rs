@@ -37,6 +37,39 @@ pub(super) fn sessions(r: &CalibrationReport, o: &mut String) {
     }
 }
 
+/// What changed between the sessions: plates moved, the arm's loads.
+pub(super) fn changes(r: &CalibrationReport, o: &mut String) {
+    let Some(c) = &r.changes else {
+        return;
+    };
+    *o += "\nwhat changed between sessions (under the calibrated model; ± one standard error)\n";
+    let se = |v: Option<f64>| v.map_or(String::new(), |v| format!(" ± {v:.4}"));
+    for p in &c.plates {
+        *o += &format!(
+            "  plate {:<20} moved {:+.4}{} mm, tilted {:.4}{} mrad{}\n",
+            p.plate,
+            p.offset_mm,
+            se(p.offset_se_mm),
+            p.tilt_mrad,
+            se(p.tilt_se_mrad),
+            if p.significant {
+                "  (beyond 3 standard errors)"
+            } else {
+                ""
+            }
+        );
+    }
+    if c.plates.is_empty() {
+        *o += "  no plate given a plane of its own: the plates are taken as unmoved\n";
+    }
+    for a in &c.arm {
+        *o += &format!(
+            "  arm   {:<20} payload {:.3} kg, trigger force {:.2} N, touch speed {:.1} mm/s\n",
+            a.session, a.payload_kg, a.trigger_force_n, a.touch_speed_mm_s
+        );
+    }
+}
+
 /// The structures' predicted errors and the one chosen.
 pub(super) fn structure(r: &CalibrationReport, o: &mut String) {
     let Some(c) = &r.structure else {
@@ -110,7 +143,7 @@ pub(super) fn regions(r: &CalibrationReport, o: &mut String) {
     let truth = r.truth.as_ref().map_or(&[][..], |t| &t.regions[..]);
     for g in &r.regions {
         *o += &format!(
-            "\nregion {}{} ({} of {} poses reached)\n",
+            "\nregion {}{} ({} of {} poses reached; orientations {})\n",
             g.name,
             if g.declared {
                 ""
@@ -118,7 +151,8 @@ pub(super) fn regions(r: &CalibrationReport, o: &mut String) {
                 " (default: no [[regions]] declared)"
             },
             g.reached,
-            g.requested
+            g.requested,
+            g.orientations
         );
         let mm = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
         if g.predicted_nominal_rms_mm.is_some() || g.predicted_calibrated_rms_mm.is_some() {

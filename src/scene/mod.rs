@@ -18,7 +18,7 @@ pub use cell::{CellPlates, Tool};
 pub use load::{LoadedRobot, from_home_units, to_home_units};
 pub use plate::{Plane, PlateSpec, Role, relative_pose};
 use raw::RawScene;
-pub use region::{DEFAULT_GRID, Region, RegionShape};
+pub use region::{DEFAULT_GRID, Orientations, Region, RegionShape};
 pub use session::{Compliance, Payload, PlateMove, Session};
 pub use trigger::{Heat, Trigger};
 use validate::{Validator, syntax_error};

@@ -219,6 +219,10 @@ pub struct RawRegion {
     /// The probe axis at every grid point (base frame; normalised).
     #[serde(default, deserialize_with = "exactly_opt")]
     pub tool_axis: Option<[f64; 3]>,
+    /// The orientations a box is scored at: `as_probed` (default) or `any`.
+    pub orientations: Option<String>,
+    /// With `tool_axis`: a cone of this half-angle about it, degrees.
+    pub cone_deg: Option<f64>,
     pub poses: Option<Vec<RawPose>>,
 }
 

@@ -12,6 +12,20 @@ use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 /// Grid points along each axis of a box region. Default 4 (64 poses).
 pub const DEFAULT_GRID: usize = 4;
 
+/// The tool orientations a box is scored at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Orientations {
+    /// As probed: the stated `tool_axis`, else the axis of the contact
+    /// nearest each point (the default).
+    AsProbed,
+    /// Axes within this half-angle (rad) of `tool_axis`: it, and six about
+    /// it at the half-angle; each reached one is a pose.
+    Cone(f64),
+    /// Any reachable: fourteen axes (a cube's six faces and eight
+    /// corners); each reached one is a pose.
+    Any,
+}
+
 /// What a region is made of.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RegionShape {
@@ -23,6 +37,7 @@ pub enum RegionShape {
         max: Point3<f64>,
         grid: usize,
         tool_axis: Option<Unit<Vector3<f64>>>,
+        orientations: Orientations,
     },
     /// Tool (tip frame) poses in the base frame; the position and the tip
     /// frame's z axis are reached (the roll about it is left free).
@@ -55,6 +70,7 @@ impl Region {
                 max: hi + m,
                 grid: DEFAULT_GRID,
                 tool_axis: None,
+                orientations: Orientations::AsProbed,
             },
             declared: false,
         })
@@ -109,16 +125,45 @@ impl Validator<'_> {
                             Some(Unit::new_normalize(v))
                         }
                     };
+                    let orientations = match (r.orientations.as_deref(), r.cone_deg) {
+                        (None | Some("as_probed"), None) => Orientations::AsProbed,
+                        (None, Some(c)) if tool_axis.is_some() && c > 0.0 && c <= 90.0 => {
+                            Orientations::Cone(c.to_radians())
+                        }
+                        (None, Some(c)) => {
+                            return Err(self.err(
+                                key("cone_deg"),
+                                format!(
+                                    "{c}: a cone needs a tool_axis and a half-angle in (0, 90]"
+                                ),
+                            ));
+                        }
+                        (Some("any"), None) if tool_axis.is_none() => Orientations::Any,
+                        (Some(o), _) => {
+                            return Err(self.err(
+                                key("orientations"),
+                                format!("`{o}`: expected `as_probed` or `any` (`any` without tool_axis or cone_deg; a cone is tool_axis with cone_deg)"),
+                            ));
+                        }
+                    };
                     RegionShape::Box {
                         min: Point3::from(Vector3::from(*lo) / 1e3),
                         max: Point3::from(Vector3::from(*hi) / 1e3),
                         grid,
                         tool_axis,
+                        orientations,
                     }
                 }
                 (None, None, Some(poses)) => {
-                    if r.grid.is_some() || r.tool_axis.is_some() {
-                        return Err(self.err(key("poses"), "grid and tool_axis are for boxes"));
+                    if r.grid.is_some()
+                        || r.tool_axis.is_some()
+                        || r.orientations.is_some()
+                        || r.cone_deg.is_some()
+                    {
+                        return Err(self.err(
+                            key("poses"),
+                            "grid, tool_axis, orientations and cone_deg are for boxes",
+                        ));
                     }
                     if poses.is_empty() {
                         return Err(self.err(key("poses"), "no poses"));
@@ -215,6 +260,18 @@ poses = [{ xyz_mm = [500, 0, 0], rpy_deg = [180, 0, 0] }]
             ),
             ("name = \"a\"\nposes = []", "poses"),
             (
+                "name = \"a\"\nmin_mm = [0,0,0]\nmax_mm = [1,1,1]\ncone_deg = 20",
+                "cone_deg",
+            ),
+            (
+                "name = \"a\"\nmin_mm = [0,0,0]\nmax_mm = [1,1,1]\norientations = \"some\"",
+                "orientations",
+            ),
+            (
+                "name = \"a\"\nmin_mm = [0,0,0]\nmax_mm = [1,1,1]\ntool_axis = [0,0,1]\norientations = \"any\"",
+                "orientations",
+            ),
+            (
                 "name = \"a b\"\nposes = [{ xyz_mm = [1,2,3] }]",
                 "regions[0].name",
             ),
@@ -224,6 +281,32 @@ poses = [{ xyz_mm = [500, 0, 0], rpy_deg = [180, 0, 0] }]
                 .to_string();
             assert!(e.starts_with("r.toml: ") && e.contains(key), "{text}: {e}");
         }
+    }
+
+    #[test]
+    fn a_box_states_its_orientations() {
+        let r = parse(
+            r#"
+[[regions]]
+name = "cone"
+min_mm = [0, 0, 0]
+max_mm = [1, 1, 1]
+tool_axis = [0, 0, -1]
+cone_deg = 30
+[[regions]]
+name = "any"
+min_mm = [0, 0, 0]
+max_mm = [1, 1, 1]
+orientations = "any"
+"#,
+        )
+        .unwrap();
+        let o = |k: usize| match &r[k].shape {
+            RegionShape::Box { orientations, .. } => *orientations,
+            s => panic!("{s:?}"),
+        };
+        assert!(matches!(o(0), Orientations::Cone(h) if (h - 30f64.to_radians()).abs() < 1e-12));
+        assert_eq!(o(1), Orientations::Any);
     }
 
     #[test]

@@ -5,9 +5,9 @@
 //! which holds what the calibration leaves there, lost directions included
 //! under the prior, and correlates the residuals through them. χ² = rᵀC⁻¹r
 //! over its degrees of freedom is compared with the fit's own variance
-//! factor: a model consistent on the plates it was fitted to (a wrong plate
-//! statement bent into the robot fits them well) shows here, on a plate it
-//! never saw, a far larger one. With unknown planes the residuals are about
+//! factor: a model consistent on the plates it was fitted
+//! to (a wrong plate statement bent into the robot fits them well) shows
+//! here, on a plate it never saw, a far larger one. With unknown planes the residuals are about
 //! a plane fitted to the model's own centres, so r and C are first projected
 //! off what that fit removes (offset and tilts per plate). A stated plane
 //! is a statement within a tolerance (± `tolerance` m at the plate's
@@ -52,6 +52,30 @@ pub struct Consistency {
     pub tolerance_mm: f64,
     /// Whether the noise is the fit's residual RMS (no stated noise).
     pub empirical_noise: bool,
+    /// Contacts in the test, the fit's degrees of freedom, and the RMS of
+    /// the residuals' predicted σ (noise and the calibration's own
+    /// uncertainty), mm: what the test's power follows from.
+    pub contacts: usize,
+    pub fit_dof: f64,
+    pub sigma_mm: f64,
+}
+
+impl Consistency {
+    /// The smallest RMS error of the model at the plate's contacts (mm,
+    /// beyond the statement's tolerance, or beyond a plane when refitted)
+    /// its contacts, their spread and the noise resolve: the one that takes
+    /// χ²/dof at the noise the fit used past `limit` and the F test past
+    /// 0.1 % (an error δ adds n·δ²/σ² to χ²: 1 + n·δ²/(σ²·dof)). The fit's
+    /// own variance factor, the bar of the consistency rule, is left out: a
+    /// plate's power is what it measures, not how well the fit went.
+    pub fn detectable_mm(&self, limit: f64) -> f64 {
+        let quantile = FisherSnedecor::new(self.dof, self.fit_dof.max(1.0))
+            .map(|f| f.inverse_cdf(1.0 - 1e-3))
+            .unwrap_or(f64::INFINITY);
+        let crit = limit.max(quantile);
+        let n = self.contacts.max(1) as f64;
+        self.sigma_mm * ((crit - 1.0).max(0.0) * self.dof / n).sqrt() + self.tolerance_mm
+    }
 }
 
 /// The noise the test is made at.
@@ -172,6 +196,7 @@ pub fn consistency(
     for (i, &a) in keep.iter().enumerate() {
         c[(i, i)] += all.sigma[a].powi(2);
     }
+    let sigma_rms = ((0..n).map(|i| c[(i, i)]).sum::<f64>() / n as f64).sqrt();
     let mut r = DVector::from_iterator(n, keep.iter().map(|&a| all.r[a]));
     // Each plate's offset and tilts, about its contacts' centroid, scaled
     // to the plate's extent (a tilt moves its contacts by about that).
@@ -279,5 +304,8 @@ pub fn consistency(
         statement_tilt_mrad: tilt / extent * 1e3,
         tolerance_mm: if refit { 0.0 } else { tolerance * 1e3 },
         empirical_noise,
+        contacts: n,
+        fit_dof,
+        sigma_mm: sigma_rms * 1e3,
     })
 }

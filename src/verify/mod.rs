@@ -6,6 +6,7 @@
 mod consistency;
 mod cross;
 pub mod points;
+pub mod power;
 mod tracker;
 mod truth;
 
@@ -20,6 +21,7 @@ use crate::identify::{Calibration, Dataset, Identifiability, Problem, Scaling};
 use crate::robot::Chain;
 use crate::scene::Role;
 pub use points::PointsCheck;
+pub use power::Power;
 pub use tracker::{TrackerScore, registered_residuals};
 pub use truth::TruthSet;
 
@@ -127,6 +129,8 @@ pub struct Verification {
     /// Whether the plate fits the calibrated model as the fit's own plates
     /// do (weighted fits; set by the pipeline, see [`consistency`]).
     pub consistency: Option<Consistency>,
+    /// Its power against the calibration's claim there (set by the pipeline).
+    pub power: Option<Power>,
 }
 
 /// Distances (m) of `points` from their least-squares plane; None for
@@ -327,5 +331,6 @@ pub fn verify(
         improvement,
         parameter_error,
         consistency: None,
+        power: None,
     })
 }

@@ -32,6 +32,8 @@ pub struct PointsCheck {
     /// resolve, mm: twice the standard error of the mean squared error's
     /// change, point by point (the check's power).
     pub resolution_mm: Option<f64>,
+    /// Its power against the claim (set by the pipeline).
+    pub power: Option<super::Power>,
     /// Each point's error, calibrated and nominal, m (for the decision).
     #[serde(skip)]
     pub errors: Vec<[f64; 2]>,
@@ -103,6 +105,7 @@ pub fn check(data: &Dataset, calibrated: Option<&Chain>) -> Option<PointsCheck> 
         nominal: score(&nominal),
         calibrated: cal.as_deref().map(score),
         resolution_mm,
+        power: None,
         errors: cal
             .map(|c| c.into_iter().zip(&nominal).map(|(a, &b)| [a, b]).collect())
             .unwrap_or_default(),
