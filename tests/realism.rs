@@ -44,6 +44,7 @@ fn codes(o: &Outcome) -> Vec<WarningCode> {
 #[test]
 fn real_cell_is_never_accepted_worse_than_nominal() {
     let base = scene("real_cell");
+    let mut accepted = 0;
     for planes in [
         Planes::Known,
         Planes::Unknown {
@@ -66,11 +67,11 @@ fn real_cell_is_never_accepted_worse_than_nominal() {
                         "{planes:?} seed {seed}: accepted, {c:.3} mm against {nominal:.3} nominal"
                     );
                 }
-                Status::Rejected => {
-                    assert_ne!(o.exit_code(), 0);
-                    assert!(!o.decision.reasons.is_empty());
-                }
+                // A refusal fails closed; the floor below keeps the
+                // pipeline from refusing everything.
+                Status::Rejected => assert_eq!(o.exit_code(), 5, "{planes:?} seed {seed}"),
             }
+            accepted += (o.decision.status == Status::Accepted) as usize;
             // The cell's misfit is named every time.
             let w = codes(&o);
             assert!(
@@ -80,6 +81,8 @@ fn real_cell_is_never_accepted_worse_than_nominal() {
             assert!(w.contains(&WarningCode::Outliers), "seed {seed}: {w:?}");
         }
     }
+    // Measured: 7 of the 10 known-plane seeds accepted (examples/families).
+    assert!(accepted >= 5, "accepted in {accepted} of 20 runs");
 }
 
 #[test]

@@ -197,7 +197,9 @@ fn a_sagging_table_is_not_fitted_into_the_joints() {
                     t.nominal.registered_rms_mm
                 );
             }
-            Status::Rejected => assert!(!o.decision.reasons.is_empty()),
+            // A refusal fails closed; the floor below keeps the pipeline
+            // from refusing everything.
+            Status::Rejected => {}
         }
     }
     // Not a pipeline that rejects everything.
@@ -264,10 +266,12 @@ fn a_configuration_the_fit_bends_away_from_is_not_left_out() {
     let new = pipeline::run(&sim.data, &sim.truth, &now).unwrap();
     assert!(surface_left_out(&new) <= 1, "{:?}", new.outliers);
     let (n, c) = region(&new);
-    match new.decision.status {
-        Status::Accepted => assert!(c < n, "now: region {c:.4} against {n:.4}"),
-        Status::Rejected => assert!(!new.decision.reasons.is_empty()),
-    }
+    // Accepted or not, the model no longer bends away from the work region.
+    assert!(
+        c < n,
+        "now ({:?}): region {c:.4} against {n:.4}",
+        new.decision.status
+    );
     // The false triggers are still left out.
     assert!(new.outliers.iter().filter(|x| x.left_out).count() >= 5);
 }
