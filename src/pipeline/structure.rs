@@ -100,9 +100,10 @@ fn sets(data: &Dataset, opt: &Options) -> Vec<String> {
     // Effect groups when asked (`--params auto`), else only those a stated
     // difference between the sessions calls for: a group stable across
     // folds can still take up a plate's sag consistently.
+    let between = super::effect_groups::between_sessions(data);
     let groups: Vec<&str> = super::effect_groups::applicable(data)
         .into_iter()
-        .filter(|g| opt.choose_model || super::effect_groups::between_sessions(data).contains(g))
+        .filter(|g| opt.choose_model || between.contains(g))
         .collect();
     out.extend(groups.iter().map(|g| format!("all,{g}")));
     if groups.len() > 1 {
@@ -204,19 +205,11 @@ pub(super) fn choose<'a>(
     let mut nominal = candidate(&variants[0], 0, &nominal_folds);
     nominal.params = "nominal".into();
     nominal.points_mm = points_mm(data, &data.nominal);
-    let user = Variant {
-        params: opt.selection.text(),
-        policy: SessionPolicy::Pool,
-        data: data.clone(),
-        truth: truth.clone(),
-        planes: opt.planes.clone(),
-        separate: vec![],
-        report: None,
-    };
+    let user = opt.selection.text();
     // Each candidate staged as the pipeline stages it, on both cores; the
     // user's own structure pooled is the one already staged.
     use rayon::prelude::*;
-    let same = |v: &Variant| v.params == user.params && v.separate.is_empty();
+    let same = |v: &Variant| v.params == user && v.separate.is_empty();
     let mut staged: Vec<Option<stage::Fitted<'a>>> = variants
         .par_iter()
         .map(|v| {

@@ -83,6 +83,45 @@ pub(super) fn at_line(src: &str, line: u64, message: String) -> RecordingError {
     }
 }
 
+/// `record[c]` as a finite number; `name` says which column in errors.
+pub(super) fn finite(
+    record: &csv::StringRecord,
+    c: usize,
+    name: &str,
+    (src, line): (&str, u64),
+) -> Result<f64, RecordingError> {
+    let v: f64 = record[c].parse().map_err(|_| {
+        at_line(
+            src,
+            line,
+            format!("{name}: `{}` is not a number", &record[c]),
+        )
+    })?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(at_line(src, line, format!("{name}: {v} is not finite")))
+    }
+}
+
+/// The row's session (one word without `@`), when the file has the column.
+pub(super) fn session(
+    record: &csv::StringRecord,
+    col: Option<usize>,
+    (src, line): (&str, u64),
+) -> Result<Option<String>, RecordingError> {
+    match col.map(|c| &record[c]) {
+        Some(s) if s.is_empty() || s.contains(char::is_whitespace) || s.contains('@') => {
+            Err(at_line(
+                src,
+                line,
+                format!("session `{s}`: expected one word without `@`"),
+            ))
+        }
+        s => Ok(s.map(str::to_string)),
+    }
+}
+
 /// A CSV reader on `text` (comments `#`, fields trimmed), its header and
 /// the header's own line (comments and blank lines may come before it).
 pub(super) fn open<'t>(
@@ -151,26 +190,9 @@ pub fn parse_contacts(
         let q = joint_cols
             .iter()
             .zip(joints)
-            .map(|(&c, j)| {
-                let v: f64 = record[c]
-                    .parse()
-                    .map_err(|_| fail(line, format!("{j}: `{}` is not a number", &record[c])))?;
-                if v.is_finite() {
-                    Ok(v)
-                } else {
-                    Err(fail(line, format!("{j}: {v} is not finite")))
-                }
-            })
+            .map(|(&c, j)| finite(&record, c, j, (src, line)))
             .collect::<Result<Vec<f64>, _>>()?;
-        let session = match session_col.map(|c| &record[c]) {
-            Some(s) if s.is_empty() || s.contains(char::is_whitespace) || s.contains('@') => {
-                return Err(fail(
-                    line,
-                    format!("session `{s}`: expected one word without `@`"),
-                ));
-            }
-            s => s.map(str::to_string),
-        };
+        let session = session(&record, session_col, (src, line))?;
         let number = |col: Option<usize>, name: &str| match col {
             None => Ok(None),
             Some(c) => match record[c].parse::<f64>() {

@@ -10,6 +10,7 @@
 //! not needed: they are fitted, as a tracker protocol fits them.
 
 use super::RecordingError;
+use super::contacts_csv::{at_line, finite, open, session};
 
 /// One measured point.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,8 +45,8 @@ pub fn parse_points(
     src: &str,
     joints: &[String],
 ) -> Result<Vec<CsvPoint>, RecordingError> {
-    let fail = |line: u64, message: String| super::contacts_csv::at_line(src, line, message);
-    let (mut reader, header, hl) = super::contacts_csv::open(text, src)?;
+    let fail = |line: u64, message: String| at_line(src, line, message);
+    let (mut reader, header, hl) = open(text, src)?;
     let column = |name: &str| header.iter().position(|h| h == name);
     const XYZ: [&str; 3] = ["x_m", "y_m", "z_m"];
     let named = |names: &[String], what: &str| {
@@ -76,15 +77,7 @@ pub fn parse_points(
             fail(line, e.to_string())
         })?;
         let line = record.position().map_or(0, |p| p.line());
-        let number = |c: usize, name: &str| -> Result<f64, RecordingError> {
-            match record[c].parse::<f64>() {
-                Ok(v) if v.is_finite() => Ok(v),
-                _ => Err(fail(
-                    line,
-                    format!("{name}: `{}` is not a finite number", &record[c]),
-                )),
-            }
-        };
+        let number = |c: usize, name: &str| finite(&record, c, name, (src, line));
         let q = joint_cols
             .iter()
             .zip(joints)
@@ -95,15 +88,7 @@ pub fn parse_points(
             .zip(XYZ)
             .map(|(&c, n)| number(c, n))
             .collect::<Result<Vec<f64>, _>>()?;
-        let session = match session_col.map(|c| &record[c]) {
-            Some(s) if s.is_empty() || s.contains(char::is_whitespace) || s.contains('@') => {
-                return Err(fail(
-                    line,
-                    format!("session `{s}`: expected one word without `@`"),
-                ));
-            }
-            s => s.map(str::to_string),
-        };
+        let session = session(&record, session_col, (src, line))?;
         out.push(CsvPoint {
             q,
             point: [p[0], p[1], p[2]],

@@ -142,6 +142,22 @@ fn rows(
     out
 }
 
+/// The centroid of the in-plane coordinates `at[idx]`, m, and their RMS
+/// distance from it (at least 1 mm): how far a tilt moves those contacts.
+fn spread(at: &[(f64, f64)], idx: &[usize]) -> ((f64, f64), f64) {
+    let m = idx.len().max(1) as f64;
+    let c = (
+        idx.iter().map(|&b| at[b].0).sum::<f64>() / m,
+        idx.iter().map(|&b| at[b].1).sum::<f64>() / m,
+    );
+    let d = idx
+        .iter()
+        .map(|&b| (at[b].0 - c.0).powi(2) + (at[b].1 - c.1).powi(2))
+        .sum::<f64>()
+        / m;
+    (c, d.sqrt().max(1e-3))
+}
+
 /// The test of the verification plate against the fit (see the module
 /// doc); None with too few verification contacts. `problem` is the fit's
 /// (weights' noise and noise scale), `noise` what the fit showed;
@@ -216,18 +232,7 @@ pub fn consistency(
             .copied()
             .filter(|&b| all.plate[b] == plates[p])
             .collect();
-        let m = mine.len() as f64;
-        let (cu, cw) = (
-            mine.iter().map(|&b| all.at[b].0).sum::<f64>() / m,
-            mine.iter().map(|&b| all.at[b].1).sum::<f64>() / m,
-        );
-        let extent = (mine
-            .iter()
-            .map(|&b| (all.at[b].0 - cu).powi(2) + (all.at[b].1 - cw).powi(2))
-            .sum::<f64>()
-            / m)
-            .sqrt()
-            .max(1e-3);
+        let ((cu, cw), extent) = spread(&all.at, &mine);
         let (u, w) = all.at[keep[i]];
         [1.0, (u - cu) / extent, (w - cw) / extent][j % 3]
     });
@@ -280,20 +285,7 @@ pub fn consistency(
         .map(|f| 1.0 - f.cdf(ratio))
         .unwrap_or(1.0);
     // The tilt term is in metres at the plate's extent: as an angle, over it.
-    let extent = {
-        let m = keep.len() as f64;
-        let (cu, cw) = (
-            keep.iter().map(|&b| all.at[b].0).sum::<f64>() / m,
-            keep.iter().map(|&b| all.at[b].1).sum::<f64>() / m,
-        );
-        (keep
-            .iter()
-            .map(|&b| (all.at[b].0 - cu).powi(2) + (all.at[b].1 - cw).powi(2))
-            .sum::<f64>()
-            / m)
-            .sqrt()
-            .max(1e-3)
-    };
+    let (_, extent) = spread(&all.at, &keep);
     Some(Consistency {
         variance_factor,
         dof,

@@ -34,9 +34,6 @@ pub struct PointsCheck {
     pub resolution_mm: Option<f64>,
     /// Its power against the claim (set by the pipeline).
     pub power: Option<super::Power>,
-    /// Each point's error, calibrated and nominal, m (for the decision).
-    #[serde(skip)]
-    pub errors: Vec<[f64; 2]>,
 }
 
 /// The tip poses of `chain` at the points' readings (their sessions' loads).
@@ -106,9 +103,6 @@ pub fn check(data: &Dataset, calibrated: Option<&Chain>) -> Option<PointsCheck> 
         calibrated: cal.as_deref().map(score),
         resolution_mm,
         power: None,
-        errors: cal
-            .map(|c| c.into_iter().zip(&nominal).map(|(a, &b)| [a, b]).collect())
-            .unwrap_or_default(),
     })
 }
 
