@@ -3,7 +3,10 @@
 //! truth says of it — plate 4's true 3-D error and each region's, raw and
 //! registered, nominal against calibrated — then the counts: accepted and
 //! better everywhere, accepted and worse somewhere, refused.
-//!   cargo run --release --example families -- scenes/two_sessions.toml 1 10 [--params P] [--sessions S] [--table]
+//! With `--points`, a simulated ±10 µm tracker measures the regions' poses
+//! (`export --tracker-points`) and the points enter the calibration; their
+//! held-out error counts among the figures.
+//!   cargo run --release --example families -- scenes/two_sessions.toml 1 10 [--params P] [--sessions S] [--points] [--table]
 
 use std::path::Path;
 
@@ -33,6 +36,11 @@ fn figures(o: &Outcome) -> Vec<(String, f64, f64)> {
         )
     {
         out.push(("plate".to_string(), n.rms_mm, c.rms_mm));
+    }
+    if let Some(p) = &o.points
+        && let Some(c) = p.calibrated
+    {
+        out.push(("points".to_string(), p.nominal.rms_mm, c.rms_mm));
     }
     for r in &o.region_truth {
         if let Some(c) = r.calibrated {
@@ -87,7 +95,16 @@ fn run() -> anyhow::Result<()> {
         let mut s = base.clone();
         s.seed = seed;
         let sim = simulate_sessions(&s, Mode::Kinematic)?;
-        let o = pipeline::run(&sim.data, &sim.truth, &opt)?;
+        let mut data = sim.data;
+        if args.iter().any(|a| a == "--points") {
+            data.regions = s.regions.clone();
+            let poses = planecal::identify::region::plan(&data);
+            let tracker = planecal::verify::tracker_sim::TrackerSim { noise: 10e-6, seed };
+            data.points =
+                planecal::verify::tracker_sim::points(&data, &sim.truth, &poses, &tracker)
+                    .map_err(|e| anyhow::anyhow!("{path}: {e}"))?;
+        }
+        let o = pipeline::run(&data, &sim.truth, &opt)?;
         let f = figures(&o);
         let chosen = o
             .structure

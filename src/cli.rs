@@ -96,6 +96,17 @@ pub struct ExportArgs {
     /// Output folder (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Also write `points.csv`: a simulated laser tracker measuring the
+    /// actual arm (ground truth) at every reached pose of the scene's
+    /// regions, for `calibrate --points`.
+    #[arg(long)]
+    pub tracker_points: bool,
+    /// With --tracker-points: each coordinate's error, ± µm.
+    #[arg(long, value_name = "UM", default_value_t = 10.0)]
+    pub tracker_noise_um: f64,
+    /// With --tracker-points: the seed of the tracker's and encoders' noise.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub tracker_seed: u64,
 }
 
 #[derive(Debug, clap::Args)]
@@ -226,12 +237,18 @@ pub struct CalibrateArgs {
     /// The cell's plates (TOML: the scene's [[plates]] keys, [noise], ball_radius_mm).
     #[arg(long, value_name = "PLATES.toml")]
     pub plates: Option<PathBuf>,
-    /// Points a laser tracker measured, as a check where the arm works (CSV:
-    /// the URDF's joints by name, `x_m,y_m,z_m` in the tracker's frame, an
-    /// optional `session`); scored with the tracker's frame and reflector
-    /// fitted on half, never fitted by the calibration.
+    /// Points a laser tracker measured where the arm works (CSV: the URDF's
+    /// joints by name, `x_m,y_m,z_m` in the tracker's frame, an optional
+    /// `session`): fitted with the plates (the tracker's frame and the
+    /// reflector as unknowns; 24 points at the least), each half scored by
+    /// the model fitted with the other half; refused when the points alone
+    /// predict better than the plates with them.
     #[arg(long, value_name = "CSV")]
     pub points: Option<PathBuf>,
+    /// With --points: keep them out of the fit, a check only (scored with
+    /// the tracker's frame and reflector fitted on half).
+    #[arg(long, requires = "points")]
+    pub points_check_only: bool,
     #[command(flatten)]
     pub model: ModelArgs,
     /// Use this nominal URDF instead of the one attached to the recording.

@@ -302,6 +302,7 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
     };
     let mut options = model::options(&args.model, scene.as_ref())?;
     options.allow_partial = args.allow_partial;
+    options.fit_points = !args.points_check_only;
     let (outcome, report) = model::run(&data, &truth, &options, inputs, warnings, &name)?;
     let code = outcome.exit_code();
     let (mut wrote, notes) = super::calibrate_files::write_model(args, &data, &outcome, &report)?;

@@ -24,6 +24,7 @@ pub fn run(args: &ExportArgs) -> Result<Vec<std::path::PathBuf>, Failure> {
     // The scene's declared regions (its text is in the recording).
     let scene = Scene::from_str(&rec.info.scene_text, Path::new(&rec.info.scene_path)).ok();
     let regions = scene.map(|s| s.regions).unwrap_or_default();
+    let rec = &rec;
     let files = [
         (
             "contacts.csv",
@@ -32,6 +33,10 @@ pub fn run(args: &ExportArgs) -> Result<Vec<std::path::PathBuf>, Failure> {
         ("plates.toml", export::plates_toml(obs, &regions)),
         ("robot.urdf", obs.nominal_urdf.clone()),
     ];
+    let mut files = files.to_vec();
+    if args.tracker_points {
+        files.push(("points.csv", tracker_points(args, rec)?));
+    }
     let mut wrote = Vec::new();
     for (name, text) in files {
         let p = args.out.join(name);
@@ -39,4 +44,36 @@ pub fn run(args: &ExportArgs) -> Result<Vec<std::path::PathBuf>, Failure> {
         wrote.push(p);
     }
     Ok(wrote)
+}
+
+/// The simulated tracker's points file of `rec` (see
+/// [`planecal::verify::tracker_sim`]).
+fn tracker_points(args: &ExportArgs, rec: &Recording) -> Result<String, Failure> {
+    let src = args.recording.display().to_string();
+    if !(args.tracker_noise_um.is_finite() && args.tracker_noise_um >= 0.0) {
+        return Err(Failure::Input(anyhow!(
+            "--tracker-noise-um: {} is not a non-negative number",
+            args.tracker_noise_um
+        )));
+    }
+    let recs = vec![(src.clone(), rec.clone())];
+    let mut data = planecal::identify::data::from_recordings(&recs, None)
+        .map_err(|e| Failure::Input(anyhow!("{src}: {e}")))?;
+    if let Ok(s) = Scene::from_str(&rec.info.scene_text, Path::new(&rec.info.scene_path)) {
+        data.regions = s.regions;
+    }
+    let truth = planecal::verify::TruthSet::from_recordings(&recs, &data);
+    let poses = planecal::identify::region::plan(&data);
+    let sim = planecal::verify::tracker_sim::TrackerSim {
+        noise: args.tracker_noise_um * 1e-6,
+        seed: args.tracker_seed,
+    };
+    planecal::verify::tracker_sim::points_csv(
+        &data,
+        &truth,
+        &poses,
+        rec.info.session.as_deref(),
+        &sim,
+    )
+    .map_err(|e| Failure::Input(anyhow!("{src}: --tracker-points: {e}")))
 }

@@ -8,7 +8,7 @@ mod conditions;
 pub mod data;
 pub mod form;
 mod jacobian;
-mod restricted;
+pub(crate) mod restricted;
 pub mod select;
 pub use jacobian::AtX;
 pub mod cluster;

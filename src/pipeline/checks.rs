@@ -4,7 +4,7 @@
 
 use super::rules::Rules;
 use super::verdict::{Because, Evidence, Reason};
-use crate::verify::{CrossValidation, Verification};
+use crate::verify::{CrossValidation, PointsCheck, Verification};
 
 /// The cross-validation's rule: significant, and at least the minimum effect.
 pub(super) fn cross_validated(cv: &CrossValidation, rules: &Rules) -> Option<Because> {
@@ -138,6 +138,27 @@ pub(super) fn no_check(e: &Evidence, rules: &Rules) -> Option<Because> {
         message: format!(
             "no independent check could have failed: {}; the cross-validation looks along the plate normals the fit did; a model nothing could have refuted is not accepted (add a verification plate with at least a few dozen contacts spread over it, or --points)",
             seen.join("; ")
+        ),
+    })
+}
+
+/// The tracker's points alone (no plates, no bounds) against the plates
+/// and the bounds with the points: the points alone may be worse (fewer
+/// data, no prior), never significantly better; if they are, the plates or
+/// the bounds bias the model where the arm works.
+pub(super) fn points_agree(p: &PointsCheck, rules: &Rules) -> Option<Because> {
+    let (a, c) = (p.alone.as_ref()?, p.calibrated?);
+    let significant = a.excess_mm2 > rules.verification_sigma * a.excess_se_mm2;
+    let large = c.rms_mm > rules.max_points_ratio * a.score.rms_mm;
+    (significant && large).then(|| Because {
+        code: Reason::PointsDisagree,
+        message: format!(
+            "the plates and the tracker's {} points disagree: the robot fitted to half the points alone (no plates, no error bounds) predicts the other half to {:.4} mm RMS, the plates and bounds with the points to {:.4} mm ({:.1} standard errors of the paired difference; limit {:.2}×): the plates or the bounds pull the model away from the arm where it works (a plate's form or statement, an effect the model lacks, or bounds too tight for this arm); the model is not written",
+            p.points,
+            a.score.rms_mm,
+            c.rms_mm,
+            if a.excess_se_mm2 > 0.0 { a.excess_mm2 / a.excess_se_mm2 } else { f64::INFINITY },
+            rules.max_points_ratio
         ),
     })
 }

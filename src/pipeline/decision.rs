@@ -17,7 +17,7 @@
 
 use nalgebra::Point3;
 
-use super::checks::{cross_validated, no_check, verified};
+use super::checks::{cross_validated, no_check, points_agree, verified};
 pub use super::verdict::{Because, Decision, Evidence, Reason, Status};
 use super::{Warning, WarningCode};
 use crate::identify::{Problem, Scaling};
@@ -81,6 +81,7 @@ pub fn decide(
             ),
         });
     }
+    reasons.extend(e.points.and_then(|p| points_agree(p, rules)));
     let wrong: Vec<String> = e
         .statements
         .iter()

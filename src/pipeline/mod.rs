@@ -23,6 +23,7 @@ pub mod sessions;
 mod stage;
 pub mod statements;
 pub mod structure;
+pub mod tracker_fit;
 mod verdict;
 
 pub use decision::{Decision, Reason, Rules, Status};
@@ -72,6 +73,10 @@ pub struct Options {
     /// The effect groups the data act on are candidates too (`--params
     /// auto`). Default false.
     pub choose_model: bool,
+    /// Tracker points (`--points`) enter the fit beside the plates
+    /// ([`tracker_fit`]); false keeps them a check only
+    /// (`--points-check-only`). Default true.
+    pub fit_points: bool,
 }
 
 impl Options {
@@ -94,6 +99,7 @@ impl Options {
             sessions: sessions::SessionPolicy::Choose,
             choose_set: true,
             choose_model: false,
+            fit_points: true,
         }
     }
 }
@@ -233,6 +239,8 @@ fn finish(
     notice::verdict(&analysis, &mut warnings);
     notice::bounds(spread, how.prior_sigma, &mut warnings);
     let kept = scaled.subset(&fit.kept);
+    let mut fit = fit;
+    let halves = tracker_fit::fit_with_points(data, opt, &kept, &mut fit, &how);
     let cross_validation = verify::cross_validate(
         &kept,
         &fit.calibration,
@@ -288,9 +296,17 @@ fn finish(
             opt.rules.check_power,
         ));
     }
-    let mut points = verify::points::check(data, Some(&fit.calibration.chain));
+    let mut points = match &halves {
+        Some(h) => verify::points::check(data, Some([&h.halves[0], &h.halves[1]])),
+        None => verify::points::check(data, Some([&fit.calibration.chain; 2])),
+    };
     if let Some(p) = points.as_mut() {
         p.power = Some(verify::power::of_points(p, opt.rules.check_power));
+        if let Some(h) = &halves {
+            p.fitted = true;
+            p.fit_rms_mm = Some(h.fit_rms_mm);
+            p.alone = Some(verify::points::alone(p, data, [&h.alone[0], &h.alone[1]]));
+        }
     }
     if verification.is_none() && points.is_none() {
         warnings.push(Warning::new(

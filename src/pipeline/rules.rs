@@ -54,6 +54,12 @@ pub struct Rules {
     /// Reject when the robust fit leaves out more than this fraction of
     /// the contacts (it then fits a different data set). Default 0.2.
     pub max_left_out: f64,
+    /// Reject when the tracker's points alone predict their held-out half
+    /// better than the plates with the points do, by more than this factor
+    /// of RMS and significantly (`verification_sigma` standard errors):
+    /// the plates then say something else about the arm than the points
+    /// (their form, a statement, an effect the model lacks). Default 1.1.
+    pub max_points_ratio: f64,
 }
 
 impl Default for Rules {
@@ -73,6 +79,7 @@ impl Default for Rules {
             check_power: 0.5,
             cv_counts: false,
             max_left_out: 0.2,
+            max_points_ratio: 1.1,
         }
     }
 }
@@ -108,6 +115,7 @@ impl Rules {
             check_power: f64::INFINITY,
             cv_counts: true,
             max_left_out: 1.0,
+            max_points_ratio: f64::INFINITY,
             ..Rules::default()
         }
     }

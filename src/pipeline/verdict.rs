@@ -38,6 +38,9 @@ pub enum Reason {
     RegionNotImproved,
     /// The tracker's points are no better with the calibrated model.
     PointsWorse,
+    /// The plates pull the model away from what the tracker's points say:
+    /// the points alone predict their held-out half significantly better.
+    PointsDisagree,
     /// A calibration plate's stated plane does not fit its contacts.
     PlateStatement,
 }

@@ -117,8 +117,15 @@ pub(super) fn checks(r: &CalibrationReport, o: &mut String) {
     }
     if let Some(p) = &r.points {
         *o += &format!(
-            "\ntracker points ({}; frame and reflector fitted on half, scored on the other half)\n  nominal:    RMS 3-D error {:.4} / max {:.4} mm\n",
-            p.points, p.nominal.rms_mm, p.nominal.max_mm
+            "\ntracker points ({}; {})\n  nominal:    RMS 3-D error {:.4} / max {:.4} mm\n",
+            p.points,
+            if p.fitted {
+                "in the fit with the plates; each half scored by the model fitted with the other half and registered on it"
+            } else {
+                "a check only: frame and reflector fitted on half, scored on the other half"
+            },
+            p.nominal.rms_mm,
+            p.nominal.max_mm
         );
         if let Some(c) = p.calibrated {
             *o += &format!(
@@ -129,6 +136,15 @@ pub(super) fn checks(r: &CalibrationReport, o: &mut String) {
                     " (the points resolve a change of {r:.4} mm)"
                 ))
             );
+        }
+        if let Some(a) = &p.alone {
+            *o += &format!(
+                "  points alone (the robot fitted to the other half's points, no plates, no bounds): RMS 3-D error {:.4} / max {:.4} mm; the plates add {:+.4} ± {:.4} mm² a point\n",
+                a.score.rms_mm, a.score.max_mm, a.excess_mm2, a.excess_se_mm2
+            );
+        }
+        if let Some(f) = p.fit_rms_mm {
+            *o += &format!("  in the fit with every point: RMS 3-D residual {f:.4} mm\n");
         }
         if let Some(w) = &p.power {
             *o += &format!("  power: {}\n", power(w));

@@ -8,6 +8,7 @@ mod cross;
 pub mod points;
 pub mod power;
 mod tracker;
+pub mod tracker_sim;
 mod truth;
 
 pub use consistency::{Consistency, FitNoise, consistency};
@@ -22,7 +23,7 @@ use crate::robot::Chain;
 use crate::scene::Role;
 pub use points::PointsCheck;
 pub use power::Power;
-pub use tracker::{TrackerScore, registered_residuals};
+pub use tracker::{TrackerScore, registered_residuals, registration};
 pub use truth::TruthSet;
 
 /// A region scored by the ground truth as a laser tracker would (see [`tracker`]).

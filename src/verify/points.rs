@@ -34,6 +34,61 @@ pub struct PointsCheck {
     pub resolution_mm: Option<f64>,
     /// Its power against the claim (set by the pipeline).
     pub power: Option<super::Power>,
+    /// The points entered the fit (each half's score by the model fitted
+    /// with the other half); false with `--points-check-only` or too few.
+    pub fitted: bool,
+    /// RMS of the points' 3-D residuals in the fit with every point, mm.
+    pub fit_rms_mm: Option<f64>,
+    /// The robot fitted with the points alone, scored as the calibrated
+    /// model is (by halves): what the points say without the plates.
+    pub alone: Option<Alone>,
+    /// Each point's error under the calibrated model (by halves), m.
+    #[serde(skip)]
+    pub calibrated_errors: Vec<f64>,
+}
+
+/// The points alone against the plates with the points: each point's
+/// error under both, paired.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Alone {
+    pub score: PointScore,
+    /// Each point's squared error with the plates less without, mean and
+    /// its standard error, mm².
+    pub excess_mm2: f64,
+    pub excess_se_mm2: f64,
+    #[serde(skip)]
+    pub errors: Vec<f64>,
+}
+
+/// The points-alone models (one a half) scored by halves, paired with the
+/// calibrated model's errors of `check`.
+pub fn alone(check: &PointsCheck, data: &Dataset, models: [&Chain; 2]) -> Alone {
+    let (pa, pb) = (
+        poses(models[0], &data.points),
+        poses(models[1], &data.points),
+    );
+    let errors = errors_by_half(&data.points, [&pa, &pb]);
+    let d: Vec<f64> = check
+        .calibrated_errors
+        .iter()
+        .zip(&errors)
+        .map(|(a, b)| (a * a - b * b) * 1e6)
+        .collect();
+    let (mean, se) = mean_se(&d);
+    Alone {
+        score: score(&errors),
+        excess_mm2: mean,
+        excess_se_mm2: se,
+        errors,
+    }
+}
+
+/// Mean and its standard error.
+fn mean_se(d: &[f64]) -> (f64, f64) {
+    let m = d.len() as f64;
+    let mean = d.iter().sum::<f64>() / m.max(1.0);
+    let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (m - 1.0).max(1.0);
+    (mean, (var / m.max(1.0)).sqrt())
 }
 
 /// The tip poses of `chain` at the points' readings (their sessions' loads).
@@ -46,9 +101,16 @@ pub fn poses(chain: &Chain, points: &[TrackerPoint]) -> Vec<Isometry3<f64>> {
 
 /// Each point's 3-D error (m) under the two-fold registration.
 pub fn errors(points: &[TrackerPoint], model: &[Isometry3<f64>]) -> Vec<f64> {
+    errors_by_half(points, [model, model])
+}
+
+/// Each point's 3-D error (m) when `models[h]` (tip poses at every point)
+/// is registered on half h and scored on the other half: the model fitted
+/// with half h's points is scored only where it did not see them.
+pub fn errors_by_half(points: &[TrackerPoint], models: [&[Isometry3<f64>]; 2]) -> Vec<f64> {
     let measured: Vec<Point3<f64>> = points.iter().map(|p| p.point).collect();
     let mut out = vec![0.0; points.len()];
-    for half in 0..2 {
+    for (half, model) in models.into_iter().enumerate() {
         let fit: Vec<usize> = (0..points.len()).filter(|i| i % 2 == half).collect();
         let test: Vec<usize> = (0..points.len()).filter(|i| i % 2 != half).collect();
         let pick = |idx: &[usize]| -> (Vec<Point3<f64>>, Vec<Isometry3<f64>>) {
@@ -80,13 +142,18 @@ fn score(e: &[f64]) -> PointScore {
 }
 
 /// The check of the nominal and (when made) the calibrated model on the
-/// data set's points; None without points.
-pub fn check(data: &Dataset, calibrated: Option<&Chain>) -> Option<PointsCheck> {
+/// data set's points; None without points. `calibrated` gives the model
+/// for each half's registration: the same model twice when the points were
+/// not fitted, else the model fitted with that half's points.
+pub fn check(data: &Dataset, calibrated: Option<[&Chain; 2]>) -> Option<PointsCheck> {
     if data.points.is_empty() {
         return None;
     }
     let nominal = errors(&data.points, &poses(&data.nominal, &data.points));
-    let cal = calibrated.map(|c| errors(&data.points, &poses(c, &data.points)));
+    let cal = calibrated.map(|[a, b]| {
+        let (pa, pb) = (poses(a, &data.points), poses(b, &data.points));
+        errors_by_half(&data.points, [&pa, &pb])
+    });
     let resolution_mm = cal.as_ref().map(|c| {
         // The change of the mean squared error, point by point, and its
         // standard error; as an RMS change about the nominal level.
@@ -103,6 +170,10 @@ pub fn check(data: &Dataset, calibrated: Option<&Chain>) -> Option<PointsCheck> 
         calibrated: cal.as_deref().map(score),
         resolution_mm,
         power: None,
+        fitted: false,
+        fit_rms_mm: None,
+        calibrated_errors: cal.clone().unwrap_or_default(),
+        alone: None,
     })
 }
 

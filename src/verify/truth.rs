@@ -44,6 +44,15 @@ impl TruthSet {
         Point3::from(arm.tip_pose(q).translation.vector)
     }
 
+    /// The true tip pose of `actual` at the exact readings `q`.
+    pub fn tip_pose(&self, actual: &Chain, q: &[f64]) -> nalgebra::Isometry3<f64> {
+        let arm = crate::sim::Arm {
+            chain: actual,
+            deflection: self.deflection.as_ref(),
+        };
+        arm.tip_pose(q)
+    }
+
     /// The true compliance of chain joint `j` of `nominal`, rad/(N·m).
     pub fn compliance(&self, nominal: &Chain, j: usize) -> f64 {
         let Some(d) = &self.deflection else {
