@@ -132,3 +132,57 @@ fn points_kept_as_a_check_leave_the_plates_model_as_it_was() {
     assert!(fitted.points.as_ref().unwrap().fitted);
     assert_ne!(fitted.calibration.unwrap().x, b.x);
 }
+
+#[path = "common/mod.rs"]
+mod common;
+
+#[test]
+fn export_writes_a_tracker_that_calibrate_fits_and_the_json_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cell");
+    let o = common::run(&[
+        "export",
+        "recordings/three_plates.mcap",
+        "--out",
+        out.to_str().unwrap(),
+        "--tracker-points",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let points = out.join("points.csv");
+    let text = std::fs::read_to_string(&points).unwrap();
+    assert!(text.lines().count() > 30, "{text}");
+    let json = dir.path().join("r.json");
+    let o = common::run(&[
+        "calibrate",
+        "recordings/three_plates.mcap",
+        "--points",
+        points.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}");
+    assert!(stdout.contains("in the fit with the plates"), "{stdout}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let p = &v["points"];
+    assert_eq!(p["fitted"], true, "{p}");
+    let (n, c) = (
+        p["nominal"]["rms_mm"].as_f64().unwrap(),
+        p["calibrated"]["rms_mm"].as_f64().unwrap(),
+    );
+    assert!(c < 0.1 * n, "{p}");
+    assert!(p["alone"]["score"]["rms_mm"].as_f64().unwrap() > 0.0, "{p}");
+    // A noise that is no number is refused with the flag named.
+    let o = common::run(&[
+        "export",
+        "recordings/three_plates.mcap",
+        "--out",
+        out.to_str().unwrap(),
+        "--tracker-points",
+        "--tracker-noise-um",
+        "NaN",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--tracker-noise-um"));
+}
