@@ -7,7 +7,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{median, options, plate4};
+use common::{median, nominal4, options, plate4};
 use planecal::pipeline::{self, Outcome, Status};
 use planecal::scene::Scene;
 use planecal::sim::Mode;
@@ -162,8 +162,9 @@ fn a_trigger_latched_per_tick_shows_in_the_true_contact() {
 /// Backlash of 1 arcmin on joints 2 and 3: the link side lags each motor by
 /// half the band against the joint's last motion, and the identification's
 /// reading of that motion (the nominal model along the recorded approach)
-/// agrees with the simulator's on every contact. Printed: plate 4 with and
-/// without the `backlash` group.
+/// agrees with the simulator's on every contact. Seeds 1-5: the geometric
+/// model and the one with the `backlash` group are accepted and at least
+/// 10x better than nominal on plate 4, the group better in the median.
 #[test]
 fn backlash_lags_against_the_motion_the_identification_reads() {
     let mut s = Scene::load(Path::new("scenes/backlash_arm.toml")).unwrap();
@@ -194,18 +195,32 @@ fn backlash_lags_against_the_motion_the_identification_reads() {
         let g = pipeline::run(&sim.data, &sim.truth, &options("all")).unwrap();
         let b = pipeline::run(&sim.data, &sim.truth, &options("all,backlash")).unwrap();
         eprintln!(
-            "seed {seed}: plate 4 geometric {:.4}, with backlash {:.4} mm",
+            "seed {seed}: plate 4 nominal {:.4}, geometric {:.4} ({:?}), with backlash {:.4} ({:?}) mm",
+            nominal4(&g),
             plate4(&g),
-            plate4(&b)
+            g.decision.status,
+            plate4(&b),
+            b.decision.status
         );
+        // Both accepted (a pipeline that rejects all fails here), and an
+        // accepted model at least 10x better than nominal on the plate the
+        // fit never saw (one that accepts a worse model fails).
+        for (o, what) in [(&g, "geometric"), (&b, "with backlash")] {
+            assert_eq!(o.decision.status, Status::Accepted, "seed {seed}: {what}");
+            assert!(
+                plate4(o) < 0.1 * nominal4(o),
+                "seed {seed}: {what} {:.4} against nominal {:.4}",
+                plate4(o),
+                nominal4(o)
+            );
+        }
         geo.push(plate4(&g));
         with.push(plate4(&b));
     }
-    eprintln!(
-        "median plate 4: geometric {:.4}, with the backlash group {:.4} mm",
-        median(geo),
-        median(with)
-    );
+    let (g, b) = (median(geo), median(with));
+    eprintln!("median plate 4: geometric {g:.4}, with the backlash group {b:.4} mm");
+    // Measured: 0.0726 geometric, 0.0677 with the group.
+    assert!(b < g, "with backlash {b} against geometric {g}");
 }
 
 /// An arm warming up over the run, about 1 mm at the tip by its end: the fit

@@ -7,8 +7,8 @@ mod common;
 
 use std::path::Path;
 
-use common::{median, options, plate4};
-use planecal::pipeline;
+use common::{median, nominal4, options, plate4};
+use planecal::pipeline::{self, Status};
 use planecal::scene::Scene;
 use planecal::sim::Mode;
 use planecal::study::simulate;
@@ -51,7 +51,8 @@ fn the_realistic_preset_fills_what_the_scene_leaves_out() {
 
 /// Seeds 1-3: geometric-only is 0.1-0.2 mm on plate 4 (the nominal model
 /// 2-3 mm); with the groups the preset's effects call for, at least twice
-/// better and under 0.08 mm. Printed: each group alone.
+/// better and under 0.08 mm; the backlash group alone at least twice better
+/// than geometry; every model accepted and better than nominal.
 #[test]
 fn a_realistic_arm_needs_more_than_geometry() {
     let groups = "all,compliance,backlash,thermal,pretravel";
@@ -64,11 +65,24 @@ fn a_realistic_arm_needs_more_than_geometry() {
         let e = pipeline::run(&sim.data, &sim.truth, &options(groups)).unwrap();
         let b = pipeline::run(&sim.data, &sim.truth, &options("all,backlash")).unwrap();
         eprintln!(
-            "realistic seed {seed}: plate 4 geometric {:.4}, with {groups} {:.4}, with backlash alone {:.4} mm",
+            "realistic seed {seed}: plate 4 nominal {:.4} geometric {:.4} {:?}, with {groups} {:.4} {:?}, with backlash alone {:.4} {:?} mm",
+            nominal4(&g),
             plate4(&g),
+            g.decision.status,
             plate4(&e),
-            plate4(&b)
+            e.decision.status,
+            plate4(&b),
+            b.decision.status
         );
+        // Each accepted (a pipeline that rejects all fails here) and better
+        // than nominal on plate 4 (one that accepts worse models fails);
+        // the backlash group alone does as well as every group (measured
+        // 0.052-0.059 against 0.052-0.066 mm).
+        for (o, what) in [(&g, "geometric"), (&e, groups), (&b, "all,backlash")] {
+            assert_eq!(o.decision.status, Status::Accepted, "seed {seed}: {what}");
+            assert!(plate4(o) < 0.1 * nominal4(o), "seed {seed}: {what}");
+        }
+        assert!(plate4(&b) < 0.5 * plate4(&g), "seed {seed}");
         geo.push(plate4(&g));
         with.push(plate4(&e));
     }

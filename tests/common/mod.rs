@@ -235,6 +235,12 @@ pub fn plate4(o: &planecal::pipeline::Outcome) -> f64 {
     v.calibrated.as_ref().unwrap().true_error.unwrap().mean_mm
 }
 
+/// The nominal model's mean true 3-D error on the verification plate, mm.
+pub fn nominal4(o: &planecal::pipeline::Outcome) -> f64 {
+    let v = o.verification.as_ref().unwrap();
+    v.nominal.true_error.unwrap().mean_mm
+}
+
 /// The upper median.
 pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
