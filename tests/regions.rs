@@ -275,3 +275,31 @@ fn a_configuration_the_fit_bends_away_from_is_not_left_out() {
     // The false triggers are still left out.
     assert!(new.outliers.iter().filter(|x| x.left_out).count() >= 5);
 }
+
+/// The nominal prediction over a region is the full error model's whatever
+/// is estimated: with `--params offsets` the robot parameters held at
+/// nominal enter it (and the calibrated one), so a partial model does not
+/// make the nominal arm look better than it is, nor itself.
+#[test]
+fn the_nominal_prediction_is_the_full_error_models_whatever_is_estimated() {
+    let mut s = Scene::load(Path::new("scenes/three_plates.toml")).unwrap();
+    s.seed = 1;
+    let sim = simulate(&s, Mode::Kinematic).unwrap();
+    let run = |p: &str| {
+        let o = pipeline::run(&sim.data, &sim.truth, &common::options(p)).unwrap();
+        let r = &o.regions[0];
+        (
+            r.predicted_nominal_rms_mm.unwrap(),
+            r.predicted_calibrated_rms_mm.unwrap(),
+        )
+    };
+    let (all_n, all_c) = run("all");
+    let (off_n, off_c) = run("offsets");
+    // Six offsets' prior alone would be a fraction of the full model's.
+    assert!(off_n >= 0.95 * all_n, "offsets {off_n} against all {all_n}");
+    // What the held parameters leave stays in the calibrated prediction.
+    assert!(
+        off_c > 0.5 * all_n && off_c > 3.0 * all_c,
+        "{off_c} {all_n} {all_c}"
+    );
+}

@@ -330,8 +330,8 @@ fn finish(
             cov: &fit.calibration.covariance,
             selected: &fit.calibration.selected,
         }),
-        how.prior_sigma,
-        &opt.scaling,
+        (how.prior_sigma, &opt.scaling),
+        &|t| at.held_mm(t),
     );
     let region_truth = verify::regions(poses, &data.nominal, Some(&fit.calibration.chain), truth);
     let decision = decision::decide(

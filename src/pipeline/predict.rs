@@ -100,6 +100,24 @@ pub(super) struct Prediction<'a> {
 }
 
 impl Prediction<'_> {
+    /// What the robot parameters a partial model holds at nominal leave at
+    /// `at` (RMS 3-D mm; None when every one is estimated).
+    pub fn held_mm(&self, at: &[Touch]) -> Option<f64> {
+        if at.is_empty() {
+            return None;
+        }
+        let opt = self.opt;
+        held_rms_mm(
+            self.data,
+            &opt.planes,
+            &opt.selection,
+            self.problem,
+            at,
+            &opt.scaling,
+        )
+        .map(|(_, rms)| rms)
+    }
+
     /// The predicted RMS 3-D error at the verification contacts, mm, with
     /// what a partial model's held parameters can leave (and a warning).
     pub fn rms_mm(

@@ -125,14 +125,16 @@ pub(super) fn prior(problem: &Problem, sigma: f64) -> (DMatrix<f64>, Vec<usize>)
 
 /// The report of each region: the nominal model at the prior `sigma`, the
 /// calibrated one at `calibrated` (or, before a calibration, the analysis's
-/// own prediction).
+/// own prediction); both with what `held` says the robot parameters a
+/// partial model holds at nominal leave at given poses (RMS mm), so the
+/// nominal prediction is the full error model's whatever is estimated.
 pub(super) fn report(
     problem: &Problem,
     poses: &[RegionPoses],
     analysis: &Identifiability,
     calibrated: Option<&Spread>,
-    sigma: f64,
-    scaling: &Scaling,
+    (sigma, scaling): (f64, &Scaling),
+    held: &dyn Fn(&[Touch]) -> Option<f64>,
 ) -> Vec<RegionReport> {
     let (cov0, sel0) = prior(problem, sigma);
     let nominal = Spread {
@@ -141,15 +143,23 @@ pub(super) fn report(
     };
     poses
         .iter()
-        .map(|r| RegionReport {
-            name: r.name.clone(),
-            declared: r.declared,
-            requested: r.requested,
-            reached: r.q.len(),
-            orientations: r.orientations.clone(),
-            predicted_nominal_rms_mm: predicted(problem, r, &nominal, &[], scaling),
-            predicted_calibrated_rms_mm: calibrated
-                .and_then(|s| predicted(problem, r, s, &analysis.lost_directions, scaling)),
+        .map(|r| {
+            // Held at the prior the estimated ones had (narrowed, when the
+            // data show the arm better than its bounds).
+            let h = held(&touches(r)).unwrap_or(0.0) * sigma / crate::identify::solve::PRIOR_SIGMA;
+            let with = |p: Option<f64>| p.map(|p| p.hypot(h));
+            RegionReport {
+                name: r.name.clone(),
+                declared: r.declared,
+                requested: r.requested,
+                reached: r.q.len(),
+                orientations: r.orientations.clone(),
+                predicted_nominal_rms_mm: with(predicted(problem, r, &nominal, &[], scaling)),
+                predicted_calibrated_rms_mm: with(
+                    calibrated
+                        .and_then(|s| predicted(problem, r, s, &analysis.lost_directions, scaling)),
+                ),
+            }
         })
         .collect()
 }

@@ -119,8 +119,18 @@ pub(super) fn analysed(
         poses,
         &analysis,
         spread.as_ref(),
-        crate::identify::solve::PRIOR_SIGMA,
-        &opt.scaling,
+        (crate::identify::solve::PRIOR_SIGMA, &opt.scaling),
+        &|t| {
+            super::predict::held_rms_mm(
+                data,
+                &opt.planes,
+                &opt.selection,
+                &problem,
+                t,
+                &opt.scaling,
+            )
+            .map(|(_, rms)| rms)
+        },
     );
     let truth_regions = verify::regions(poses, &data.nominal, None, truth);
     let refit_planes = opt.planes.verification_unknown(data);
