@@ -393,3 +393,55 @@ fn a_check_plate_within_its_tolerance_does_not_refuse_a_good_calibration() {
     d.plates[check].plane.offset += 0.5e-3;
     accepted_and_better(&run(&sim, &d, &loose), "0.5 mm off, ±0.6 mm stated");
 }
+
+/// A calibration plate stated a fraction of a degree off about its own
+/// contacts (issue 32, family 2: a wall stated 0.5° off was accepted and
+/// 28x worse where the arm works): the statement test names the plate and
+/// refuses; as stated, the same contacts are accepted and better.
+#[test]
+fn a_calibration_plate_stated_half_a_degree_off_is_named_and_refused() {
+    let s = scene("four_plates");
+    let sim = simulate(&s, Mode::Kinematic).unwrap();
+    let opt = options(&s);
+    accepted_and_better(&run(&sim, &sim.data, &opt), "as stated");
+    let k = 1;
+    let name = sim.data.plates[k].name.clone();
+    // Tilted about a tangent through its contacts' centroid (nominal tips).
+    let tips: Vec<Point3<f64>> = sim
+        .data
+        .touches
+        .iter()
+        .filter(|t| t.plate == k)
+        .map(|t| t.centre(&sim.data.nominal))
+        .collect();
+    let c = tips.iter().map(|p| p.coords).sum::<Vector3<f64>>() / tips.len() as f64;
+    let n = sim.data.plates[k].plane.normal.into_inner();
+    let axis = n.cross(&Vector3::x()).normalize();
+    for deg in [0.5f64, 0.3] {
+        let mut data = sim.data.clone();
+        let plane = &mut data.plates[k].plane;
+        let normal = Unit::new_normalize(
+            Rotation3::from_axis_angle(&Unit::new_normalize(axis), deg.to_radians()) * n,
+        );
+        // Through the same point at the contacts' centroid as before.
+        let d = plane.signed_distance(&Point3::from(c));
+        *plane = Plane {
+            normal,
+            offset: d - normal.dot(&c),
+        };
+        let o = run(&sim, &data, &opt);
+        assert_eq!(
+            o.decision.status,
+            Status::Rejected,
+            "{deg}°: {:?}",
+            o.decision
+        );
+        let why = o
+            .decision
+            .reasons
+            .iter()
+            .find(|b| b.code == Reason::PlateStatement)
+            .unwrap_or_else(|| panic!("{deg}°: {:?}", o.decision));
+        assert!(why.message.contains(&name), "{}", why.message);
+    }
+}

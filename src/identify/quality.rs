@@ -115,7 +115,7 @@ pub fn assess(
 
 /// Per plate: how much of its residuals (about their mean and tilt) a
 /// quadratic in the in-plane coordinates of the nominal tips explains.
-fn shapes(problem: &Problem, raw: &DVector<f64>) -> Vec<PlateShape> {
+pub(crate) fn shapes(problem: &Problem, raw: &DVector<f64>) -> Vec<PlateShape> {
     let plates = problem.plates();
     plates
         .into_iter()

@@ -249,16 +249,11 @@ fn finish(
         opt.folds,
     );
     notice::cross_validation(cross_validation.as_ref(), opt.folds, &mut warnings);
-    let tolerance = opt
-        .rules
-        .statement_tolerance(data.noise.as_ref(), &fit.calibration, k);
-    let statements = statements::test(
-        &kept,
-        &fit.calibration,
-        &how,
-        &opt.scaling,
-        (tolerance, &quality.plates),
-    );
+    let tolerance = |level: f64| {
+        opt.rules
+            .statement_tolerance(data.noise.as_ref(), &fit.calibration, (k, level))
+    };
+    let statements = statements::test(&kept, &fit.calibration, &how, &opt.scaling, &tolerance);
     let mut verification = verify::verify(
         data,
         &problem,
@@ -288,7 +283,7 @@ fn finish(
             &opt.scaling,
             noise,
             refit_planes,
-            tolerance,
+            tolerance(1.0),
         );
         v.power = Some(verify::power::of_plate(
             v,

@@ -87,16 +87,17 @@ impl Default for Rules {
 impl Rules {
     /// The verification statement's tolerance, ± m (see
     /// [`Rules::check_tolerance`]); `k` the noise scale the fit used (a
-    /// noise stated too small states the roughness too small too).
+    /// noise stated too small states the roughness too small too), `level`
+    /// (≤ 1) the share of it a test's freed fit leaves.
     pub fn statement_tolerance(
         &self,
         noise: Option<&crate::identify::NoiseModel>,
         cal: &Calibration,
-        k: f64,
+        (k, level): (f64, f64),
     ) -> f64 {
         self.check_tolerance.unwrap_or_else(|| match noise {
-            Some(n) => (2.0 * n.roughness * k.max(1.0)).max(5e-6),
-            None => (3.0 * cal.solver.rms_after_mm * 1e-3).max(5e-6),
+            Some(n) => (2.0 * n.roughness * (k * level).max(1.0)).max(5e-6),
+            None => (3.0 * cal.solver.rms_after_mm * 1e-3 * level).max(5e-6),
         })
     }
 

@@ -18,6 +18,10 @@ use crate::identify::{Calibration, Problem, Scaling};
 /// A statement is wrong when freeing it lowers the cost this improbably.
 pub const ALPHA: f64 = 1e-3;
 
+/// A misfit counts when it exceeds the tolerance by this many of its
+/// standard errors (two-sided 0.1 %, as [`ALPHA`]).
+pub const Z: f64 = 3.29;
+
 /// A calibration plate's statement is held to this many times the check
 /// plate's tolerance: what the model leaves unmodelled (a compliance under
 /// gravity, a bow) tilts a freed plane by tens of micrometres at its
@@ -40,7 +44,8 @@ pub struct StatementTest {
     pub tilt_at_contacts_mm: f64,
     pub statistic: f64,
     pub p_value: f64,
-    /// Significant and beyond the tolerance.
+    /// Significant, and its offset or its tilt at the contacts beyond the
+    /// tolerance by more than [`Z`] of its standard errors.
     pub wrong: bool,
 }
 
@@ -97,13 +102,13 @@ fn extent(p: &Problem, s: usize) -> f64 {
 /// on its contacts, at its noise) against the final calibration `cal`;
 /// `tolerance` (± m at the contacts) is a check plate's, held
 /// [`CALIBRATION_TOLERANCE`] times, or a plate's own smooth shape (its
-/// peak to valley in `shapes`) where larger.
+/// peak to valley once freed) where larger.
 pub fn test(
     kept: &Problem,
     cal: &Calibration,
     how: &Fitting,
     scaling: &Scaling,
-    (tolerance, shapes): (f64, &[crate::identify::quality::PlateShape]),
+    tolerance: &(dyn Fn(f64) -> f64 + Sync),
 ) -> Vec<StatementTest> {
     use rayon::prelude::*;
     let estimated: Vec<usize> = kept.model.params.iter().filter_map(|p| p.plate()).collect();
@@ -124,16 +129,7 @@ pub fn test(
     let dof = (kept.rows() as f64 - cal.solver.effective_parameters - 3.0).max(1.0);
     stated
         .par_iter()
-        .map(|&s| {
-            one(
-                kept,
-                s,
-                (&x0, &all, c0, dof),
-                how,
-                scaling,
-                (tolerance, shapes),
-            )
-        })
+        .map(|&s| one(kept, s, (&x0, &all, c0, dof), how, scaling, tolerance))
         .flatten()
         .collect()
 }
@@ -148,7 +144,7 @@ fn one(
     (x0, all, c0, dof): (&[f64], &[usize], f64, f64),
     how: &Fitting,
     scaling: &Scaling,
-    (tolerance, shapes): (f64, &[crate::identify::quality::PlateShape]),
+    tolerance: &(dyn Fn(f64) -> f64 + Sync),
 ) -> Option<StatementTest> {
     let n = kept.model.len();
     let name = kept.plate_names[s].clone();
@@ -220,14 +216,28 @@ fn one(
         se(n).hypot(se(n + 1)) / 2f64.sqrt()
     };
     let reach = extent(kept, s);
-    // A plate whose residuals bow is known no better than its bow
-    // at its contacts: a cubic's share of it is a tilt there.
-    let bow = shapes
+    // A plate whose residuals bow is known no better than its bow at its
+    // contacts (a cubic's share of it is a tilt there): the bow left once
+    // its statement is freed, as a misstated plane distorts the whole fit
+    // and so bows every plate's residuals under the baseline.
+    let bow = crate::identify::quality::shapes(&p, &p.raw_residuals(&x))
         .iter()
-        .find(|b| b.plate == kept.plate_names[s])
+        .find(|b| b.plate == name)
         .map_or(0.0, |b| b.smooth_pv_um * 1e-6);
-    let limit = (CALIBRATION_TOLERANCE * tolerance).max(bow);
-    let wrong = p_value < ALPHA && (off.abs() > limit || tilt * reach > limit);
+    // The tolerance at the residual level the freed fit leaves: a misstated
+    // plane inflates the baseline's noise scale, which must not excuse it.
+    let level = if c0 > 0.0 {
+        (c1 / c0).sqrt().min(1.0)
+    } else {
+        1.0
+    };
+    let limit = (CALIBRATION_TOLERANCE * tolerance(level)).max(bow);
+    // Beyond the limit by more than its uncertainty, component by component:
+    // a large offset known to ±its size, beside a tilt that is significant
+    // but tiny, is no wrong statement.
+    let beyond = |v: f64, se: f64| v.abs() - Z * se.max(0.0) > limit;
+    let wrong =
+        p_value < ALPHA && (beyond(off, se(n + 2)) || beyond(tilt * reach, tilt_se * reach));
     Some(StatementTest {
         plate: name,
         offset_mm: off * 1e3,
