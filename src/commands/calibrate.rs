@@ -9,8 +9,9 @@ use super::model;
 use crate::cli::CalibrateArgs;
 use planecal::identify::Dataset;
 use planecal::identify::data::{from_cell, from_recordings};
-use planecal::pipeline::{Warning, WarningCode};
+use planecal::pipeline::{Status, Warning, WarningCode, rigid};
 use planecal::recording::{Recording, Scope};
+use planecal::report::written::WrittenModel;
 use planecal::report::{CalibrationReport, figures, plot};
 use planecal::robot::Chain;
 use planecal::scene::{CellPlates, Scene};
@@ -303,9 +304,32 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
     let mut options = model::options(&args.model, scene.as_ref())?;
     options.allow_partial = args.allow_partial;
     options.fit_points = !args.points_check_only;
-    let (outcome, report) = model::run(&data, &truth, &options, inputs, warnings, &name)?;
+    let (outcome, mut report) =
+        model::run(&data, &truth, &options, inputs.clone(), warnings, &name)?;
     let code = outcome.exit_code();
-    let (mut wrote, notes) = super::calibrate_files::write_model(args, &data, &outcome, &report)?;
+    // A model with terms a URDF cannot carry: the files get the rigid model
+    // calibrated and judged on its own (pipeline::rigid).
+    let asked_files = args.urdf_out.is_some()
+        || args.corrections_out.is_some()
+        || args.ur_kinematics_out.is_some();
+    let rigid = match rigid::options(&options, &outcome) {
+        Some(r) if asked_files && outcome.decision.status == Status::Accepted => {
+            let (o, rep) = model::run(&data, &truth, &r, inputs, vec![], &name)?;
+            report.written = Some(WrittenModel::new(
+                rigid::calibrated_set(&r, &o),
+                rigid::effects(&outcome),
+                &o,
+                (
+                    outcome.predicted_rms_mm,
+                    rigid::departure(&data, &outcome, &o),
+                ),
+            ));
+            Some((o, rep))
+        }
+        _ => None,
+    };
+    let (mut wrote, notes) =
+        super::calibrate_files::write_model(args, &data, (&outcome, &report), rigid.as_ref())?;
     if let Some(path) = &args.model.plot {
         let page = figures::residual_page(
             &name,
@@ -333,10 +357,21 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
         .map(|p| p.display().to_string())
         .collect();
     let withheld = (!held.is_empty()).then(|| {
-        let why = match code {
-            3 => "the verdict is UNOBSERVABLE",
-            4 => "the solver did not converge",
-            _ => "the decision is REJECTED",
+        let why = match (code, &report.written) {
+            (3, _) => "the verdict is UNOBSERVABLE".to_string(),
+            (4, _) => "the solver did not converge".to_string(),
+            (0, Some(w)) => format!(
+                "the rigid model `{}` a URDF can hold, without {}, is REJECTED on its own: {}",
+                w.params,
+                w.left_out.join(", "),
+                w.decision
+                    .reasons
+                    .iter()
+                    .map(|b| b.message.as_str())
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ),
+            _ => "the decision is REJECTED".to_string(),
         };
         format!(
             "not written: {} ({why}; no model is written unless accepted)",

@@ -156,7 +156,7 @@ impl Selection {
         }
     }
 
-    fn keeps(&self, p: &Param, chain: &Chain) -> bool {
+    pub(crate) fn keeps(&self, p: &Param, chain: &Chain) -> bool {
         let tip_joint = chain.joints.len() - 1;
         // A component the nominal origin has, above rounding (m or rad).
         let link = |joint: usize, axis: usize, rotation: bool| {

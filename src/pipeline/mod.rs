@@ -18,6 +18,7 @@ mod passes;
 mod pick;
 mod predict;
 mod regions;
+pub mod rigid;
 mod rules;
 pub mod sessions;
 mod stage;

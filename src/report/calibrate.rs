@@ -121,6 +121,10 @@ pub struct CalibrationReport {
     /// `analyze` of a setup that loses directions: the plate to add.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub proposal: Option<crate::plan::Proposal>,
+    /// The rigid model the files hold, when the calibrated one has terms a
+    /// URDF cannot carry (`calibrate` with a model file asked for).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub written: Option<super::written::WrittenModel>,
 }
 
 /// The ground truth's judgement of the regions (JSON `truth.regions`).
@@ -236,6 +240,7 @@ impl CalibrationReport {
             structure: o.structure.clone(),
             decision: o.decision.clone(),
             proposal: None,
+            written: None,
         }
     }
 }

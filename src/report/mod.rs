@@ -12,6 +12,7 @@ mod text;
 mod text_checks;
 mod text_plan;
 mod text_sessions;
+pub mod written;
 
 pub use calibrate::{CalibrationReport, ParameterValue, PlaneUse, PlateUse, StatedNoise, Unit};
 pub use picture::write_cell_png;

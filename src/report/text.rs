@@ -280,5 +280,8 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
             o += &format!("  {}\n", b.message);
         }
     }
+    if let Some(w) = &r.written {
+        o += &super::written::render(w);
+    }
     o
 }
