@@ -68,6 +68,16 @@ fn bad_cell_inputs_are_one_line_errors_with_exit_2() {
             "role",
         ),
         ("plates.toml", plates.replace("[noise]", "[noize]"), "noize"),
+        (
+            "plates.toml",
+            plates.replace("length_mm = 1.0", "length_mm = -1.0"),
+            "bounds.length_mm",
+        ),
+        (
+            "plates.toml",
+            plates.replace("angle_deg = 0.1", "angle_deg = nan"),
+            "bounds.angle_deg",
+        ),
         ("robot.urdf", "<robot name=\"x\">".into(), "robot.urdf"),
     ];
     for (file, text, expect) in cases {
@@ -95,4 +105,98 @@ fn bad_cell_inputs_are_one_line_errors_with_exit_2() {
     // --contacts without its companions is a usage error.
     let o = run(&["calibrate", "--contacts", &f("contacts.csv")]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// The stated error bounds travel (issue 33): `export` writes a scene's
+/// into plates.toml's `[bounds]`, which `calibrate --contacts` reads, so
+/// the CSV route calibrates as the recording with no flags added; without
+/// the table the same files calibrate differently (the defaults, ±1 mm and
+/// ±0.1°, are not this cell's).
+#[test]
+fn stated_bounds_travel_with_the_export() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::scene_with(
+        dir.path(),
+        "four_plates",
+        &[
+            ("length_mm = 1.0", "length_mm = 0.3"),
+            ("angle_deg = 0.1", "angle_deg = 0.03"),
+        ],
+    );
+    let rec = dir.path().join("four_plates.mcap");
+    let sim = run(&[
+        "sim",
+        "--quiet",
+        "--mode",
+        "kinematic",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--out",
+        rec.to_str().unwrap(),
+    ]);
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let cell = dir.path().join("cell");
+    let e = run(&[
+        "export",
+        rec.to_str().unwrap(),
+        "--out",
+        cell.to_str().unwrap(),
+    ]);
+    assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
+    let f = |n: &str| cell.join(n).to_str().unwrap().to_string();
+    let plates = std::fs::read_to_string(cell.join("plates.toml")).unwrap();
+    assert!(plates.contains("[bounds]\nlength_mm = 0.3"), "{plates}");
+    let by_csv = |plates: &str| {
+        let (_, out, report) = common::calibrate(
+            dir.path(),
+            &[
+                "--contacts",
+                &f("contacts.csv"),
+                "--plates",
+                plates,
+                "--urdf",
+                &f("robot.urdf"),
+            ],
+        );
+        (plane_lines(&out), report)
+    };
+    let (_, out, mcap) = common::calibrate(dir.path(), &[rec.to_str().unwrap()]);
+    let (lines, csv) = by_csv(&f("plates.toml"));
+    assert!(lines.len() >= 4, "{lines:?}");
+    assert_eq!(lines, plane_lines(&out));
+    // The CSV's decimals move the values by parts in 1e10.
+    let values = |r: &serde_json::Value| -> Vec<(String, f64)> {
+        r["parameters"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| {
+                (
+                    p["name"].as_str().unwrap().to_string(),
+                    p["value"].as_f64().unwrap(),
+                )
+            })
+            .collect()
+    };
+    let same = |a: &serde_json::Value, b: &serde_json::Value| {
+        let (a, b) = (values(a), values(b));
+        a.len() == b.len()
+            && a.iter()
+                .zip(&b)
+                .all(|(x, y)| x.0 == y.0 && (x.1 - y.1).abs() <= 1e-6 * x.1.abs().max(1e-3))
+    };
+    assert!(same(&csv, &mcap), "{:?}\n{:?}", values(&csv), values(&mcap));
+    assert_eq!(csv["decision"], mcap["decision"]);
+    // Without `[bounds]`: another calibration (the test can fail).
+    let bare = dir.path().join("bare.toml");
+    let cut = plates.find("\n[bounds]").unwrap();
+    let rest = &plates[cut + 1..];
+    let end = rest.find("\n\n").map_or(rest.len(), |i| i + 1);
+    std::fs::write(&bare, format!("{}{}", &plates[..cut + 1], &rest[end..])).unwrap();
+    let (_, defaults) = by_csv(bare.to_str().unwrap());
+    assert!(!same(&defaults, &mcap));
 }

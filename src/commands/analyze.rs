@@ -34,7 +34,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
         }
     }
     let data = from_scene(&scene, &robot, touches);
-    let mut options = model::options(&args.model, Some(&scene))?;
+    let mut options = model::options(&args.model, Some(scene.perturbation.stated_robot()))?;
     options.solve = false;
     let (outcome, mut report) = model::run(
         &data,

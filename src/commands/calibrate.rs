@@ -13,7 +13,7 @@ use planecal::pipeline::{Status, Warning, WarningCode, rigid};
 use planecal::recording::{Recording, Scope};
 use planecal::report::written::WrittenModel;
 use planecal::report::{CalibrationReport, figures, plot};
-use planecal::robot::Chain;
+use planecal::robot::{Chain, PerturbationBounds};
 use planecal::scene::{CellPlates, Scene};
 use planecal::verify::TruthSet;
 
@@ -34,8 +34,9 @@ pub struct Outcome {
 struct Loaded {
     data: Dataset,
     truth: TruthSet,
-    /// The scene of the first recording, when it has one.
-    scene: Option<Scene>,
+    /// The error bounds the inputs state: the first recording's scene's, a
+    /// plates file's `[bounds]`.
+    bounds: Option<PerturbationBounds>,
     /// What the report names as its inputs.
     inputs: Vec<String>,
     warnings: Vec<Warning>,
@@ -113,7 +114,7 @@ fn load_recordings(args: &CalibrateArgs) -> Result<Loaded, Failure> {
             .map(|(s, _)| s.as_str())
             .collect::<Vec<_>>()
             .join(", "),
-        scene,
+        bounds: scene.map(|s| s.perturbation.stated_robot()),
         inputs: recs.iter().map(|(s, _)| s.clone()).collect(),
         warnings,
     })
@@ -270,7 +271,7 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
     Ok(Loaded {
         truth: TruthSet::none(&data),
         data,
-        scene: None,
+        bounds: cell.bounds,
         inputs: vec![
             input.display().to_string(),
             plates.display().to_string(),
@@ -286,7 +287,7 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
     let Loaded {
         data,
         truth,
-        scene,
+        bounds,
         inputs,
         warnings,
         name,
@@ -301,7 +302,7 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
         Some(path) => super::cell_input::with_points(data, path)?,
         None => data,
     };
-    let mut options = model::options(&args.model, scene.as_ref())?;
+    let mut options = model::options(&args.model, bounds)?;
     options.allow_partial = args.allow_partial;
     options.fit_points = !args.points_check_only;
     let (outcome, mut report) =

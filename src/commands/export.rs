@@ -23,6 +23,7 @@ pub fn run(args: &ExportArgs) -> Result<Vec<std::path::PathBuf>, Failure> {
     let obs = &rec.observed;
     // The scene's declared regions (its text is in the recording).
     let scene = Scene::from_str(&rec.info.scene_text, Path::new(&rec.info.scene_path)).ok();
+    let bounds = scene.as_ref().map(|s| s.perturbation.stated_robot());
     let regions = scene.map(|s| s.regions).unwrap_or_default();
     let rec = &rec;
     let files = [
@@ -30,7 +31,7 @@ pub fn run(args: &ExportArgs) -> Result<Vec<std::path::PathBuf>, Failure> {
             "contacts.csv",
             export::contacts_csv(obs, rec.info.session.as_deref()),
         ),
-        ("plates.toml", export::plates_toml(obs, &regions)),
+        ("plates.toml", export::plates_toml(obs, &regions, bounds)),
         ("robot.urdf", obs.nominal_urdf.clone()),
     ];
     let mut files = files.to_vec();

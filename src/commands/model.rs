@@ -10,7 +10,7 @@ use crate::cli::{ModelArgs, PlanesArg};
 use planecal::identify::{Dataset, Planes, Scaling, Selection};
 use planecal::pipeline::{self, Options, Outcome, Warning};
 use planecal::report::CalibrationReport;
-use planecal::scene::Scene;
+use planecal::robot::PerturbationBounds;
 use planecal::verify::TruthSet;
 
 pub fn planes(args: &ModelArgs) -> Result<Planes, Failure> {
@@ -25,12 +25,10 @@ pub fn planes(args: &ModelArgs) -> Result<Planes, Failure> {
     }
 }
 
-/// Bounds for scaling: flags, else the scene's perturbation, else 1 mm / 0.1°.
-pub fn scaling(args: &ModelArgs, scene: Option<&Scene>) -> Result<Scaling, Failure> {
-    let (len, ang) = scene.map_or((1e-3, 0.1f64.to_radians()), |s| {
-        let b = s.perturbation.stated_robot();
-        (b.length, b.angle)
-    });
+/// Bounds for scaling: flags, else the stated ones (a scene's perturbation
+/// as stated, a plates file's `[bounds]`), else 1 mm / 0.1°.
+pub fn scaling(args: &ModelArgs, stated: Option<PerturbationBounds>) -> Result<Scaling, Failure> {
+    let (len, ang) = stated.map_or((1e-3, 0.1f64.to_radians()), |b| (b.length, b.angle));
     let length = args.length_bound_mm.map_or(len, |v| v / 1e3);
     let angle = args.angle_bound_deg.map_or(ang, f64::to_radians);
     for (flag, v) in [("--length-bound-mm", length), ("--angle-bound-deg", angle)] {
@@ -44,8 +42,8 @@ pub fn scaling(args: &ModelArgs, scene: Option<&Scene>) -> Result<Scaling, Failu
 }
 
 /// The pipeline options the flags ask for.
-pub fn options(args: &ModelArgs, scene: Option<&Scene>) -> Result<Options, Failure> {
-    let mut o = Options::new(scaling(args, scene)?);
+pub fn options(args: &ModelArgs, stated: Option<PerturbationBounds>) -> Result<Options, Failure> {
+    let mut o = Options::new(scaling(args, stated)?);
     o.planes = planes(args)?;
     // `choose` (default): the geometric set chosen with the sessions when
     // there is anything to choose; `auto`: with the effect groups too;

@@ -61,7 +61,11 @@ fn tool_toml(obs: &Observed, o: &mut String) {
 /// plates.toml: every plate as a centre and a tilt (rotation about x, then
 /// about y, degrees) that carry its nominal plane exactly, plus the stated
 /// noise, the ball radius and the declared `regions`.
-pub fn plates_toml(obs: &Observed, regions: &[Region]) -> String {
+pub fn plates_toml(
+    obs: &Observed,
+    regions: &[Region],
+    bounds: Option<crate::robot::PerturbationBounds>,
+) -> String {
     let mut o = String::from(
         "# Nominal plates in the robot base frame: the plane through translation_mm\n# whose normal is the z axis after rotation_deg = [about x, then about y].\n",
     );
@@ -72,6 +76,12 @@ pub fn plates_toml(obs: &Observed, regions: &[Region]) -> String {
     let _ = writeln!(o, "joint_urad = {:?}", obs.joint_noise * 1e6);
     let _ = writeln!(o, "roughness_um = {:?}", obs.roughness * 1e6);
     tool_toml(obs, &mut o);
+    if let Some(b) = bounds {
+        // The bounds the scene states: the CSV route calibrates as the recording.
+        let _ = writeln!(o, "\n[bounds]");
+        let _ = writeln!(o, "length_mm = {:?}", b.length * 1e3);
+        let _ = writeln!(o, "angle_deg = {:?}", b.angle.to_degrees());
+    }
     for p in &obs.plates {
         let n = p.plane.normal;
         // Ry(ry)·Rx(rx)·z = (sin ry cos rx, −sin rx, cos ry cos rx).
@@ -163,7 +173,8 @@ mod tests {
         let path =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/three_plates.mcap");
         let rec = Recording::read(&path).unwrap();
-        let cell = CellPlates::from_str(&plates_toml(&rec.observed, &[]), "plates.toml").unwrap();
+        let cell =
+            CellPlates::from_str(&plates_toml(&rec.observed, &[], None), "plates.toml").unwrap();
         for (a, b) in cell.plates.iter().zip(&rec.observed.plates) {
             let (pa, pb) = (a.plane(), b.plane);
             assert!((pa.normal.into_inner() - pb.normal.into_inner()).norm() < 1e-12);
@@ -209,8 +220,8 @@ mod tests {
                 declared: false,
             },
         ];
-        let cell =
-            CellPlates::from_str(&plates_toml(&rec.observed, &regions), "plates.toml").unwrap();
+        let cell = CellPlates::from_str(&plates_toml(&rec.observed, &regions, None), "plates.toml")
+            .unwrap();
         assert_eq!(cell.regions.len(), 2);
         match (&cell.regions[0].shape, &regions[0].shape) {
             (

@@ -11,7 +11,7 @@ use serde::Deserialize;
 use super::raw::{RawNoise, RawPlate, RawProbe, exactly, exactly_opt};
 use super::validate::{Validator, syntax_error};
 use super::{Noise, PlateSpec, SceneError};
-use crate::robot::ProbeSpec;
+use crate::robot::{PerturbationBounds, ProbeSpec};
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -28,6 +28,17 @@ struct RawCell {
     #[serde(default)]
     regions: Vec<super::raw::RawRegion>,
     tool: Option<RawTool>,
+    bounds: Option<RawBounds>,
+}
+
+/// `[bounds]`: the error bounds the user states for the robot's parameters
+/// (a scene's `[perturbation]` as stated), for the column scaling, the
+/// practical rank and the prior.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBounds {
+    length_mm: f64,
+    angle_deg: f64,
 }
 
 /// `[tool]`: what the user knows of the tool's loads on the arm.
@@ -85,6 +96,8 @@ pub struct CellPlates {
     pub regions: Vec<super::Region>,
     /// `[tool]` (none: no loads stated).
     pub tool: Tool,
+    /// `[bounds]` (none: the flags, else ±1 mm, ±0.1°).
+    pub bounds: Option<PerturbationBounds>,
 }
 
 impl CellPlates {
@@ -130,7 +143,17 @@ impl CellPlates {
                 message: "differs from [probe] ball_radius_mm (state it once)".into(),
             });
         }
+        let bounds = match &raw.bounds {
+            None => None,
+            Some(b) => Some(PerturbationBounds {
+                length: v.num("bounds.length_mm", Some(b.length_mm), 1.0, 0.0, 100.0, true)? / 1e3,
+                angle: v
+                    .num("bounds.angle_deg", Some(b.angle_deg), 0.1, 0.0, 10.0, true)?
+                    .to_radians(),
+            }),
+        };
         Ok(CellPlates {
+            bounds,
             src: src.into(),
             base_link: raw.base_link.unwrap_or_else(|| "base_link".into()),
             tip_link: raw.tip_link.unwrap_or_else(|| "probe_tip".into()),
