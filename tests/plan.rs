@@ -119,6 +119,9 @@ fn plan_writes_a_scene_that_probes_its_points() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let png = std::fs::read(dir.path().join("plan.png")).unwrap();
     assert!(png.starts_with(b"\x89PNG"), "a PNG");
+    let err = String::from_utf8_lossy(&o.stderr);
+    let said = format!("wrote {}", dir.path().join("plan.png").display());
+    assert!(err.contains(&said), "{err}");
     let number = |after: &str| number_after(&text, after);
     let (planned, random, bound) = (
         number("at the verification points: "),

@@ -44,6 +44,8 @@ fn analyze_plots_the_spectra_even_when_unobservable() {
     ]);
     assert_eq!(o.status.code(), Some(3));
     assert!(is_png(&png));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(&format!("wrote {}", png.display())), "{err}");
 }
 
 #[test]

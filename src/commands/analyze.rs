@@ -72,9 +72,11 @@ pub fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
     if let Some(p) = &args.model.plot {
         plot::write_png(&figures::spectrum_chart(&scene.name, &outcome.analysis), p)
             .map_err(|e| Failure::Run(e.into()))?;
+        eprintln!("wrote {}", p.display());
     }
     if let Some(p) = &args.model.json {
         model::write_json(p, &report)?;
+        eprintln!("wrote {}", p.display());
     }
     let code = outcome.exit_code();
     Ok((report, code))

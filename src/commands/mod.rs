@@ -8,6 +8,7 @@ pub mod export;
 pub mod fk;
 mod model;
 pub mod plan;
+mod progress;
 mod scene_out;
 pub mod sim;
 pub mod study;

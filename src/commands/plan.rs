@@ -75,6 +75,7 @@ pub fn run(args: &PlanArgs) -> Result<Planned, Failure> {
     if let Some(p) = &args.plot {
         plot::write_png(&figures::plan_chart(&scene.name, &d), p)
             .map_err(|e| Failure::Run(e.into()))?;
+        eprintln!("wrote {}", p.display());
     }
     let kinds: Vec<JointKind> = robot.chain.movable_joints().map(|j| j.kind).collect();
     let chosen = placed.as_ref().map_or(&[][..], |p| p.chosen.as_slice());

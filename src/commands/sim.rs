@@ -6,7 +6,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::anyhow;
-use indicatif::{ProgressBar, ProgressStyle};
 
 use super::Failure;
 use crate::cli::SimArgs;
@@ -70,17 +69,7 @@ pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> 
     let mut writer = RecordingWriter::create(&out, &header).map_err(|e| Failure::Run(e.into()))?;
 
     let total: usize = scene.plates.iter().map(|p| p.points).sum();
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(total as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} probes  {msg}",
-        )
-        .expect("static template"),
-    );
+    let bar = super::progress::Progress::new(total as u64, "probes", args.quiet);
     let started = Instant::now();
     let result = sim::run_mode(
         mode,
@@ -89,12 +78,11 @@ pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> 
         &setup,
         &mut writer,
         &mut |p| {
-            bar.set_position(p.probed as u64);
-            bar.set_message(format!("sim {:.0} s", p.sim_time));
+            bar.set(p.probed as u64, Some(format!("sim {:.0} s", p.sim_time)));
         },
         &stop,
     );
-    bar.finish_and_clear();
+    bar.finish();
     let wall = started.elapsed().as_secs_f64();
     match result {
         Ok(summary) => {

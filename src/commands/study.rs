@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::anyhow;
-use indicatif::{ProgressBar, ProgressStyle};
 
 use super::Failure;
 use super::model::write_atomic;
@@ -231,17 +230,9 @@ pub fn run(args: &StudyArgs) -> Result<Outcome, Failure> {
         }
         None => spec.runs.clone(),
     };
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(keys.len() as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} runs")
-            .expect("static template"),
-    );
-    let results = study::run_all(&keys, mode, Path::new("scenes"), &|| bar.inc(1));
-    bar.finish_and_clear();
+    let bar = super::progress::Progress::new(keys.len() as u64, "runs", args.quiet);
+    let results = study::run_all(&keys, mode, Path::new("scenes"), &|| bar.inc());
+    bar.finish();
     let mut runs = Vec::new();
     let mut failed = 0;
     for r in results {

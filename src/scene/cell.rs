@@ -143,15 +143,7 @@ impl CellPlates {
                 message: "differs from [probe] ball_radius_mm (state it once)".into(),
             });
         }
-        let bounds = match &raw.bounds {
-            None => None,
-            Some(b) => Some(PerturbationBounds {
-                length: v.num("bounds.length_mm", Some(b.length_mm), 1.0, 0.0, 100.0, true)? / 1e3,
-                angle: v
-                    .num("bounds.angle_deg", Some(b.angle_deg), 0.1, 0.0, 10.0, true)?
-                    .to_radians(),
-            }),
-        };
+        let bounds = raw.bounds.as_ref().map(|b| bounds(&v, b)).transpose()?;
         Ok(CellPlates {
             bounds,
             src: src.into(),
@@ -250,4 +242,14 @@ translation_mm = [0, 0, 500]
         let e = CellPlates::from_str("", "p.toml").unwrap_err().to_string();
         assert!(e.contains("no plates"), "{e}");
     }
+}
+
+/// `[bounds]`, validated: m and rad.
+fn bounds(v: &Validator, b: &RawBounds) -> Result<PerturbationBounds, SceneError> {
+    Ok(PerturbationBounds {
+        length: v.num("bounds.length_mm", Some(b.length_mm), 1.0, 0.0, 100.0, true)? / 1e3,
+        angle: v
+            .num("bounds.angle_deg", Some(b.angle_deg), 0.1, 0.0, 10.0, true)?
+            .to_radians(),
+    })
 }
