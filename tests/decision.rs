@@ -443,5 +443,13 @@ fn a_calibration_plate_stated_half_a_degree_off_is_named_and_refused() {
             .find(|b| b.code == Reason::PlateStatement)
             .unwrap_or_else(|| panic!("{deg}°: {:?}", o.decision));
         assert!(why.message.contains(&name), "{}", why.message);
+        // The noise warning blames the statement, not the noise.
+        for w in &o.warnings {
+            assert!(
+                !w.message.contains("likely a wrong noise statement"),
+                "{}",
+                w.message
+            );
+        }
     }
 }

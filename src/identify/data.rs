@@ -36,7 +36,7 @@ pub enum DataError {
     )]
     NoBallRadius { src: String, urdf: String },
     #[error(
-        "{at}: joint `{joint}` reads {value}, outside its URDF limits [{lower}, {upper}] (wrong units, a wrapped angle, or another robot?)"
+        "{at}: joint `{joint}` reads {value}, outside its URDF limits [{lower}, {upper}] (wrong units such as degrees, columns in another order than the header, a wrapped angle, or another robot?)"
     )]
     OutOfLimits {
         at: String,

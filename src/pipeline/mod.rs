@@ -12,6 +12,7 @@ mod checks;
 mod decision;
 pub mod effect_groups;
 mod jackknife;
+pub mod mistakes;
 mod notice;
 mod outcome;
 mod passes;
@@ -112,6 +113,20 @@ impl Options {
 pub fn run(data: &Dataset, truth: &TruthSet, opt: &Options) -> Result<Outcome, IdentifyError> {
     let canon = canonical::canonical(data, truth);
     let mut outcome = run_canonical(&canon.data, &canon.truth, opt)?;
+    // Gross residuals are a mistake in the inputs, named before anything else.
+    if let Some(m) = mistakes::diagnose(&canon.data, &opt.planes) {
+        outcome
+            .warnings
+            .insert(0, Warning::new(WarningCode::InputMistake, m.clone()));
+        outcome.decision.status = Status::Rejected;
+        outcome.decision.reasons.insert(
+            0,
+            decision::Because {
+                code: Reason::InputMistake,
+                message: m,
+            },
+        );
+    }
     if canon.reordered && outcome.data.is_none() {
         outcome.data = Some(canon.data.clone());
     }
@@ -255,6 +270,7 @@ fn finish(
             .statement_tolerance(data.noise.as_ref(), &fit.calibration, (k, level))
     };
     let statements = statements::test(&kept, &fit.calibration, &how, &opt.scaling, &tolerance);
+    notice::statements(&statements, &mut warnings);
     let mut verification = verify::verify(
         data,
         &problem,

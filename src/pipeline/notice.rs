@@ -16,6 +16,9 @@ pub enum WarningCode {
     TruncatedInput,
     /// The residuals do not fit the stated noise.
     NoiseInconsistent,
+    /// The contacts lie tens of millimetres from their plates: a mistake
+    /// in the inputs (`pipeline::mistakes`).
+    InputMistake,
     /// A plate's residuals follow a smooth shape.
     SmoothResiduals,
     /// Parameters left at nominal only because the noise is larger than stated.
@@ -346,4 +349,34 @@ pub(super) fn bounds(spread: Option<f64>, sigma: f64, warnings: &mut Vec<Warning
             "the corrections the data determine have an RMS of {rms:.3} error bounds (errors spread within the bounds would give about 0.58): the bounds are far looser than this arm's errors, so the prior was narrowed to {sigma:.3} bounds (empirical Bayes) to keep what the plates cannot see near nominal; state tighter --length-bound-mm / --angle-bound-deg if they are known"
         ),
     ));
+}
+
+/// A plate whose statement does not fit explains residuals beyond the
+/// noise before a wrong noise statement does: the noise warning says so.
+pub(super) fn statements(tests: &[super::statements::StatementTest], warnings: &mut [Warning]) {
+    let wrong: Vec<String> = tests
+        .iter()
+        .filter(|t| t.wrong)
+        .map(|t| {
+            format!(
+                "`{}` ({:+.3} mm, {:.2} mrad off)",
+                t.plate, t.offset_mm, t.tilt_mrad
+            )
+        })
+        .collect();
+    if wrong.is_empty() {
+        return;
+    }
+    for w in warnings
+        .iter_mut()
+        .filter(|w| w.code == WarningCode::NoiseInconsistent)
+    {
+        w.message = w.message.replace(
+            "likely a wrong noise statement (the residuals look like noise), or unmodelled effects",
+            &format!(
+                "likely a plate's statement, not the noise: {} does not fit its contacts (see the decision)",
+                wrong.join(", ")
+            ),
+        );
+    }
 }

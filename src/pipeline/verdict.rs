@@ -43,6 +43,9 @@ pub enum Reason {
     PointsDisagree,
     /// A calibration plate's stated plane does not fit its contacts.
     PlateStatement,
+    /// The contacts lie tens of millimetres from their plates: a mistake in
+    /// the inputs (columns, units, labels, a plate's statement), named.
+    InputMistake,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
