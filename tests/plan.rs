@@ -124,7 +124,7 @@ fn plan_writes_a_scene_that_probes_its_points() {
     assert!(err.contains(&said), "{err}");
     let number = |after: &str| number_after(&text, after);
     let (planned, random, bound) = (
-        number("at the verification points: "),
+        number("at the verification points (base frame, not registered): "),
         number("at the same budget: "),
         number("no design of these candidates below "),
     );
@@ -301,7 +301,7 @@ fn plan_chooses_placements_and_writes_a_scene_for_sim() {
     eprintln!("{text}");
     let number = |after: &str| number_after(&text, after);
     let alone = number("the fixed plates alone: ");
-    let planned = number("at the verification points: ");
+    let planned = number("at the verification points (base frame, not registered): ");
     assert!(text.contains("placements: 3 of 7 chosen"), "{text}");
     assert!(planned < 0.06 && alone > 1.0, "{planned} against {alone}");
     let s = Scene::load(&out).unwrap();
@@ -370,7 +370,7 @@ fn unknown_planes_spread_the_plan_over_the_plates() {
     assert!(used >= 3, "{text}");
     let number = |after: &str| number_after(&text, after);
     let (planned, random) = (
-        number("at the verification points: "),
+        number("at the verification points (base frame, not registered): "),
         number("at the same budget: "),
     );
     assert!(planned <= random, "{text}");

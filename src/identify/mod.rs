@@ -6,6 +6,7 @@
 pub mod analysis;
 mod conditions;
 pub mod data;
+pub mod equivalent;
 pub mod form;
 mod jacobian;
 pub(crate) mod restricted;

@@ -260,7 +260,11 @@ pub fn design(
 fn target(data: &crate::identify::Dataset) -> (Vec<Touch>, bool, String) {
     if data.regions.is_empty() {
         let v = data.touches_with(Role::Verification);
-        return (v, false, "the verification points".into());
+        return (
+            v,
+            false,
+            "the verification points (base frame, not registered)".into(),
+        );
     }
     let poses: Vec<_> = data
         .regions

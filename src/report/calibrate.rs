@@ -62,6 +62,12 @@ pub struct ParameterValue {
     /// With the prior: how much of its prior variance the data removed
     /// (0 = the data say nothing, 1 = fully determined by the data).
     pub determined: Option<f64>,
+    /// Parameters that are one correction with this one (the same tip
+    /// motion at every reading, to first order: a revolute joint's rotation
+    /// about its own axis and its zero offset; a translation carried
+    /// through fixed joints): `value` is their sum, `standard_error` its.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub equivalent: Vec<String>,
     /// Beyond geometry (a compliance, a backlash, the thermal growth): the
     /// text report lists it apart.
     #[serde(skip)]
@@ -163,43 +169,10 @@ impl CalibrationReport {
                 },
             })
             .collect();
-        let parameters = o.calibration.as_ref().map_or_else(Vec::new, |c| {
-            let model = &problem.model;
-            (0..model.len())
-                .filter(|&k| c.x[k] != 0.0 || c.selected.contains(&k))
-                .map(|k| {
-                    let p = &model.params[k];
-                    let bound = o.scaling.of(p);
-                    let i = c.selected.iter().position(|&s| s == k);
-                    // Without a stated noise the covariance has no scale.
-                    let var = i
-                        .map(|i| c.covariance[(i, i)])
-                        .filter(|v| v.is_finite() && problem.weighted);
-                    let with_prior = prior == Prior::Bounds && k < model.robot_count;
-                    ParameterValue {
-                        name: p.name.clone(),
-                        value: c.x[k] * 1e3,
-                        standard_error: var.map(|v| v.sqrt() * bound * 1e3),
-                        unit: if p.is_compliance() {
-                            Unit::MradPerNm
-                        } else if p.kind == crate::identify::model::Kind::Thermal {
-                            Unit::PerKs
-                        } else if p.kind == (crate::identify::model::Kind::Pretravel { term: 3 }) {
-                            Unit::Ms
-                        } else if p.angular() {
-                            Unit::Mrad
-                        } else {
-                            Unit::Mm
-                        },
-                        bounds: c.x[k].abs() / bound,
-                        determined: var
-                            .filter(|_| with_prior)
-                            .map(|v| (1.0 - v / (o.prior_sigma * o.prior_sigma)).clamp(0.0, 1.0)),
-                        effect: p.is_effect(),
-                    }
-                })
-                .collect()
-        });
+        let parameters = o
+            .calibration
+            .as_ref()
+            .map_or_else(Vec::new, |c| parameter_values(o, c));
         warnings.extend(o.warnings.iter().cloned());
         let id = o.analysis.clone();
         CalibrationReport {
@@ -243,4 +216,71 @@ impl CalibrationReport {
             written: None,
         }
     }
+}
+
+/// The estimated parameters of `c`, one entry a correction: equivalent
+/// parameters ([`crate::identify::equivalent`]) summed under the first's
+/// name, their standard error from the covariance of the sum.
+fn parameter_values(o: &Outcome, c: &crate::identify::Calibration) -> Vec<ParameterValue> {
+    let problem = &o.problem;
+    let model = &problem.model;
+    let reps = crate::identify::equivalent::representatives(
+        &problem.nominal,
+        &model.params[..model.robot_count],
+    );
+    let mut classes: std::collections::BTreeMap<usize, Vec<(usize, f64)>> = Default::default();
+    for k in (0..model.len()).filter(|&k| c.x[k] != 0.0 || c.selected.contains(&k)) {
+        let (r, sign) = reps.get(k).copied().flatten().unwrap_or((k, 1.0));
+        classes.entry(r).or_default().push((k, sign));
+    }
+    classes
+        .into_iter()
+        .map(|(r, members)| {
+            let p = &model.params[r];
+            let bound = o.scaling.of(p);
+            // In units of the bound (the covariance's), signed.
+            let at: Vec<(usize, f64)> = members
+                .iter()
+                .filter_map(|&(k, s)| c.selected.iter().position(|&q| q == k).map(|i| (i, s)))
+                .collect();
+            let var = (!at.is_empty()).then(|| {
+                at.iter()
+                    .flat_map(|&(i, a)| at.iter().map(move |&(j, b)| (i, j, a * b)))
+                    .map(|(i, j, ab)| ab * c.covariance[(i, j)])
+                    .sum::<f64>()
+            });
+            // Without a stated noise the covariance has no scale.
+            let var = var.filter(|v| v.is_finite() && problem.weighted);
+            let with_prior = o.prior == Prior::Bounds && r < model.robot_count;
+            let value: f64 = members.iter().map(|&(k, s)| s * c.x[k]).sum();
+            // The sum's prior variance: one bound² a member.
+            let prior_var = o.prior_sigma * o.prior_sigma * members.len() as f64;
+            ParameterValue {
+                name: p.name.clone(),
+                value: value * 1e3,
+                standard_error: var.map(|v| v.max(0.0).sqrt() * bound * 1e3),
+                unit: if p.is_compliance() {
+                    Unit::MradPerNm
+                } else if p.kind == crate::identify::model::Kind::Thermal {
+                    Unit::PerKs
+                } else if p.kind == (crate::identify::model::Kind::Pretravel { term: 3 }) {
+                    Unit::Ms
+                } else if p.angular() {
+                    Unit::Mrad
+                } else {
+                    Unit::Mm
+                },
+                bounds: value.abs() / bound,
+                determined: var
+                    .filter(|_| with_prior)
+                    .map(|v| (1.0 - v / prior_var).clamp(0.0, 1.0)),
+                equivalent: members
+                    .iter()
+                    .filter(|&&(k, _)| k != r)
+                    .map(|&(k, _)| model.params[k].name.clone())
+                    .collect(),
+                effect: p.is_effect(),
+            }
+        })
+        .collect()
 }

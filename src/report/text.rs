@@ -114,8 +114,13 @@ fn corrections(r: &CalibrationReport, o: &mut String) {
         let se = p
             .standard_error
             .map_or(String::new(), |s| format!(" ± {:.d$}", s * k));
+        let also = if p.equivalent.is_empty() {
+            String::new()
+        } else {
+            format!("  (one correction with {})", p.equivalent.join(", "))
+        };
         *o += &format!(
-            "    {:<22} {:+.d$}{se} {unit}  ({:.2} bounds)\n",
+            "    {:<22} {:+.d$}{se} {unit}  ({:.2} bounds){also}\n",
             p.name,
             p.value * k,
             p.bounds

@@ -157,7 +157,7 @@ pub(super) fn regions(r: &CalibrationReport, o: &mut String) {
         let mm = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
         if g.predicted_nominal_rms_mm.is_some() || g.predicted_calibrated_rms_mm.is_some() {
             *o += &format!(
-                "  predicted RMS 3-D error: nominal {} mm, calibrated {} mm\n",
+                "  predicted RMS 3-D error (base frame, not registered): nominal {} mm, calibrated {} mm\n",
                 mm(g.predicted_nominal_rms_mm),
                 mm(g.predicted_calibrated_rms_mm)
             );

@@ -168,7 +168,7 @@ pub fn corrections(
         .collect();
     Corrections {
         robot: calibrated.robot_name.clone(),
-        frames: "translation_mm: calibrated minus nominal joint origin translation, in the parent link's frame, mm; rotation_mrad: rotation vector (axis times angle) of R_nominal^-1 * R_calibrated, in the joint's nominal origin frame, mrad; zero_offset: the joint's zero, mrad (mm for a prismatic joint); *_se: standard errors where the fit estimated them. The URDF written with --urdf-out folds the zero offset into the origin.".into(),
+        frames: "translation_mm: calibrated minus nominal joint origin translation, in the parent link's frame, mm; rotation_mrad: rotation vector (axis times angle) of R_nominal^-1 * R_calibrated, in the joint's nominal origin frame, mrad; zero_offset: the joint's zero, mrad (mm for a prismatic joint); *_se: standard errors where the fit estimated them. A revolute joint's rotation about its own axis and its zero_offset are one correction (the same motion, to first order): only their sum is determined, the report lists it as <joint>.offset and its standard error is zero_offset_se; a translation carried through fixed joints likewise, listed under the first of them. The URDF written with --urdf-out folds the zero offset into the origin.".into(),
         joints,
     }
 }
