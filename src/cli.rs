@@ -4,6 +4,9 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
+#[path = "cli_check.rs"]
+mod check_args;
+pub use check_args::CheckArgs;
 #[path = "cli_plan.rs"]
 mod plan_args;
 pub use plan_args::PlanArgs;
@@ -28,6 +31,8 @@ pub enum Command {
     Sim(SimArgs),
     /// Identify the kinematic parameters from recordings and verify them.
     Calibrate(Box<CalibrateArgs>),
+    /// Check a (calibrated) URDF against new contacts or tracker points (exit 6: out of tolerance).
+    Check(Box<CheckArgs>),
     /// Analyse a plate setup from its scene alone (nominal poses, no physics).
     Analyze(AnalyzeArgs),
     /// Choose the points to probe on a scene's calibration plates, for the

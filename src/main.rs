@@ -87,6 +87,13 @@ fn main() -> ExitCode {
             );
             if o.failed > 0 { 1 } else { 0 }
         }),
+        Command::Check(args) => commands::check::run(args).map(|c| {
+            print!("{}", c.text);
+            for w in &c.wrote {
+                eprintln!("wrote {}", w.display());
+            }
+            c.code
+        }),
         Command::Analyze(args) => commands::analyze::run(args).map(|(r, code)| {
             eprint!("{}", planecal::report::render_warnings(&r));
             print!("{}", planecal::report::render_calibration(&r));

@@ -31,17 +31,17 @@ pub struct Outcome {
 }
 
 /// The inputs of a calibration, from recordings or from a real cell's files.
-struct Loaded {
-    data: Dataset,
-    truth: TruthSet,
+pub(super) struct Loaded {
+    pub(super) data: Dataset,
+    pub(super) truth: TruthSet,
     /// The error bounds the inputs state: the first recording's scene's, a
     /// plates file's `[bounds]`.
-    bounds: Option<PerturbationBounds>,
+    pub(super) bounds: Option<PerturbationBounds>,
     /// What the report names as its inputs.
-    inputs: Vec<String>,
-    warnings: Vec<Warning>,
+    pub(super) inputs: Vec<String>,
+    pub(super) warnings: Vec<Warning>,
     /// For error context and titles.
-    name: String,
+    pub(super) name: String,
 }
 
 fn read_urdf(path: &Path) -> Result<String, Failure> {
@@ -282,6 +282,15 @@ fn load_cell(args: &CalibrateArgs, source: Source) -> Result<Loaded, Failure> {
     })
 }
 
+/// The data `args` name: recordings, or a cell's contacts or bag.
+pub(super) fn load(args: &CalibrateArgs) -> Result<Loaded, Failure> {
+    match (&args.contacts, &args.bag, &args.trigger_topic) {
+        (Some(c), _, _) => load_cell(args, Source::Csv(c)),
+        (None, Some(b), Some(t)) => load_cell(args, Source::Bag(b, t)),
+        _ => load_recordings(args),
+    }
+}
+
 /// Long: inputs, the pipeline, then each output (report, JSON, URDF, corrections), in order.
 pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
     let Loaded {
@@ -291,11 +300,7 @@ pub fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
         inputs,
         warnings,
         name,
-    } = match (&args.contacts, &args.bag, &args.trigger_topic) {
-        (Some(c), _, _) => load_cell(args, Source::Csv(c))?,
-        (None, Some(b), Some(t)) => load_cell(args, Source::Bag(b, t))?,
-        _ => load_recordings(args)?,
-    };
+    } = load(args)?;
     let mut warnings = warnings;
     check_duplicates(&data, args.allow_duplicate, &mut warnings)?;
     let data = match &args.points {

@@ -4,6 +4,7 @@ pub mod analyze;
 pub mod calibrate;
 mod calibrate_files;
 mod cell_input;
+pub mod check;
 pub mod export;
 pub mod fk;
 mod model;

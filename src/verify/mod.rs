@@ -3,6 +3,7 @@
 //! simulator's truth is at hand, the true 3-D tip error (the paper's metric)
 //! and the parameter error in the identifiable subspace.
 
+pub mod check;
 mod consistency;
 mod cross;
 pub mod points;
