@@ -20,8 +20,12 @@ const STAGES: &[(&str, usize)] = &[
     ("identify", 4),
     ("verify", 5),
     ("pipeline", 6),
-    ("report", 7),
-    ("study", 8),
+    ("plan", 7),
+    ("report", 8),
+    ("study", 9),
+    // The binary's handlers, over everything (their `planecal::` imports
+    // are the library's public face; `crate::` is the binary's own).
+    ("commands", 10),
 ];
 
 type Module = Vec<String>;

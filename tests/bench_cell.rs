@@ -8,22 +8,17 @@
 //! Calibrated as one geometric pool instead, the same data give a model
 //! several times worse where the arm works.
 
+mod common;
+
+use common::scene_options as options;
+
 use std::path::Path;
 
-use planecal::identify::Scaling;
 use planecal::pipeline::sessions::SessionPolicy;
-use planecal::pipeline::{self, Options, Outcome, Status};
+use planecal::pipeline::{self, Outcome, Status};
 use planecal::scene::Scene;
 use planecal::sim::Mode;
 use planecal::study::simulate_sessions;
-
-fn options(s: &Scene) -> Options {
-    let b = s.perturbation.stated_robot();
-    Options::new(Scaling {
-        length: b.length,
-        angle: b.angle,
-    })
-}
 
 /// (nominal, calibrated) mean true 3-D error on the gauge, mm.
 fn gauge(o: &Outcome) -> (f64, f64) {

@@ -5,10 +5,12 @@
 
 mod common;
 
+use common::scene_options as options;
+
 use std::path::Path;
 
 use nalgebra::{Point3, Rotation3, Unit, Vector3};
-use planecal::identify::{Dataset, Scaling, Selection};
+use planecal::identify::{Dataset, Selection};
 use planecal::pipeline::{self, Options, Outcome, Reason, Status, WarningCode};
 use planecal::scene::{Plane, Scene};
 use planecal::sim::Mode;
@@ -16,13 +18,6 @@ use planecal::study::{Simulated, simulate};
 
 fn scene(name: &str) -> Scene {
     Scene::load(Path::new(&format!("scenes/{name}.toml"))).unwrap()
-}
-
-fn options(scene: &Scene) -> Options {
-    Options::new(Scaling {
-        length: scene.perturbation.robot.length,
-        angle: scene.perturbation.robot.angle,
-    })
 }
 
 fn run(sim: &Simulated, data: &Dataset, opt: &Options) -> Outcome {

@@ -2,9 +2,13 @@
 //! reading to a whole count, the recording says so, and the stated noise
 //! takes the rounding in, so the fit still matches its noise.
 
+mod common;
+
+use common::scene_options as options;
+
 use std::path::Path;
 
-use planecal::pipeline::{self, Options};
+use planecal::pipeline::{self};
 use planecal::scene::Scene;
 use planecal::sim::Mode;
 use planecal::study::simulate;
@@ -19,14 +23,6 @@ fn quantised() -> Scene {
         "four_plates has a [noise] table"
     );
     Scene::from_str(&text, Path::new("scenes/four_plates.toml")).unwrap()
-}
-
-fn options(s: &Scene) -> Options {
-    let b = s.perturbation.stated_robot();
-    Options::new(planecal::identify::Scaling {
-        length: b.length,
-        angle: b.angle,
-    })
 }
 
 #[test]

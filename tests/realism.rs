@@ -3,9 +3,13 @@
 //! calibration tool that is wrong must say so: no run may be accepted with
 //! a model truly worse than nominal on the verification plate.
 
+mod common;
+
+use common::scene_options as options;
+
 use std::path::Path;
 
-use planecal::identify::{Planes, Scaling};
+use planecal::identify::Planes;
 use planecal::pipeline::{self, Options, Outcome, Status, WarningCode};
 use planecal::scene::Scene;
 use planecal::sim::Mode;
@@ -13,13 +17,6 @@ use planecal::study::{Simulated, simulate};
 
 fn scene(name: &str) -> Scene {
     Scene::load(Path::new(&format!("scenes/{name}.toml"))).unwrap()
-}
-
-fn options(scene: &Scene) -> Options {
-    Options::new(Scaling {
-        length: scene.perturbation.robot.length,
-        angle: scene.perturbation.robot.angle,
-    })
 }
 
 fn calibrate(scene: &Scene, options: &Options) -> (Simulated, Outcome) {

@@ -6,9 +6,10 @@
 
 mod common;
 
+use common::scene_options as options;
+
 use std::path::Path;
 
-use planecal::identify::Scaling;
 use planecal::pipeline::sessions::SessionPolicy;
 use planecal::pipeline::{self, Options, Outcome, Rules, Status, WarningCode};
 use planecal::scene::Scene;
@@ -20,13 +21,6 @@ fn scene() -> Scene {
 }
 
 /// The bounds the scene states (1 mm / 0.1°, for a 0.1 mm / 0.01° arm).
-fn options(s: &Scene) -> Options {
-    let b = s.perturbation.stated_robot();
-    Options::new(Scaling {
-        length: b.length,
-        angle: b.angle,
-    })
-}
 
 /// The decision before issue 17: sessions pooled, its rules.
 fn old(s: &Scene) -> Options {

@@ -12,21 +12,13 @@
 
 use std::path::Path;
 
-use planecal::identify::{Dataset, Scaling};
+use planecal::identify::Dataset;
 use planecal::pipeline::{self, Options, Outcome, Reason, Status};
 use planecal::scene::Scene;
 use planecal::sim::Mode;
 use planecal::study::{simulate, simulate_sessions};
 use planecal::verify::TruthSet;
 use planecal::verify::tracker_sim::{self, TrackerSim};
-
-fn options(s: &Scene) -> Options {
-    let b = s.perturbation.stated_robot();
-    Options::new(Scaling {
-        length: b.length,
-        angle: b.angle,
-    })
-}
 
 /// The scene simulated (kinematic; every session, or its first alone),
 /// its regions' points measured by a ±10 µm tracker.
@@ -135,6 +127,8 @@ fn points_kept_as_a_check_leave_the_plates_model_as_it_was() {
 
 #[path = "common/mod.rs"]
 mod common;
+
+use common::scene_options as options;
 
 #[test]
 fn export_writes_a_tracker_that_calibrate_fits_and_the_json_says_so() {

@@ -5,11 +5,13 @@
 
 mod common;
 
+use common::scene_options as options;
+
 use std::path::Path;
 
 use common::bin;
-use planecal::identify::{Prior, Scaling, Verdict};
-use planecal::pipeline::{self, Options, Status};
+use planecal::identify::{Prior, Verdict};
+use planecal::pipeline::{self, Status};
 use planecal::scene::Scene;
 use planecal::sim::Mode;
 use planecal::study::simulate;
@@ -18,13 +20,6 @@ const ARMS: [&str; 4] = ["ur5", "irb120", "panda", "iiwa14"];
 
 fn scene(arm: &str) -> Scene {
     Scene::load(Path::new(&format!("scenes/{arm}_four_plates.toml"))).unwrap()
-}
-
-fn options(scene: &Scene) -> Options {
-    Options::new(Scaling {
-        length: scene.perturbation.robot.length,
-        angle: scene.perturbation.robot.angle,
-    })
 }
 
 fn median(mut v: Vec<f64>) -> f64 {

@@ -211,6 +211,16 @@ pub fn no_run() -> planecal::sim::SimSummary {
     }
 }
 
+/// Pipeline options at a scene's bounds as its cell states them (the
+/// user's: `stated_*` where the scene has them), else the defaults.
+pub fn scene_options(s: &planecal::scene::Scene) -> planecal::pipeline::Options {
+    let b = s.perturbation.stated_robot();
+    planecal::pipeline::Options::new(planecal::identify::Scaling {
+        length: b.length,
+        angle: b.angle,
+    })
+}
+
 /// Pipeline options at the default bounds (1 mm, 0.1°) with `--params`
 /// (`choose`: the default structure choice; `auto`: with effect groups;
 /// else exactly that set).
