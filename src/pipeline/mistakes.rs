@@ -7,7 +7,9 @@
 //! labels swapped, a plate stated where it is not — and the one that brings
 //! the contacts onto their plates is named with its evidence.
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::Point3;
+
+use crate::verify::fit_plane;
 
 use crate::identify::{Dataset, Planes};
 
@@ -233,21 +235,6 @@ fn statement(data: &Dataset, stated: &[bool], q: &[Vec<f64>], labels: &[usize]) 
         ));
     }
     (!found.is_empty()).then(|| found.join("; "))
-}
-
-/// Least-squares plane through `p`: centroid and unit normal.
-fn fit_plane(p: &[Point3<f64>]) -> Option<(Point3<f64>, Vector3<f64>)> {
-    if p.len() < 3 {
-        return None;
-    }
-    let c = p.iter().map(|p| p.coords).sum::<Vector3<f64>>() / p.len() as f64;
-    let m = p
-        .iter()
-        .map(|p| (p.coords - c) * (p.coords - c).transpose())
-        .sum::<nalgebra::Matrix3<f64>>();
-    let e = m.symmetric_eigen();
-    let k = e.eigenvalues.imin();
-    Some((Point3::from(c), e.eigenvectors.column(k).into_owned()))
 }
 
 fn median(v: &[f64]) -> Option<f64> {

@@ -7,9 +7,8 @@
 //! decision.
 
 use super::{Options, Outcome};
-use crate::identify::{Dataset, IdentifyError, Selection};
+use crate::identify::{Dataset, Selection};
 use crate::scene::Role;
-use crate::verify::TruthSet;
 
 /// Effect groups of `--params` (what a URDF cannot carry).
 const EFFECT_GROUPS: [&str; 5] = ["compliance", "backlash", "thermal", "pretravel", "latency"];
@@ -57,20 +56,6 @@ pub fn options(opt: &Options, o: &Outcome) -> Option<Options> {
         Selection::Some(kept)
     };
     Some(r)
-}
-
-/// The rigid model's own run on the same inputs, when `o` needs one.
-pub fn run(
-    data: &Dataset,
-    truth: &TruthSet,
-    opt: &Options,
-    o: &Outcome,
-) -> Result<Option<(Options, Outcome)>, IdentifyError> {
-    let Some(r) = options(opt, o) else {
-        return Ok(None);
-    };
-    let outcome = super::run(data, truth, &r)?;
-    Ok(Some((r, outcome)))
 }
 
 /// RMS distance, m, between the tips the full model `full` and the rigid

@@ -34,8 +34,6 @@ pub struct WrittenModel {
     /// true 3-D error RMS, mm.
     pub verification_rms_mm: Option<f64>,
     pub verification_true_rms_mm: Option<f64>,
-    /// Each region's predicted RMS 3-D error, mm.
-    pub regions: Vec<(String, Option<f64>)>,
 }
 
 impl WrittenModel {
@@ -64,11 +62,6 @@ impl WrittenModel {
             expected_rms_mm,
             verification_rms_mm: cal.map(|c| c.plane_rms_mm),
             verification_true_rms_mm: cal.and_then(|c| c.true_error).map(|s| s.rms_mm),
-            regions: o
-                .regions
-                .iter()
-                .map(|r| (r.name.clone(), r.predicted_calibrated_rms_mm))
-                .collect(),
         }
     }
 
@@ -91,11 +84,6 @@ impl WrittenModel {
         }
         if let Some(v) = self.verification_rms_mm {
             parts.push(format!("verification plate residual RMS {v:.4} mm"));
-        }
-        for (name, p) in &self.regions {
-            if let Some(p) = p {
-                parts.push(format!("region {name} predicted {p:.4} mm"));
-            }
         }
         parts.join(", ")
     }

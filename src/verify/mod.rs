@@ -135,9 +135,9 @@ pub struct Verification {
     pub power: Option<Power>,
 }
 
-/// Distances (m) of `points` from their least-squares plane; None for
-/// fewer than three points or collinear ones.
-fn plane_fit_distances(points: &[Point3<f64>]) -> Option<Vec<f64>> {
+/// The least-squares plane through `points`: centroid and unit normal;
+/// None for fewer than three points or collinear ones.
+pub(crate) fn fit_plane(points: &[Point3<f64>]) -> Option<(Point3<f64>, nalgebra::Vector3<f64>)> {
     if points.len() < 3 {
         return None;
     }
@@ -155,13 +155,14 @@ fn plane_fit_distances(points: &[Point3<f64>]) -> Option<Vec<f64>> {
     if svd.singular_values[order[1]] <= 1e-9 * svd.singular_values[order[2]].max(1e-300) {
         return None;
     }
-    let normal = v_t.row(order[0]).transpose();
-    Some(
-        points
-            .iter()
-            .map(|p| (p.coords - mean).dot(&normal).abs())
-            .collect(),
-    )
+    let r = v_t.row(order[0]);
+    Some((Point3::from(mean), nalgebra::Vector3::new(r[0], r[1], r[2])))
+}
+
+/// Distances (m) of `points` from their least-squares plane ([`fit_plane`]).
+fn plane_fit_distances(points: &[Point3<f64>]) -> Option<Vec<f64>> {
+    let (c, normal) = fit_plane(points)?;
+    Some(points.iter().map(|p| (p - c).dot(&normal).abs()).collect())
 }
 
 /// `which` are the touches checked; with `refit`, each plate's plane is
