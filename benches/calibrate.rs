@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use planecal::identify::robust::Loss;
+use planecal::identify::solve::robust::Loss;
 use planecal::identify::solve::{Fitting, PRIOR_SIGMA};
 use planecal::identify::{self, Prior, Scaling, data::from_recordings, solve};
 use planecal::pipeline::{self, Options};
@@ -127,7 +127,8 @@ fn main() {
         };
         let mut report = None;
         let t = time(20, || {
-            let f = identify::robust::fit(&problem, &analysis.selected, &how, &o.robust, None);
+            let f =
+                identify::solve::robust::fit(&problem, &analysis.selected, &how, &o.robust, None);
             report = Some(f.calibration.solver);
         });
         let r = report.unwrap();

@@ -6,8 +6,8 @@
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use planecal::contact::{Contact, TruthContact};
 use planecal::scene::{self, Scene};
+use planecal::sim::contact::{Contact, TruthContact};
 use planecal::sim::{self, Setup, Sink, SinkError};
 
 /// Counts what a recording would get, without writing it.

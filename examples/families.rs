@@ -98,7 +98,7 @@ fn run() -> anyhow::Result<()> {
         let mut data = sim.data;
         if args.iter().any(|a| a == "--points") {
             data.regions = s.regions.clone();
-            let poses = planecal::identify::region::plan(&data);
+            let poses = planecal::identify::data::region::plan(&data);
             let tracker = planecal::verify::tracker_sim::TrackerSim { noise: 10e-6, seed };
             data.points =
                 planecal::verify::tracker_sim::points(&data, &sim.truth, &poses, &tracker)

@@ -387,9 +387,9 @@ pub enum LossArg {
     None,
 }
 
-impl From<LossArg> for planecal::identify::robust::Loss {
+impl From<LossArg> for planecal::identify::solve::robust::Loss {
     fn from(l: LossArg) -> Self {
-        use planecal::identify::robust::Loss;
+        use planecal::identify::solve::robust::Loss;
         match l {
             LossArg::Huber => Loss::Huber,
             LossArg::Cauchy => Loss::Cauchy,

@@ -7,8 +7,6 @@
 //!
 //! Units: metres, radians and seconds in code; files state theirs in key names.
 
-pub mod contact;
-mod fixed;
 pub mod identify;
 pub mod pipeline;
 pub mod plan;
@@ -18,4 +16,5 @@ pub mod robot;
 pub mod scene;
 pub mod sim;
 pub mod study;
+mod toml_arrays;
 pub mod verify;

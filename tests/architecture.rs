@@ -1,6 +1,6 @@
 //! The module structure (issue 11): read the `crate::`/`super::` paths of
 //! every file under src/ (tests left out), and check that no stage imports a
-//! later one (robot, scene and its contact records → sim → recording → identify → verify → pipeline
+//! later one (robot, scene → sim → recording → identify → verify → pipeline
 //! → report → study) and that no new import circle appears inside a module.
 //! The circles still to be taken apart are listed; issue 11 empties the list.
 
@@ -11,10 +11,9 @@ use std::path::Path;
 const KNOWN_CIRCLES: &[&[&str]] = &[];
 
 const STAGES: &[(&str, usize)] = &[
-    ("fixed", 0),
+    ("toml_arrays", 0),
     ("robot", 0),
     ("scene", 1),
-    ("contact", 1),
     ("sim", 2),
     ("recording", 3),
     ("identify", 4),

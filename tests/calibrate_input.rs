@@ -6,10 +6,10 @@ mod common;
 use std::path::Path;
 
 use common::run;
-use planecal::contact::{Contact, TruthContact};
 use planecal::recording::{Header, RecordingWriter};
 use planecal::robot::write_with_origins;
 use planecal::scene::Scene;
+use planecal::sim::contact::{Contact, TruthContact};
 use planecal::sim::{self, Sink};
 
 fn one_line_error(args: &[&str], code: i32, needle: &str) {

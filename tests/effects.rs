@@ -173,7 +173,8 @@ fn backlash_lags_against_the_motion_the_identification_reads() {
     let sim = planecal::study::simulate(&s, Mode::Kinematic).unwrap();
     let half = 0.5 / 60.0 * std::f64::consts::PI / 180.0;
     for (c, t) in &sim.contacts {
-        let motion = planecal::identify::motion::motion(&robot.chain, &c.readings, &c.approach);
+        let motion =
+            planecal::identify::data::motion::motion(&robot.chain, &c.readings, &c.approach);
         for j in 0..6 {
             let lag = c.readings[j] - t.joints[j];
             let expected = if j == 1 || j == 2 {

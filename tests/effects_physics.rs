@@ -73,7 +73,8 @@ fn backlash_in_physics_is_a_dead_band_the_identification_reads() {
     let sim = simulate(&s, Mode::Physics).unwrap();
     let (mut agree, mut all) = (0, 0);
     for (c, t) in &sim.contacts {
-        let motion = planecal::identify::motion::motion(&robot.chain, &c.readings, &c.approach);
+        let motion =
+            planecal::identify::data::motion::motion(&robot.chain, &c.readings, &c.approach);
         for j in 0..6 {
             let lag = c.readings[j] - t.joints[j];
             if j == 1 || j == 2 {

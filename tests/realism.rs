@@ -156,7 +156,7 @@ fn false_triggers_are_left_out_and_listed() {
     assert!(b.outliers.iter().filter(|o| o.left_out).count() <= falses + 2);
     // Without the robust loss, the same outliers wreck the fit.
     let mut plain = options(&dirty);
-    plain.robust.loss = planecal::identify::robust::Loss::None;
+    plain.robust.loss = planecal::identify::solve::robust::Loss::None;
     let (_, p) = calibrate(&dirty, &plain);
     let (_, cp) = plate4(&p);
     assert!(

@@ -7,7 +7,7 @@ mod common;
 use std::path::Path;
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use planecal::identify::region;
+use planecal::identify::data::region;
 use planecal::identify::{Planes, Scaling};
 use planecal::pipeline::{self, Options, Status};
 use planecal::recording::Recording;

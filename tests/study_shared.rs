@@ -5,8 +5,8 @@
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use planecal::contact::{Contact, TruthContact};
 use planecal::scene::{NoiseType, Scene};
+use planecal::sim::contact::{Contact, TruthContact};
 use planecal::sim::{self, Mode, Setup, Sink, SinkError};
 use planecal::study::{Method, Preset, RunKey, run_all, run_one, simulate, simulate_sessions};
 

@@ -32,7 +32,7 @@ fn cell(name: &str, seed: u64, every_session: bool) -> (Scene, Dataset, TruthSet
     };
     let mut data = sim.data;
     data.regions = s.regions.clone();
-    let poses = planecal::identify::region::plan(&data);
+    let poses = planecal::identify::data::region::plan(&data);
     let tracker = TrackerSim { noise: 10e-6, seed };
     data.points = tracker_sim::points(&data, &sim.truth, &poses, &tracker).unwrap();
     (s, data, sim.truth)

@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 
 use super::Failure;
 use planecal::identify::data::check_limits;
-use planecal::identify::motion::{self, Approach};
+use planecal::identify::data::motion::{self, Approach};
 use planecal::identify::{Dataset, Touch};
 use planecal::recording::effects::StatedLoads;
 use planecal::recording::{contacts_csv, rosbag};

@@ -64,7 +64,7 @@ fn tracker_points(args: &ExportArgs, rec: &Recording) -> Result<String, Failure>
         data.regions = s.regions;
     }
     let truth = planecal::verify::TruthSet::from_recordings(&recs, &data);
-    let poses = planecal::identify::region::plan(&data);
+    let poses = planecal::identify::data::region::plan(&data);
     let sim = planecal::verify::tracker_sim::TrackerSim {
         noise: args.tracker_noise_um * 1e-6,
         seed: args.tracker_seed,

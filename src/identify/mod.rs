@@ -1,34 +1,22 @@
-//! The `identify` stage: error model, least-squares problem, identifiability
-//! analysis and the Levenberg-Marquardt solver. It is built from
+//! The `identify` stage: the data a cell observed, the error model and its
+//! least-squares problem, the Levenberg-Marquardt solver, the
+//! identifiability analysis and the fit's quality. It is built from
 //! [`Dataset`]s, which hold observed data only: the ground truth of a
 //! simulated recording cannot reach it.
 
+// Five concerns, one directory each: what the cell observed (`data`), the
+// error model and its residuals (`model`), the solver (`solve`), the
+// identifiability analysis (`analysis`) and the fit's quality (`quality`).
 pub mod analysis;
-mod conditions;
 pub mod data;
-pub mod equivalent;
-pub mod form;
-mod jacobian;
-pub(crate) mod restricted;
-pub mod select;
-pub use jacobian::AtX;
-pub mod cluster;
-pub mod lm;
-mod lost;
 pub mod model;
-pub mod motion;
-pub mod point;
-pub mod problem;
 pub mod quality;
-pub mod region;
-pub mod robust;
-mod scaling;
 pub mod solve;
-mod tip_metric;
 
 pub use analysis::{Identifiability, LostDirection, Scaling, Thresholds, Verdict};
+pub use model::jacobian::AtX;
+pub use model::problem::{NoiseModel, Problem, Touch};
 pub use model::{ErrorModel, Selection};
-pub use problem::{NoiseModel, Problem, Touch};
 pub use solve::{Calibration, Prior, SolverReport, solve};
 
 use crate::robot::Chain;

@@ -8,7 +8,7 @@ use nalgebra::{Isometry3, Point3};
 
 use super::stage;
 use crate::identify::Dataset;
-use crate::identify::region::RegionPoses;
+use crate::identify::data::region::RegionPoses;
 use crate::identify::solve::{Fitting, Prior, refit};
 use crate::robot::Chain;
 use crate::verify;

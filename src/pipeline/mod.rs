@@ -34,8 +34,8 @@ pub use outcome::Outcome;
 use predict::Prediction;
 pub use regions::RegionReport;
 
-use crate::identify::lm::LmOptions;
-use crate::identify::robust::RobustOptions;
+use crate::identify::solve::lm::LmOptions;
+use crate::identify::solve::robust::RobustOptions;
 use crate::identify::{
     self, Dataset, IdentifyError, Planes, Prior, Scaling, Selection, Thresholds,
 };
@@ -150,7 +150,10 @@ fn run_canonical(
 ) -> Result<Outcome, IdentifyError> {
     // The regions' poses (nominal IK) depend on the data alone: reached
     // beside the fit of the user's structure, sessions pooled.
-    let (poses, staged) = rayon::join(|| identify::region::plan(data), || stage::stage(data, opt));
+    let (poses, staged) = rayon::join(
+        || identify::data::region::plan(data),
+        || stage::stage(data, opt),
+    );
     let staged = staged?;
     let several = data.sessions.len() > 1;
     let inconsistent = match &staged {
@@ -204,7 +207,7 @@ fn run_one(
     data: &Dataset,
     truth: &TruthSet,
     opt: &Options,
-    poses: &[identify::region::RegionPoses],
+    poses: &[identify::data::region::RegionPoses],
 ) -> Result<Outcome, IdentifyError> {
     let staged = stage::stage(data, opt)?;
     Ok(finish(data, truth, opt, staged, poses, None))
@@ -217,7 +220,7 @@ fn finish(
     truth: &TruthSet,
     opt: &Options,
     staged: stage::Staged,
-    poses: &[identify::region::RegionPoses],
+    poses: &[identify::data::region::RegionPoses],
     structure: Option<&structure::StructureChoice>,
 ) -> Outcome {
     let stage::Fitted {

@@ -4,8 +4,8 @@
 use serde::Serialize;
 
 use crate::identify::quality::FitQuality;
-use crate::identify::robust::RobustFit;
 use crate::identify::solve::Calibration;
+use crate::identify::solve::robust::RobustFit;
 use crate::identify::{Identifiability, Problem, Scaling};
 
 /// Why a warning was given: stable codes for scripts (JSON `warnings[].code`).

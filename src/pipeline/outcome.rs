@@ -3,7 +3,7 @@
 
 use super::{Decision, Options, RegionReport, Status, Warning, notice, sessions};
 use crate::identify::quality::FitQuality;
-use crate::identify::robust::Outlier;
+use crate::identify::solve::robust::Outlier;
 use crate::identify::{Calibration, Dataset, Identifiability, Prior, Problem, Scaling, Verdict};
 use crate::verify::{CrossValidation, RegionTruth, Verification};
 

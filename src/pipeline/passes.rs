@@ -5,8 +5,8 @@
 //! prior narrowed to what they show (empirical Bayes).
 
 use crate::identify::quality::{self, FitQuality};
-use crate::identify::robust::{self, RobustFit};
 use crate::identify::solve::Fitting;
+use crate::identify::solve::robust::{self, RobustFit};
 use crate::identify::{self, Identifiability, Prior, Problem, Scaling, Touch};
 
 use super::{Options, notice};

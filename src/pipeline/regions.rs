@@ -9,7 +9,7 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 
 use crate::identify::analysis::predicted_rms_mm;
-use crate::identify::region::RegionPoses;
+use crate::identify::data::region::RegionPoses;
 use crate::identify::{Identifiability, LostDirection, Problem, Scaling, Touch};
 
 /// One region in the report.

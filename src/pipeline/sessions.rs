@@ -15,8 +15,8 @@ use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
 
 use super::Options;
-use crate::identify::robust::{self, Loss};
 use crate::identify::solve::Fitting;
+use crate::identify::solve::robust::{self, Loss};
 use crate::identify::{self, DataPlate, Dataset, IdentifyError, Planes, Prior, Problem};
 use crate::scene::Role;
 use crate::verify::TruthSet;

@@ -108,7 +108,7 @@ pub(super) fn analysed(
         analysis,
         prior,
     }: Analysed,
-    poses: &[identify::region::RegionPoses],
+    poses: &[identify::data::region::RegionPoses],
 ) -> Outcome {
     let spread = analysis.covariance.as_ref().map(|cov| regions::Spread {
         cov,

@@ -38,7 +38,7 @@ use super::pick::pick;
 pub use super::pick::{Candidate, MARGIN, StructureChoice};
 use super::sessions::{self, SessionPolicy, SessionsReport};
 use super::stage::{self, Staged};
-use crate::identify::region::RegionPoses;
+use crate::identify::data::region::RegionPoses;
 use crate::identify::{Dataset, IdentifyError, Planes, Selection};
 use crate::verify::{self, TruthSet};
 

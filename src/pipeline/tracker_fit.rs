@@ -15,9 +15,9 @@
 
 use nalgebra::{DMatrix, DVector, Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
-use crate::identify::lm::{LeastSquares, LmOptions, minimize};
-use crate::identify::restricted::{Extra, Restricted};
 use crate::identify::solve::Fitting;
+use crate::identify::solve::lm::{LeastSquares, LmOptions, minimize};
+use crate::identify::solve::restricted::{Extra, Restricted};
 use crate::identify::{Calibration, Prior, Problem, TrackerPoint};
 use crate::verify::{points, registration};
 
@@ -109,7 +109,7 @@ impl Joint<'_> {
 
 /// Least squares on `joint`, the points' σ re-estimated twice from their
 /// residuals (less the nuisance parameters' share); None when it diverges.
-fn solve(joint: &mut Joint) -> Option<crate::identify::lm::LmResult> {
+fn solve(joint: &mut Joint) -> Option<crate::identify::solve::lm::LmResult> {
     let zero = DVector::zeros(joint.plates.selected.len() + 9);
     joint.sigma = joint.level(&zero).max(1e-7);
     let opt = LmOptions {
@@ -236,7 +236,7 @@ pub(super) fn fit_with_points(
     data: &crate::identify::Dataset,
     opt: &super::Options,
     kept: &Problem,
-    fit: &mut crate::identify::robust::RobustFit,
+    fit: &mut crate::identify::solve::robust::RobustFit,
     how: &Fitting,
 ) -> Option<WithPoints> {
     let n = data.points.len();

@@ -269,7 +269,7 @@ fn target(data: &crate::identify::Dataset) -> (Vec<Touch>, bool, String) {
     let poses: Vec<_> = data
         .regions
         .iter()
-        .map(|r| crate::identify::region::reach(r, data))
+        .map(|r| crate::identify::data::region::reach(r, data))
         .collect();
     let names: Vec<&str> = poses.iter().map(|p| p.name.as_str()).collect();
     let touches: Vec<Touch> = poses

@@ -11,8 +11,8 @@ use super::clock::StartTime;
 use super::parts::Parts;
 use super::recorded::{Observed, RecordedPlate, Recording, RecordingInfo, RunStatus, Truth};
 use super::schema::*;
-use crate::contact::{Contact, TruthContact};
 use crate::scene::{Plane, Role};
+use crate::sim::contact::{Contact, TruthContact};
 
 fn pose_of(p: &PlaneRecord) -> Isometry3<f64> {
     let [x, y, z, w] = p.rotation_xyzw;

@@ -5,9 +5,9 @@
 use nalgebra::Isometry3;
 
 use super::clock::StartTime;
-use crate::contact::{Contact, TruthContact};
 use crate::scene::{Plane, Role};
 use crate::sim::Mode;
+use crate::sim::contact::{Contact, TruthContact};
 
 /// A plate as recorded: nominal pose in [`Observed`], actual in [`Truth`].
 #[derive(Debug, Clone, PartialEq)]

@@ -9,8 +9,8 @@
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 use super::foxglove::*;
-use crate::contact::PlateTruth;
 use crate::robot::{Chain, Shape};
+use crate::sim::contact::PlateTruth;
 
 /// Plate colours (contacts share their plate's).
 const PALETTE: [(f64, f64, f64); 6] = [

@@ -17,8 +17,8 @@ use super::foxglove;
 use super::recorded::RunStatus;
 use super::schema::*;
 use super::view::View;
-use crate::contact::{Contact, PlateTruth, TruthContact};
 use crate::scene::{Layout, LoadedRobot, Scene};
+use crate::sim::contact::{Contact, PlateTruth, TruthContact};
 use crate::sim::{Mode, SimSummary, Sink, SinkError};
 
 /// Uncompressed bytes after which a chunk is closed early.

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use crate::identify::quality::FitQuality;
-use crate::identify::robust::{Loss, Outlier};
+use crate::identify::solve::robust::{Loss, Outlier};
 use crate::identify::{Dataset, Identifiability, Prior, SolverReport};
 use crate::pipeline::{Decision, Outcome, RegionReport, Warning};
 use crate::scene::Role;
@@ -219,12 +219,12 @@ impl CalibrationReport {
 }
 
 /// The estimated parameters of `c`, one entry a correction: equivalent
-/// parameters ([`crate::identify::equivalent`]) summed under the first's
+/// parameters ([`crate::identify::model::equivalent`]) summed under the first's
 /// name, their standard error from the covariance of the sum.
 fn parameter_values(o: &Outcome, c: &crate::identify::Calibration) -> Vec<ParameterValue> {
     let problem = &o.problem;
     let model = &problem.model;
-    let reps = crate::identify::equivalent::representatives(
+    let reps = crate::identify::model::equivalent::representatives(
         &problem.nominal,
         &model.params[..model.robot_count],
     );

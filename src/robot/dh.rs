@@ -31,7 +31,7 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::Deserialize;
 
-use crate::fixed::{exactly, exactly_opt};
+use crate::toml_arrays::{exactly, exactly_opt};
 
 /// A DH table that cannot become a URDF: `{file}: {key}: {message}`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -4,7 +4,7 @@
 
 use serde::Deserialize;
 
-pub use crate::fixed::{exactly, exactly_opt};
+pub use crate::toml_arrays::{exactly, exactly_opt};
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]

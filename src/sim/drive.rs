@@ -8,9 +8,9 @@ use rand_chacha::ChaCha8Rng;
 use super::plan::{self, Target};
 use super::prober::{Abort, Encoders, Prober, Touch, read_encoders, track};
 use super::{PlateStats, Progress, Setup, SimError, SimSummary, Stream, describe, session_rng};
-use crate::contact::{Contact, TruthContact};
 use crate::robot::ik::Goal;
 use crate::scene::{Layout, LoadedRobot, PlateSpec, Scene};
+use crate::sim::contact::{Contact, TruthContact};
 
 /// The run's state across plates: its random streams and counts.
 struct Run<'a> {

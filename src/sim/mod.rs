@@ -6,6 +6,7 @@
 pub mod arm;
 mod cell;
 mod clearance;
+pub mod contact;
 mod convert;
 mod drive;
 pub mod form;
@@ -22,9 +23,9 @@ use nalgebra::{Point3, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::contact::{Contact, TruthContact};
 use crate::robot::Chain;
 use crate::scene::{Layout, LoadedRobot, Scene};
+use crate::sim::contact::{Contact, TruthContact};
 pub use arm::{Arm, Deflection};
 use cell::Cell;
 pub use plan::EDGE_MARGIN;

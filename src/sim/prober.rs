@@ -164,7 +164,7 @@ pub fn unread(scene: &crate::scene::Scene) -> crate::scene::Scene {
 pub fn read<'a>(
     scene: &crate::scene::Scene,
     chain: &Chain,
-    contacts: impl IntoIterator<Item = &'a mut crate::contact::Contact>,
+    contacts: impl IntoIterator<Item = &'a mut crate::sim::contact::Contact>,
 ) {
     let mut rng = super::session_rng(scene, super::Stream::ContactNoise);
     let e = Encoders::of(&scene.noise, chain);

@@ -5,9 +5,9 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::RngExt;
 
 use super::{Arm, Deflection, Stream, form, rng};
-use crate::contact::PlateTruth;
 use crate::robot::{Chain, perturb};
 use crate::scene::{LoadedRobot, Scene};
+use crate::sim::contact::PlateTruth;
 
 /// The cell of a scene: the actual robot and plates, drawn from its seed.
 #[derive(Debug, Clone)]

@@ -8,13 +8,13 @@ use rand::RngExt;
 
 use super::simulated::{SimulateError, Simulated, Unread, shared};
 use super::{Method, RunKey, RunResult, StudyError, variant};
-use crate::contact::{Contact, TruthContact};
-use crate::identify::point::PointProblem;
+use crate::identify::solve::point::PointProblem;
 use crate::identify::{
-    self, Dataset, Planes, Problem, Scaling, Selection, Thresholds, Verdict, lm::LmOptions,
+    self, Dataset, Planes, Problem, Scaling, Selection, Thresholds, Verdict, solve::lm::LmOptions,
 };
 use crate::pipeline::{self, Options};
 use crate::scene::{Role, Scene};
+use crate::sim::contact::{Contact, TruthContact};
 use crate::sim::{self, Mode};
 use crate::verify;
 

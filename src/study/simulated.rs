@@ -6,9 +6,9 @@
 
 use std::sync::atomic::AtomicBool;
 
-use crate::contact::{Contact, TruthContact};
 use crate::identify::{Dataset, Touch};
 use crate::scene::{self, LoadedRobot, Noise, Scene};
+use crate::sim::contact::{Contact, TruthContact};
 use crate::sim::{self, Mode, Setup, Sink, SinkError};
 use crate::verify::TruthSet;
 
@@ -41,9 +41,9 @@ fn dataset(
             plate: c.plate,
             q: c.readings.clone(),
             torque: vec![],
-            motion: crate::identify::motion::motion(&robot.chain, &c.readings, &c.approach),
+            motion: crate::identify::data::motion::motion(&robot.chain, &c.readings, &c.approach),
             time: c.time_ns as f64 * 1e-9,
-            approach: crate::identify::motion::Approach::new(
+            approach: crate::identify::data::motion::Approach::new(
                 &robot.chain,
                 &c.readings,
                 &c.approach,

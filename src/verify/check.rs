@@ -14,8 +14,8 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 use crate::identify::Dataset;
+use crate::identify::model::problem::residual_sigma;
 use crate::identify::model::tangents;
-use crate::identify::problem::residual_sigma;
 
 /// A misfit beyond the tolerance by this many standard errors is drift
 /// (two-sided 0.1 %, as the stated-plane test's).

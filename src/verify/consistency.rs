@@ -22,8 +22,8 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
 
-use crate::identify::problem::residual_sigma;
-use crate::identify::robust::robust_scale;
+use crate::identify::model::problem::residual_sigma;
+use crate::identify::solve::robust::robust_scale;
 use crate::identify::{Calibration, Dataset, NoiseModel, Problem, Scaling};
 use crate::scene::Role;
 

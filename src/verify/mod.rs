@@ -41,7 +41,7 @@ pub struct RegionTruth {
 /// Scores the nominal and the calibrated model over each region against the
 /// true ball centres at its configurations; empty without a ground-truth robot.
 pub fn regions(
-    regions: &[crate::identify::region::RegionPoses],
+    regions: &[crate::identify::data::region::RegionPoses],
     nominal: &Chain,
     calibrated: Option<&Chain>,
     truth: &TruthSet,

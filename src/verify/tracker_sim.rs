@@ -11,7 +11,7 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 
 use super::TruthSet;
-use crate::identify::region::RegionPoses;
+use crate::identify::data::region::RegionPoses;
 use crate::identify::{Dataset, TrackerPoint};
 
 /// Where the tracker stands (base → tracker), and the reflector on the tool (m).

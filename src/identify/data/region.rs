@@ -7,7 +7,7 @@
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
 use serde::Serialize;
 
-use super::Dataset;
+use crate::identify::Dataset;
 use crate::robot::Chain;
 use crate::robot::ik::{self, Goal, IkOptions};
 use crate::scene::{Orientations, Region, RegionShape, Role};

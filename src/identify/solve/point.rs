@@ -7,12 +7,12 @@
 use nalgebra::{DMatrix, DVector, Point3};
 use serde::Serialize;
 
-use super::analysis::{self, Scaling, Thresholds};
-use super::lm::LmOptions;
-use super::problem::{Problem, Touch};
-use super::restricted::{Extra, Residuals, normal_matrix};
-use super::select;
-use super::solve::{Calibration, SolverReport, fit, rms};
+use crate::identify::analysis::select;
+use crate::identify::analysis::{self, Scaling, Thresholds};
+use crate::identify::model::problem::{Problem, Touch};
+use crate::identify::solve::lm::LmOptions;
+use crate::identify::solve::restricted::{Extra, Residuals, normal_matrix};
+use crate::identify::solve::{Calibration, SolverReport, fit, rms};
 
 /// The point-measurement problem at the poses of a plate-constrained one.
 pub struct PointProblem<'a> {
@@ -190,8 +190,8 @@ impl Residuals for PointProblem<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::identify::model::problem::NoiseModel;
     use crate::identify::model::{ErrorModel, Selection};
-    use crate::identify::problem::NoiseModel;
     use crate::scene::{Plane, relative_pose};
     use nalgebra::Vector3;
 

@@ -1,7 +1,7 @@
-//! The records every stage after the scene shares: a latched contact as a
-//! cell logs it, the simulator's truth for it, and a plate's nominal and
-//! actual placement. The simulator makes them, the recording stores them,
-//! identification reads the contacts and verification the truth.
+//! The records the simulator makes: a latched contact as a cell logs it,
+//! the simulator's truth for it, and a plate's nominal and actual
+//! placement. The recording stores them; identification reads the
+//! contacts and verification the truth (both through the recording).
 
 use nalgebra::{Isometry3, Point3, Vector3};
 

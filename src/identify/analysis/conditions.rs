@@ -3,9 +3,9 @@
 
 use nalgebra::DMatrix;
 
-use super::lost;
-use super::problem::Problem;
-use super::select::{Thresholds, singular_values};
+use crate::identify::analysis::lost;
+use crate::identify::analysis::select::{Thresholds, singular_values};
+use crate::identify::model::problem::Problem;
 
 /// The paper's necessary conditions that can be checked before any
 /// Jacobian: calibration plate normals spanning 3-D; with unknown planes,

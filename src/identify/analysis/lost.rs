@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector, SVD};
 
 use serde::Serialize;
 
-use super::problem::{Problem, Touch};
+use crate::identify::model::problem::{Problem, Touch};
 
 /// Mean effect of one lost direction on one plate's contacts, mm.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -5,8 +5,8 @@
 
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 
-use super::model::{ErrorModel, Kind, tangents};
-use super::problem::Touch;
+use crate::identify::model::problem::Touch;
+use crate::identify::model::{ErrorModel, Kind, tangents};
 use crate::robot::{Chain, JointKind};
 use crate::scene::Plane;
 

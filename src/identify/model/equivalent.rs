@@ -7,7 +7,7 @@
 
 use nalgebra::Vector3;
 
-use super::model::{Kind, Param};
+use crate::identify::model::{Kind, Param};
 use crate::robot::{Chain, JointKind};
 
 /// Axes within this of each other (cosine 1 − this) are the same.

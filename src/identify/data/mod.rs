@@ -2,9 +2,12 @@
 //! for the identification (the truth part of a recording is verification's,
 //! `verify::TruthSet`).
 
+pub mod motion;
+pub mod region;
+
 use std::collections::HashMap;
 
-use super::{DataPlate, Dataset, NoiseModel, Touch};
+use crate::identify::{DataPlate, Dataset, NoiseModel, Touch};
 use crate::recording::effects::StatedLoads;
 use crate::recording::{Recording, RunStatus};
 use crate::robot::{Chain, RobotError};
@@ -169,9 +172,9 @@ pub fn from_recordings(
             touches.push(Touch {
                 plate: local[c.plate],
                 torque: obs.loads.torque(&nominal, &q, Some(&normal)),
-                motion: super::motion::motion(&nominal, &q, &c.approach),
+                motion: crate::identify::data::motion::motion(&nominal, &q, &c.approach),
                 time: c.time_ns as f64 * 1e-9,
-                approach: super::motion::Approach::new(
+                approach: crate::identify::data::motion::Approach::new(
                     &nominal,
                     &q,
                     &c.approach,

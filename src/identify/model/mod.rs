@@ -9,6 +9,12 @@
 //! compliance (rad/(N·m)): the link side lags the reading by it times the
 //! joint's torque under the stated payload and trigger force.
 
+pub mod equivalent;
+pub mod form;
+pub(crate) mod jacobian;
+pub mod problem;
+pub(crate) mod scaling;
+
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use crate::robot::{Chain, JointKind};

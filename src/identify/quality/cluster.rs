@@ -15,8 +15,8 @@
 
 use nalgebra::DMatrix;
 
-use super::analysis::Scaling;
-use super::problem::Problem;
+use crate::identify::analysis::Scaling;
+use crate::identify::model::problem::Problem;
 
 /// Nearest neighbours that judge a contact.
 pub const NEIGHBOURS: usize = 6;

@@ -4,19 +4,23 @@
 //! error bounds (so lengths and angles compare) and rows weighted by the
 //! predicted noise (so a singular value of 1 means "known to ± the bound").
 
+pub(crate) mod conditions;
+pub(crate) mod lost;
+pub mod select;
+pub(crate) mod tip_metric;
+
 use nalgebra::DMatrix;
 use serde::Serialize;
 
-pub use super::conditions::necessary_conditions;
-use super::lost;
-pub use super::lost::{LostDirection, PlateEffect};
-use super::problem::{Problem, Touch};
-pub use super::scaling::{
+pub use crate::identify::analysis::conditions::necessary_conditions;
+pub use crate::identify::analysis::lost::{LostDirection, PlateEffect};
+pub use crate::identify::analysis::select::Thresholds;
+use crate::identify::analysis::select::{pivot, rank, row_space, scaled, singular_values};
+pub(crate) use crate::identify::analysis::tip_metric::TipMetric;
+use crate::identify::model::problem::{Problem, Touch};
+pub use crate::identify::model::scaling::{
     COMPLIANCE_TORQUE, LATENCY_SPEED, PRETRAVEL_SHARE, Scaling, THERMAL_TIME,
 };
-pub use super::select::Thresholds;
-use super::select::{self, pivot, rank, row_space, scaled, singular_values};
-pub(crate) use super::tip_metric::TipMetric;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]

@@ -40,7 +40,7 @@ fn problem(x_planes: bool) -> (Problem, Vec<f64>) {
                 .map(|i| if (k + i) % 3 == 0 { -1.0 } else { 1.0 })
                 .collect(),
             time: k as f64 * 30.0,
-            approach: crate::identify::motion::Approach {
+            approach: crate::identify::data::motion::Approach {
                 dir: Vector3::new(0.1 * k as f64 - 0.5, 0.2, -1.0).normalize(),
                 speed: 5e-3 * (1 + k % 2) as f64,
                 jitter: 0.0,

@@ -7,13 +7,13 @@
 //! and tilts: an unknown plane's or a robot error's first-order part), are
 //! screened at [`SCREEN`] robust σ; the outliers are judged again on every
 //! contact after each fit, until the contacts kept stop changing. Contacts
-//! beyond the threshold that cluster are kept (see [`super::cluster`]).
+//! beyond the threshold that cluster are kept (see [`crate::identify::quality::cluster`]).
 
 use nalgebra::DVector;
 use serde::Serialize;
 
-use super::problem::Problem;
-use super::solve::{Calibration, Fit, Fitting, finish, solve_fit};
+use crate::identify::model::problem::Problem;
+use crate::identify::solve::{Calibration, Fit, Fitting, finish, solve_fit};
 
 /// The loss on the residuals.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -42,7 +42,7 @@ pub struct RobustOptions {
     /// Reweighting rounds at most. Default 10.
     pub max_rounds: usize,
     /// Keep contacts beyond `gross` that cluster with others beyond it (see
-    /// [`super::cluster`]). Default true; false is the rule before it.
+    /// [`crate::identify::quality::cluster`]). Default true; false is the rule before it.
     pub keep_clusters: bool,
 }
 
@@ -130,7 +130,7 @@ pub struct Outlier {
     /// Whether it was left out of the fit (a gross outlier).
     pub left_out: bool,
     /// Beyond the gross threshold but kept: it clusters with others beyond
-    /// it (see [`super::cluster`]), so it is not a false trigger.
+    /// it (see [`crate::identify::quality::cluster`]), so it is not a false trigger.
     pub clustered: bool,
 }
 
@@ -184,7 +184,7 @@ pub fn screen(problem: &Problem) -> Vec<usize> {
     let r = problem.weighted_residuals(&vec![0.0; problem.model.len()]);
     let mut keep = vec![true; problem.rows()];
     for s in problem.plates() {
-        let (u, w) = super::model::tangents(&problem.planes[s].normal);
+        let (u, w) = crate::identify::model::tangents(&problem.planes[s].normal);
         let mine: Vec<usize> = (0..problem.rows())
             .filter(|&i| problem.touches[i].plate == s)
             .collect();
@@ -260,8 +260,13 @@ fn judged(
         let beyond: Vec<bool> = r.iter().map(|v| v.abs() > opt.gross * s).collect();
         let mut out = beyond.clone();
         if opt.keep_clusters {
-            let features = super::cluster::sensitivity(problem, &cal.x, selected, how.scaling);
-            for i in super::cluster::clustered(&features, &beyond) {
+            let features = crate::identify::quality::cluster::sensitivity(
+                problem,
+                &cal.x,
+                selected,
+                how.scaling,
+            );
+            for i in crate::identify::quality::cluster::clustered(&features, &beyond) {
                 out[i] = false;
             }
         }

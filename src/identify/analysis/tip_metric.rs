@@ -4,8 +4,8 @@
 
 use nalgebra::{DMatrix, Matrix3};
 
-use super::lost;
-use super::problem::{Problem, Touch};
+use crate::identify::analysis::lost;
+use crate::identify::model::problem::{Problem, Touch};
 
 /// What a prediction at some touches needs of the touches alone: the tips'
 /// sensitivity A = Σ GᵀG (G: 3 × the selected parameters, scaled units;

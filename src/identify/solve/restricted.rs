@@ -4,10 +4,10 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::analysis::Scaling;
-use super::lm::LeastSquares;
-use super::model::Param;
-use super::problem::Problem;
+use crate::identify::analysis::Scaling;
+use crate::identify::model::Param;
+use crate::identify::model::problem::Problem;
+use crate::identify::solve::lm::LeastSquares;
 
 /// Prior standard deviation of a parameter, in units of its bound: a uniform
 /// error within ± the bound has this spread.

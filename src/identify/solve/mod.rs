@@ -14,15 +14,20 @@
 //! Either way rows may carry extra weights (the robust loss's) on top of
 //! the problem's noise weights.
 
+pub mod lm;
+pub mod point;
+pub(crate) mod restricted;
+pub mod robust;
+
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
-use super::analysis::{self, Scaling, Thresholds};
-use super::lm::{self, LmOptions, Termination};
-use super::problem::Problem;
-pub use super::restricted::PRIOR_SIGMA;
-pub(crate) use super::restricted::Residuals;
-use super::restricted::{Extra, Restricted, normal_matrix};
+use crate::identify::analysis::{self, Scaling, Thresholds};
+use crate::identify::model::problem::Problem;
+use crate::identify::solve::lm::{LmOptions, Termination};
+pub use crate::identify::solve::restricted::PRIOR_SIGMA;
+pub(crate) use crate::identify::solve::restricted::Residuals;
+use crate::identify::solve::restricted::{Extra, Restricted, normal_matrix};
 use crate::robot::Chain;
 use crate::scene::Plane;
 

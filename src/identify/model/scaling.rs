@@ -1,7 +1,7 @@
 //! Column scale: each parameter's stated error bound, in its own unit, so
 //! that lengths, angles and the effects beyond geometry compare.
 
-use super::model::{Kind, Param};
+use crate::identify::model::{Kind, Param};
 
 /// Column scale: the stated error bounds.
 #[derive(Debug, Clone, Copy, PartialEq)]

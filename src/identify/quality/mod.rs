@@ -5,12 +5,14 @@
 //! residuals look like per plate (a smooth shape points at a surface form
 //! error or an unmodelled effect rather than noise).
 
+pub mod cluster;
+
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
-use super::model::tangents;
-use super::problem::{NoiseModel, Problem};
+use crate::identify::model::problem::{NoiseModel, Problem};
+use crate::identify::model::tangents;
 
 /// Significance of the two-sided χ² test.
 pub const ALPHA: f64 = 0.01;

@@ -4,8 +4,8 @@
 
 use nalgebra::{DMatrix, DVector, Point3, Vector3};
 
-use super::form::FormEffect;
-use super::model::{ErrorModel, tangents};
+use crate::identify::model::form::FormEffect;
+use crate::identify::model::{ErrorModel, tangents};
 use crate::robot::Chain;
 use crate::scene::Plane;
 
@@ -28,7 +28,7 @@ pub struct Touch {
     /// time a thermal growth acts on.
     pub time: f64,
     /// How it was approached (what a pretravel and a latency act on).
-    pub approach: super::motion::Approach,
+    pub approach: crate::identify::data::motion::Approach,
 }
 
 impl Touch {
@@ -108,7 +108,7 @@ pub struct Problem {
     /// The weights are for this many times the stated noise (see
     /// [`Problem::with_noise_scale`]). Default 1.
     pub noise_scale: f64,
-    /// Plate form errors as a random effect (see [`super::form`]); None: flat plates.
+    /// Plate form errors as a random effect (see [`crate::identify::model::form`]); None: flat plates.
     pub form: Option<FormEffect>,
 }
 
