@@ -1,6 +1,5 @@
 //! Thin binary: parse, dispatch, map outcomes to the documented exit codes.
 
-mod cli;
 mod commands;
 
 use std::process::ExitCode;
@@ -14,16 +13,16 @@ use clap::Parser;
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
-use cli::{Cli, Command};
-use commands::Failure;
+use commands::{Cli, Failure};
 
 /// Exit codes (README "Exit codes"); the pipeline's own (3 unobservable,
-/// 4 not converged, 5 rejected) come with its outcome.
+/// 4 not converged, 5 rejected), check's 6 and an interrupted sim's 130
+/// come with the command's outcome.
 const EXIT_RUN_FAILED: u8 = 1;
 const EXIT_BAD_INPUT: u8 = 2;
-const EXIT_INTERRUPTED: u8 = 130;
 
-/// Long: one arm a subcommand, each printing its result and choosing the exit code.
+/// Parses, runs the subcommand (which prints its result) and maps its
+/// outcome to the exit code.
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -55,73 +54,7 @@ fn main() -> ExitCode {
         // Ctrl-C asks the run to stop; the recording is then finalised.
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
     }
-    let result = match &cli.command {
-        Command::Sim(args) => commands::sim::run(args, stop.clone()).map(|r| {
-            eprint!("{}", commands::sim::render(&r));
-            if r.summary.interrupted {
-                EXIT_INTERRUPTED
-            } else {
-                0
-            }
-        }),
-        Command::Calibrate(args) => commands::calibrate::run(args).map(|o| {
-            eprint!("{}", planecal::report::render_warnings(&o.report));
-            print!("{}", planecal::report::render_calibration(&o.report));
-            if !o.wrote.is_empty() {
-                let wrote: Vec<String> = o.wrote.iter().map(|p| p.display().to_string()).collect();
-                eprintln!("wrote {}", wrote.join(", "));
-            }
-            for line in o.withheld.iter().chain(&o.notes) {
-                eprintln!("{line}");
-            }
-            o.code
-        }),
-        Command::Study(args) => commands::study::run(args).map(|o| {
-            let wrote: Vec<String> = o.wrote.iter().map(|p| p.display().to_string()).collect();
-            eprintln!(
-                "{} runs ({} failed) in {:.1} s; wrote {}",
-                o.runs,
-                o.failed,
-                o.seconds,
-                wrote.join(", ")
-            );
-            if o.failed > 0 { 1 } else { 0 }
-        }),
-        Command::Check(args) => commands::check::run(args).map(|c| {
-            print!("{}", c.text);
-            for w in &c.wrote {
-                eprintln!("wrote {}", w.display());
-            }
-            c.code
-        }),
-        Command::Analyze(args) => commands::analyze::run(args).map(|(r, code)| {
-            eprint!("{}", planecal::report::render_warnings(&r));
-            print!("{}", planecal::report::render_calibration(&r));
-            code
-        }),
-        Command::Plan(args) => commands::plan::run(args).map(|p| {
-            print!("{}", p.text);
-            eprintln!("wrote {}", p.wrote.display());
-            0
-        }),
-        Command::Urdf(args) => commands::urdf::run(args).map(|wrote| {
-            eprintln!("wrote {}", wrote.display());
-            0
-        }),
-        Command::Fk(args) => commands::fk::run(args).map(|(n, wrote)| {
-            eprintln!("{n} contacts; wrote {}", wrote.display());
-            0
-        }),
-        Command::View(args) => commands::view::run(args).map(|note| {
-            eprintln!("{note}");
-            0
-        }),
-        Command::Export(args) => commands::export::run(args).map(|wrote| {
-            let wrote: Vec<String> = wrote.iter().map(|p| p.display().to_string()).collect();
-            eprintln!("wrote {}", wrote.join(", "));
-            0
-        }),
-    };
+    let result = commands::dispatch(&cli.command, stop);
     match result {
         Ok(code) => ExitCode::from(code),
         Err(Failure::Input(e)) => {

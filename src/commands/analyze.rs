@@ -1,11 +1,13 @@
 //! `planecal analyze --scene`: the identifiability of a plate setup from the
 //! scene alone: nominal contact poses of the planned points, no physics.
 
+use std::path::PathBuf;
+
 use anyhow::anyhow;
 
 use super::Failure;
+use super::model::ModelArgs;
 use super::{model, scene_out};
-use crate::cli::AnalyzeArgs;
 use planecal::identify::data::from_scene;
 use planecal::identify::{Touch, Verdict};
 use planecal::plan;
@@ -14,7 +16,27 @@ use planecal::scene::{self, Scene};
 use planecal::sim;
 use planecal::verify::TruthSet;
 
-pub fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
+#[derive(Debug, clap::Args)]
+pub struct AnalyzeArgs {
+    /// Scene name (resolves to scenes/<name>.toml) or path.
+    #[arg(long, value_name = "NAME|PATH")]
+    pub scene: String,
+    /// A setup that loses directions: write it with the proposed plates added.
+    #[arg(long, value_name = "PATH")]
+    pub scene_out: Option<PathBuf>,
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+/// Runs and prints the analysis (warnings on stderr).
+pub fn main(args: &AnalyzeArgs) -> Result<u8, Failure> {
+    let (r, code) = run(args)?;
+    eprint!("{}", planecal::report::render_warnings(&r));
+    print!("{}", planecal::report::render_calibration(&r));
+    Ok(code)
+}
+
+fn run(args: &AnalyzeArgs) -> Result<(CalibrationReport, u8), Failure> {
     let path = scene::resolve(&args.scene);
     let scene = Scene::load(&path).map_err(|e| Failure::Input(e.into()))?;
     let robot = scene.load_robot().map_err(|e| Failure::Input(e.into()))?;

@@ -4,11 +4,31 @@
 use std::path::PathBuf;
 
 use anyhow::anyhow;
-use clap::{Args, FromArgMatches};
 
-use super::{Failure, calibrate, model};
-use crate::cli::{CalibrateArgs, CheckArgs, ModelArgs};
+use super::inputs::InputArgs;
+use super::{Failure, model};
 use planecal::verify::check;
+
+/// A model against new data: the same inputs `calibrate` reads.
+#[derive(Debug, clap::Args)]
+pub struct CheckArgs {
+    /// The model to check: a calibrated URDF (`calibrate --urdf-out`), or any.
+    #[arg(long, value_name = "PATH")]
+    pub urdf: PathBuf,
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Points a laser tracker measured (`calibrate --points`'s format).
+    #[arg(long, value_name = "CSV")]
+    pub points: Option<PathBuf>,
+    /// The tolerance, ± µm: on every plate its offset and its tilt at its
+    /// contacts (beyond it by more than 3.29 standard errors: out), and
+    /// the tracker points' RMS error.
+    #[arg(long, value_name = "UM", default_value_t = 50.0)]
+    pub tolerance_um: f64,
+    /// Write the check as JSON too.
+    #[arg(long, value_name = "PATH")]
+    pub json: Option<PathBuf>,
+}
 
 /// Out of tolerance (see the README's exit codes).
 pub const EXIT_OUT: u8 = 6;
@@ -19,14 +39,30 @@ pub struct Checked {
     pub wrote: Vec<PathBuf>,
 }
 
-pub fn run(a: &CheckArgs) -> Result<Checked, Failure> {
+/// Runs and prints the check; exit 6 when out of tolerance.
+pub fn main(a: &CheckArgs) -> Result<u8, Failure> {
+    let c = run(a)?;
+    print!("{}", c.text);
+    for w in &c.wrote {
+        eprintln!("wrote {}", w.display());
+    }
+    Ok(c.code)
+}
+
+fn run(a: &CheckArgs) -> Result<Checked, Failure> {
     if !(a.tolerance_um.is_finite() && a.tolerance_um > 0.0) {
         return Err(Failure::Input(anyhow!(
             "--tolerance-um: {} is not a positive number of micrometres",
             a.tolerance_um
         )));
     }
-    let loaded = calibrate::load(&inputs(a))?;
+    let loaded = super::inputs::load(
+        &a.input,
+        super::inputs::How {
+            urdf: Some(&a.urdf),
+            allow_duplicate: false,
+        },
+    )?;
     let data = match &a.points {
         Some(p) => super::cell_input::with_points(loaded.data, p)?,
         None => loaded.data,
@@ -52,29 +88,6 @@ pub fn run(a: &CheckArgs) -> Result<Checked, Failure> {
         code: if c.within { 0 } else { EXIT_OUT },
         wrote,
     })
-}
-
-/// `calibrate`'s arguments for the same inputs (the model's flags at their
-/// defaults: only the loading reads them).
-fn inputs(a: &CheckArgs) -> CalibrateArgs {
-    let m = ModelArgs::augment_args(clap::Command::new("check")).get_matches_from(["check"]);
-    CalibrateArgs {
-        recordings: a.recordings.clone(),
-        contacts: a.contacts.clone(),
-        bag: a.bag.clone(),
-        trigger_topic: a.trigger_topic.clone(),
-        joint_states_topic: a.joint_states_topic.clone(),
-        plates: a.plates.clone(),
-        points: a.points.clone(),
-        points_check_only: true,
-        model: ModelArgs::from_arg_matches(&m).expect("the defaults parse"),
-        urdf: Some(a.urdf.clone()),
-        urdf_out: None,
-        corrections_out: None,
-        ur_kinematics_out: None,
-        allow_partial: false,
-        allow_duplicate: false,
-    }
 }
 
 /// The plate-plane residual RMS a `calibrate --urdf-out` comment claims

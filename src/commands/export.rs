@@ -4,13 +4,38 @@ use anyhow::anyhow;
 
 use super::Failure;
 use super::model::write_atomic;
-use crate::cli::ExportArgs;
 use planecal::recording::{Recording, export};
 use planecal::scene::Scene;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, clap::Args)]
+pub struct ExportArgs {
+    /// A recording made by `sim`.
+    #[arg(value_name = "RECORDING")]
+    pub recording: PathBuf,
+    /// Output folder (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Also write `points.csv`: a simulated laser tracker measuring the
+    /// actual arm (ground truth) at every reached pose of the scene's
+    /// regions, for `calibrate --points`.
+    #[arg(long)]
+    pub tracker_points: bool,
+    /// With --tracker-points: each coordinate's error, ± µm.
+    #[arg(long, value_name = "UM", default_value_t = 10.0)]
+    pub tracker_noise_um: f64,
+    /// With --tracker-points: the seed of the tracker's and encoders' noise.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub tracker_seed: u64,
+}
+
+pub fn main(args: &ExportArgs) -> Result<u8, Failure> {
+    eprintln!("{}", super::wrote(&run(args)?));
+    Ok(0)
+}
 
 /// Returns the files written.
-pub fn run(args: &ExportArgs) -> Result<Vec<std::path::PathBuf>, Failure> {
+fn run(args: &ExportArgs) -> Result<Vec<std::path::PathBuf>, Failure> {
     let rec = Recording::read(&args.recording).map_err(|e| Failure::Input(e.into()))?;
     if let Some(why) = &rec.info.truncated {
         return Err(Failure::Input(anyhow!(

@@ -6,13 +6,35 @@ use anyhow::anyhow;
 
 use super::Failure;
 use super::model::write_atomic;
-use crate::cli::FkArgs;
 use planecal::identify::data::check_limits;
 use planecal::recording::contacts_csv;
 use planecal::robot::Chain;
 
+#[derive(Debug, clap::Args)]
+pub struct FkArgs {
+    /// The robot (calibrated or nominal URDF).
+    #[arg(long, value_name = "PATH")]
+    pub urdf: PathBuf,
+    /// Contacts as CSV (`plate,<joint names>`, radians; the calibrate format).
+    #[arg(long, value_name = "CSV")]
+    pub contacts: PathBuf,
+    /// Output CSV: plate, index (per plate), line, x_m, y_m, z_m (base frame).
+    #[arg(long, value_name = "PATH")]
+    pub out: PathBuf,
+    #[arg(long, default_value = "base_link")]
+    pub base_link: String,
+    #[arg(long, default_value = "probe_tip")]
+    pub tip_link: String,
+}
+
+pub fn main(args: &FkArgs) -> Result<u8, Failure> {
+    let (n, wrote) = run(args)?;
+    eprintln!("{n} contacts; wrote {}", wrote.display());
+    Ok(0)
+}
+
 /// (contacts, the file written).
-pub fn run(args: &FkArgs) -> Result<(usize, PathBuf), Failure> {
+fn run(args: &FkArgs) -> Result<(usize, PathBuf), Failure> {
     let (chain, _) = Chain::from_urdf_file(&args.urdf, &args.base_link, &args.tip_link)
         .map_err(|e| Failure::Input(e.into()))?;
     let src = args.contacts.display().to_string();

@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::anyhow;
 
+use super::model::PlanesArg;
 use super::{Failure, scene_out};
-use crate::cli::{PlanArgs, PlanesArg};
 use planecal::identify::{Planes, Scaling};
 use planecal::pipeline::Options;
 use planecal::plan::design::{self, Design, GRID};
@@ -16,13 +16,48 @@ use planecal::report::{figures, plot};
 use planecal::robot::JointKind;
 use planecal::scene::{self, Role, Scene};
 
+#[derive(Debug, clap::Args)]
+pub struct PlanArgs {
+    /// Scene name (resolves to scenes/<name>.toml) or path: the robot, the
+    /// plates, the places further plates may go (`[[placements]]`, `[plan]`),
+    /// the noise, the error bounds and the regions (`--cell` is the same).
+    #[arg(long, alias = "cell", value_name = "NAME|PATH")]
+    pub scene: String,
+    /// Contacts to spend on the calibration plates.
+    #[arg(long, default_value_t = 60)]
+    pub budget: usize,
+    /// The planned scene [default: <scene name>_planned.toml beside the input].
+    #[arg(long, value_name = "PATH")]
+    pub out: Option<PathBuf>,
+    /// Write a PNG of the predicted error against the number of contacts.
+    #[arg(long, value_name = "PATH.png")]
+    pub plot: Option<PathBuf>,
+    /// Plan for plates whose planes are known (`known`) or estimated with
+    /// the robot (`unknown`: three more unknowns a plate, eliminated in the
+    /// prediction).
+    #[arg(long, default_value = "known", value_enum)]
+    pub planes: PlanesArg,
+    /// With --planes unknown: a plate whose plane is known (fixes the
+    /// scale; default the first calibration plate). Repeatable.
+    #[arg(long, value_name = "PLATE")]
+    pub known_plate: Vec<String>,
+}
+
 /// The report's text and the scene written.
 pub struct Planned {
     pub text: String,
     pub wrote: PathBuf,
 }
 
-pub fn run(args: &PlanArgs) -> Result<Planned, Failure> {
+/// Runs and prints the plan.
+pub fn main(args: &PlanArgs) -> Result<u8, Failure> {
+    let p = run(args)?;
+    print!("{}", p.text);
+    eprintln!("wrote {}", p.wrote.display());
+    Ok(0)
+}
+
+fn run(args: &PlanArgs) -> Result<Planned, Failure> {
     if args.budget == 0 {
         return Err(Failure::Input(anyhow!("--budget: must be at least 1")));
     }

@@ -8,16 +8,76 @@ use std::time::Instant;
 use anyhow::anyhow;
 
 use super::Failure;
-use crate::cli::SimArgs;
 use planecal::recording::{Header, RecordingWriter};
 use planecal::report::{SimReport, render_sim_summary};
 use planecal::robot::write_with_origins;
 use planecal::scene::{self, Scene};
 use planecal::sim::{self, Setup};
 
+#[derive(Debug, clap::Args)]
+pub struct SimArgs {
+    /// Scene name (resolves to scenes/<name>.toml) or path to a scene file.
+    #[arg(long, value_name = "NAME|PATH")]
+    pub scene: String,
+    /// Output recording [default: recordings/<scene name>.mcap].
+    #[arg(long, value_name = "PATH")]
+    pub out: Option<PathBuf>,
+    /// Override the scene's seed (robot errors, relief, targets and noise).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Override the joint noise with a paper Table 3 type: I (±50 µrad), II (±100), III (±150).
+    #[arg(long, value_enum)]
+    pub noise_type: Option<planecal::scene::NoiseType>,
+    /// `physics` (the rapier world, stepped at the control rate) or
+    /// `kinematic` (the same targets and approach lines, contacts solved
+    /// exactly from the geometry: no trajectory, no collision checks).
+    #[arg(long, default_value = "physics", value_enum)]
+    pub mode: planecal::sim::Mode,
+    /// Where `package://NAME/...` meshes live (repeatable); wins over the
+    /// scene's `[robot] package_paths` and ROS_PACKAGE_PATH.
+    #[arg(long = "package-path", value_name = "NAME=DIR", value_parser = parse_package)]
+    pub package_path: Vec<(String, PathBuf)>,
+    /// When the run starts on the recording's clock: RFC 3339 with an offset
+    /// (e.g. 2026-12-15T09:30:00+01:00), or `now`. Every time stamp is this
+    /// plus simulated time; the fixed default keeps files byte-identical.
+    #[arg(long, value_name = "RFC3339", default_value = planecal::recording::clock::DEFAULT_START,
+          value_parser = planecal::recording::StartTime::parse)]
+    pub start_time: planecal::recording::StartTime,
+    /// Record this one of the scene's `[[sessions]]` [default: the first]
+    /// (the default output is then recordings/<scene>-<session>.mcap).
+    #[arg(long, value_name = "NAME")]
+    pub session: Option<String>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+fn parse_package(s: &str) -> Result<(String, PathBuf), String> {
+    match s.split_once('=') {
+        Some((name, dir)) if !name.is_empty() && !dir.is_empty() => {
+            Ok((name.to_string(), PathBuf::from(dir)))
+        }
+        _ => Err(format!("`{s}`: expected NAME=DIR")),
+    }
+}
+
 /// Runs the simulation; returns the report (interrupted or not).
 /// Long: load, precheck, progress, run and report, in order.
-pub fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> {
+/// A run stopped by Ctrl-C (its recording finalised).
+const EXIT_INTERRUPTED: u8 = 130;
+
+/// Runs and prints the summary (stderr).
+pub fn main(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<u8, Failure> {
+    let r = run(args, stop)?;
+    eprint!("{}", render(&r));
+    Ok(if r.summary.interrupted {
+        EXIT_INTERRUPTED
+    } else {
+        0
+    })
+}
+
+fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> {
     let path = scene::resolve(&args.scene);
     let mut scene = Scene::load(&path).map_err(|e| Failure::Input(e.into()))?;
     if let Some(seed) = args.seed {

@@ -3,18 +3,45 @@
 use std::path::PathBuf;
 
 use anyhow::anyhow;
+use clap::Subcommand;
 
 use super::Failure;
 use super::model::write_atomic;
-use crate::cli::{UrdfAction, UrdfArgs};
 use planecal::robot::Chain;
 use planecal::robot::dh::DhTable;
+
+#[derive(Debug, clap::Args)]
+pub struct UrdfArgs {
+    #[command(subcommand)]
+    pub action: UrdfAction,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum UrdfAction {
+    /// Write a URDF from a Denavit-Hartenberg table (standard or modified DH,
+    /// joint offsets, revolute/prismatic joints, limits, a tool transform and
+    /// a probe tip); the result is checked against FK computed straight from
+    /// the table before it is written.
+    FromDh {
+        /// The DH table (TOML; see robots/puma560_dh.toml).
+        #[arg(value_name = "DH.toml")]
+        table: PathBuf,
+        /// Output URDF.
+        #[arg(long, value_name = "PATH")]
+        out: PathBuf,
+    },
+}
 
 /// Largest FK difference (m, rad) between the written URDF and the table's
 /// own formulas at the check configurations.
 const CHECK: f64 = 1e-9;
 
-pub fn run(args: &UrdfArgs) -> Result<PathBuf, Failure> {
+pub fn main(args: &UrdfArgs) -> Result<u8, Failure> {
+    eprintln!("wrote {}", run(args)?.display());
+    Ok(0)
+}
+
+fn run(args: &UrdfArgs) -> Result<PathBuf, Failure> {
     let UrdfAction::FromDh { table, out } = &args.action;
     let src = table.display().to_string();
     let text = std::fs::read_to_string(table)
