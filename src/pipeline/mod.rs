@@ -341,7 +341,7 @@ fn finish(
         &kept,
         poses,
         &analysis,
-        Some(&regions::Spread {
+        Some(&predict::Spread {
             cov: &fit.calibration.covariance,
             selected: &fit.calibration.selected,
         }),

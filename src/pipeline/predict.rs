@@ -1,49 +1,91 @@
-//! The predicted accuracy of the calibrated model at the verification
-//! contacts: its parameter covariance mapped to the tip, plus the readings'
-//! own noise, at the noise the fit used.
+//! Predicted accuracy, one recipe wherever it is asked for (the
+//! verification contacts, every region): a model's parameter covariance
+//! mapped to the tip, plus the readings' own noise at the noise the fit
+//! used, what the lost directions can leave within the bounds, and what a
+//! partial model's held parameters can leave.
+
+use nalgebra::DMatrix;
 
 use super::{Options, Warning, WarningCode};
 use crate::identify::analysis::predicted_rms_mm;
 use crate::identify::{
-    Calibration, Dataset, Identifiability, Planes, Problem, Scaling, Selection, Touch,
+    Calibration, Dataset, Identifiability, LostDirection, Planes, Problem, Scaling, Selection,
+    Touch,
 };
 
-/// RMS 3-D error, mm. Under the prior the covariance holds the lost
-/// directions at their prior spread; without it, each lost direction's worst
-/// case within the bounds is added.
-pub fn verification_rms_mm(
+/// A covariance of scaled parameters, and the parameters it holds (when
+/// not every robot parameter, the lost directions' worst case is added).
+pub(super) struct Spread<'a> {
+    pub cov: &'a DMatrix<f64>,
+    pub selected: &'a [usize],
+}
+
+/// Mean 3-D displacement (mm) at `at` of lost direction `d` scaled to what
+/// it can leave within the bounds (its largest component at its bound).
+fn lost_worst_mm(problem: &Problem, d: &LostDirection, at: &[Touch], scaling: &Scaling) -> f64 {
+    let model = &problem.model;
+    let mut phys = vec![0.0; model.len()];
+    let mut lead = (0usize, 0.0f64);
+    for (name, v) in &d.components {
+        if let Some(k) = model.params.iter().position(|p| &p.name == name) {
+            phys[k] = v * 1e-3;
+            if v.abs() > lead.1 {
+                lead = (k, v.abs());
+            }
+        }
+    }
+    if at.is_empty() || lead.1 == 0.0 {
+        return 0.0;
+    }
+    let x0 = vec![0.0; model.len()];
+    let nr = model.robot_count;
+    let mean: f64 = at
+        .iter()
+        .map(|t| {
+            let (_, cols) = model.tip_jacobian(&problem.nominal, &x0, t);
+            cols.iter()
+                .zip(&phys[..nr])
+                .map(|(c, v)| c * *v)
+                .sum::<nalgebra::Vector3<f64>>()
+                .norm()
+        })
+        .sum::<f64>()
+        / at.len() as f64;
+    // `phys` has its largest component at 1 mm or 1 mrad; at its bound:
+    mean / (lead.1 * 1e-3) * scaling.of(&model.params[lead.0]) * 1e3
+}
+
+/// The one prediction recipe, at the verification contacts and over every
+/// region alike: the predicted RMS 3-D error (mm) at `at` of a model whose
+/// scaled parameters have the spread `s` (mapped to the tip, plus the
+/// readings' own noise at the noise the fit used); `lost` added at their
+/// worst case within the bounds when `s` does not hold every robot
+/// parameter; and `held_mm`, what the parameters a partial model holds at
+/// nominal leave there. None unweighted, or for a covariance not finite.
+pub(super) fn predicted_mm(
     problem: &Problem,
-    cal: &Calibration,
-    analysis: &Identifiability,
-    verification: &[Touch],
+    at: &[Touch],
+    s: &Spread,
+    lost: &[LostDirection],
     scaling: &Scaling,
+    held_mm: Option<f64>,
 ) -> Option<f64> {
     let noise = problem.noise.filter(|_| problem.weighted)?;
-    if cal.covariance.iter().any(|v| !v.is_finite()) {
+    if s.cov.iter().any(|v| !v.is_finite()) {
         return None;
     }
     let scale: Vec<f64> = problem.model.params.iter().map(|p| scaling.of(p)).collect();
     let joint = noise.joint * problem.noise_scale;
-    let p = predicted_rms_mm(
-        problem,
-        verification,
-        &cal.covariance,
-        &cal.selected,
-        &scale,
-        joint,
-    )?;
-    let all_robot = (0..problem.model.robot_count).all(|k| cal.selected.contains(&k));
+    let p = predicted_rms_mm(problem, at, s.cov, s.selected, &scale, joint)?;
+    let all_robot = (0..problem.model.robot_count).all(|k| s.selected.contains(&k));
     let worst: f64 = if all_robot {
         0.0
     } else {
-        analysis
-            .lost_directions
-            .iter()
-            .filter_map(|d| d.worst_case_mm)
-            .map(|w| w * w)
+        lost.iter()
+            .map(|d| lost_worst_mm(problem, d, at, scaling).powi(2))
             .sum()
     };
-    Some((p * p + worst).sqrt())
+    Some((p * p + worst + held_mm.unwrap_or(0.0).powi(2)).sqrt())
 }
 
 /// What the robot parameters a partial `--params` holds at nominal can
@@ -101,7 +143,9 @@ pub(super) struct Prediction<'a> {
 
 impl Prediction<'_> {
     /// What the robot parameters a partial model holds at nominal leave at
-    /// `at` (RMS 3-D mm; None when every one is estimated).
+    /// `at` (RMS 3-D mm; None when every one is estimated). At their stated
+    /// bounds wherever predicted: an empirical prior narrowed by the
+    /// estimated parameters says nothing of the held ones.
     pub fn held_mm(&self, at: &[Touch]) -> Option<f64> {
         if at.is_empty() {
             return None;
@@ -127,24 +171,33 @@ impl Prediction<'_> {
         warnings: &mut Vec<Warning>,
     ) -> Option<f64> {
         let opt = self.opt;
-        let predicted =
-            verification_rms_mm(self.kept, cal, analysis, self.verification, &opt.scaling);
-        let Some((held, rms)) = held_rms_mm(
+        let held = held_rms_mm(
             self.data,
             &opt.planes,
             &opt.selection,
             self.problem,
             self.verification,
             &opt.scaling,
-        ) else {
-            return predicted;
+        );
+        if let Some((count, rms)) = held {
+            warnings.push(Warning::new(
+                WarningCode::PartialModel,
+                format!(
+                    "a partial model: --params holds {count} robot parameters at nominal; their errors within the bounds can leave {rms:.3} mm RMS at the verification points (included in the prediction)"
+                ),
+            ));
+        }
+        let spread = Spread {
+            cov: &cal.covariance,
+            selected: &cal.selected,
         };
-        warnings.push(Warning::new(
-            WarningCode::PartialModel,
-            format!(
-                "a partial model: --params holds {held} robot parameters at nominal; their errors within the bounds can leave {rms:.3} mm RMS at the verification points (included in the prediction)"
-            ),
-        ));
-        predicted.map(|p| (p * p + rms * rms).sqrt())
+        predicted_mm(
+            self.kept,
+            self.verification,
+            &spread,
+            &analysis.lost_directions,
+            &opt.scaling,
+            held.map(|(_, rms)| rms),
+        )
     }
 }

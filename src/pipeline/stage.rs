@@ -110,10 +110,13 @@ pub(super) fn analysed(
     }: Analysed,
     poses: &[identify::data::region::RegionPoses],
 ) -> Outcome {
-    let spread = analysis.covariance.as_ref().map(|cov| regions::Spread {
-        cov,
-        selected: &analysis.selected,
-    });
+    let spread = analysis
+        .covariance
+        .as_ref()
+        .map(|cov| super::predict::Spread {
+            cov,
+            selected: &analysis.selected,
+        });
     let regions = regions::report(
         &problem,
         poses,

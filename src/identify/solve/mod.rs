@@ -249,14 +249,26 @@ pub(crate) fn finish(
     how: &Fitting,
     rows: Option<&[f64]>,
 ) -> Calibration {
-    let (scaling, extra) = (how.scaling, extras(problem, rows, how));
+    assemble(problem, f, how.scaling, extras(problem, rows, how))
+}
+
+/// The one assembly of a calibration from a finished fit of any residuals
+/// (the plates', the points'): the model, its covariance in units of the
+/// bounds, the effective number of parameters and the report.
+pub(crate) fn assemble<P: Residuals>(
+    problem: &P,
+    f: Fit,
+    scaling: &Scaling,
+    extra: Extra,
+) -> Calibration {
     let (jd, a) = normal_matrix(problem, &f.x, &f.selected, scaling, extra);
     let covariance = a
         .clone()
         .try_inverse()
         .unwrap_or_else(|| DMatrix::from_element(a.nrows(), a.ncols(), f64::NAN));
     let effective = (&covariance * (jd.transpose() * &jd)).trace();
-    let zero = vec![0.0; problem.model.len()];
+    let base = problem.base();
+    let zero = vec![0.0; base.model.len()];
     let solver = SolverReport {
         termination: f.termination,
         converged: f.termination.converged(),
@@ -264,12 +276,12 @@ pub(crate) fn finish(
         evaluations: f.evaluations,
         estimated: f.selected.len(),
         effective_parameters: effective,
-        rms_before_mm: rms(&problem.raw_residuals(&zero)) * 1e3,
-        rms_after_mm: rms(&problem.raw_residuals(&f.x)) * 1e3,
+        rms_before_mm: rms(&problem.raw(&zero)) * 1e3,
+        rms_after_mm: rms(&problem.raw(&f.x)) * 1e3,
     };
     Calibration {
-        chain: problem.model.apply(&problem.nominal, &f.x),
-        planes: problem.model.planes(&problem.planes, &f.x),
+        chain: base.model.apply(&base.nominal, &f.x),
+        planes: base.model.planes(&base.planes, &f.x),
         x: f.x,
         selected: f.selected,
         solver,

@@ -11,8 +11,8 @@ use crate::identify::analysis::select;
 use crate::identify::analysis::{self, Scaling, Thresholds};
 use crate::identify::model::problem::{Problem, Touch};
 use crate::identify::solve::lm::LmOptions;
-use crate::identify::solve::restricted::{Extra, Residuals, normal_matrix};
-use crate::identify::solve::{Calibration, SolverReport, fit, rms};
+use crate::identify::solve::restricted::{Extra, Residuals};
+use crate::identify::solve::{Calibration, assemble, fit};
 
 /// The point-measurement problem at the poses of a plate-constrained one.
 pub struct PointProblem<'a> {
@@ -68,7 +68,7 @@ impl<'a> PointProblem<'a> {
     }
 
     /// Unweighted 3-D residuals (m): model ball centre minus measured.
-    fn raw(&self, x: &[f64]) -> DVector<f64> {
+    fn raw_points(&self, x: &[f64]) -> DVector<f64> {
         let p = self.plates;
         let chain = p.model.apply(&p.nominal, x);
         let mut r = DVector::zeros(3 * p.rows());
@@ -135,34 +135,21 @@ impl<'a> PointProblem<'a> {
             Extra::default(),
             Some(&reselect),
         );
-        let (_, a) = normal_matrix(self, &f.x, &f.selected, scaling, Extra::default());
-        let covariance = a
-            .try_inverse()
-            .unwrap_or_else(|| DMatrix::from_element(f.selected.len(), f.selected.len(), f64::NAN));
-        let solver = SolverReport {
-            termination: f.termination,
-            converged: f.termination.converged(),
-            iterations: f.iterations,
-            evaluations: f.evaluations,
-            estimated: f.selected.len(),
-            effective_parameters: f.selected.len() as f64,
-            rms_before_mm: rms(&self.raw(&zero)) * 1e3,
-            rms_after_mm: rms(&self.raw(&f.x)) * 1e3,
-        };
-        Calibration {
-            chain: p.model.apply(&p.nominal, &f.x),
-            planes: p.model.planes(&p.planes, &f.x),
-            x: f.x,
-            selected: f.selected,
-            solver,
-            covariance,
-        }
+        assemble(self, f, scaling, Extra::default())
     }
 }
 
 impl Residuals for PointProblem<'_> {
     fn params(&self) -> &[crate::identify::model::Param] {
         &self.plates.model.params
+    }
+
+    fn raw(&self, x: &[f64]) -> DVector<f64> {
+        self.raw_points(x)
+    }
+
+    fn base(&self) -> &Problem {
+        self.plates
     }
 
     fn residuals(&self, x: &[f64]) -> (DVector<f64>, DMatrix<f64>) {

@@ -23,6 +23,11 @@ pub(crate) trait Residuals {
     fn rounding_cost(&self) -> f64 {
         0.0
     }
+    /// The unweighted residuals at `x` (m), for the report's RMS.
+    fn raw(&self, x: &[f64]) -> DVector<f64>;
+    /// The plate problem that carries the nominal robot, the error model
+    /// and the planes a calibration is assembled from.
+    fn base(&self) -> &Problem;
 }
 
 /// A residual below this is rounding: f64 on a metre-sized chain of
@@ -35,6 +40,12 @@ impl Residuals for Problem {
     }
     fn params(&self) -> &[Param] {
         &self.model.params
+    }
+    fn raw(&self, x: &[f64]) -> DVector<f64> {
+        self.raw_residuals(x)
+    }
+    fn base(&self) -> &Problem {
+        self
     }
     fn rounding_cost(&self) -> f64 {
         0.5 * self
