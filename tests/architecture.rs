@@ -1,8 +1,9 @@
-//! The module structure (issue 11): read the `crate::`/`super::` paths of
-//! every file under src/ (tests left out), and check that no stage imports a
-//! later one (robot, scene → sim → recording → identify → verify → pipeline
-//! → report → study) and that no new import circle appears inside a module.
-//! The circles still to be taken apart are listed; issue 11 empties the list.
+//! The module structure (issues 11, 33): read the `crate::`/`super::` paths
+//! of every file under src/ (tests left out), and check that every module
+//! has a stage, that no stage imports a later one (robot, scene → sim →
+//! recording → identify → verify → pipeline → plan → report → study → the
+//! binary's commands), that identify's concerns import only earlier ones,
+//! and that no import circle appears inside a module.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -166,6 +167,68 @@ fn no_stage_imports_a_later_one() {
         }
     }
     assert!(bad.is_empty(), "later-stage imports: {bad:?}");
+}
+
+/// The identify stage's concerns, each importing only earlier ones (or
+/// its own level): what the cell observed and the error model, then the
+/// identifiability analysis, the fit's quality (from the analysis's
+/// effective parameters), and the solver (whose robust loss reads the
+/// quality's noise estimate and whose re-selection is the analysis's).
+const IDENTIFY: &[(&str, usize)] = &[
+    ("data", 0),
+    ("model", 0),
+    ("analysis", 1),
+    ("quality", 2),
+    ("solve", 3),
+];
+
+#[test]
+fn every_module_has_a_stage() {
+    // A module the order does not know would pass the checks unseen.
+    let mut paths = vec![];
+    files(Path::new("src"), &mut paths);
+    let known: BTreeSet<&str> = STAGES.iter().map(|s| s.0).collect();
+    let concerns: BTreeSet<&str> = IDENTIFY.iter().map(|s| s.0).collect();
+    let mut unknown = BTreeSet::new();
+    for p in &paths {
+        let (m, _) = module_of(p);
+        match m.first().map(String::as_str) {
+            None => {} // lib.rs, main.rs: the roots
+            Some(top) if !known.contains(top) => {
+                unknown.insert(m.join("/"));
+            }
+            Some("identify") if m.len() > 1 && !concerns.contains(m[1].as_str()) => {
+                unknown.insert(m.join("/"));
+            }
+            _ => {}
+        }
+    }
+    assert!(unknown.is_empty(), "modules with no stage: {unknown:?}");
+}
+
+#[test]
+fn the_identify_concerns_import_only_earlier_ones() {
+    let rank: BTreeMap<&str, usize> = IDENTIFY.iter().copied().collect();
+    let concern = |m: &Module| {
+        (m.len() > 1 && m[0] == "identify")
+            .then(|| rank.get(m[1].as_str()).map(|r| (m[1].clone(), *r)))
+            .flatten()
+    };
+    let mut bad = vec![];
+    for (from, tos) in graph() {
+        let Some((a, ra)) = concern(&from) else {
+            continue;
+        };
+        for to in tos {
+            if let Some((b, rb)) = concern(&to)
+                && a != b
+                && rb > ra
+            {
+                bad.push(format!("{} -> {}", from.join("/"), to.join("/")));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "later-concern imports: {bad:?}");
 }
 
 #[test]

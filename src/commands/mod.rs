@@ -9,7 +9,6 @@ use clap::{Parser, Subcommand};
 
 pub mod analyze;
 pub mod calibrate;
-mod calibrate_files;
 mod cell_input;
 pub mod check;
 pub mod export;

@@ -61,8 +61,6 @@ fn parse_package(s: &str) -> Result<(String, PathBuf), String> {
     }
 }
 
-/// Runs the simulation; returns the report (interrupted or not).
-/// Long: load, precheck, progress, run and report, in order.
 /// A run stopped by Ctrl-C (its recording finalised).
 const EXIT_INTERRUPTED: u8 = 130;
 
@@ -77,6 +75,8 @@ pub fn main(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<u8, Failure> {
     })
 }
 
+/// Runs the simulation; returns the report (interrupted or not).
+/// Long: load, precheck, progress, run and report, in order.
 fn run(args: &SimArgs, stop: Arc<AtomicBool>) -> Result<SimReport, Failure> {
     let path = scene::resolve(&args.scene);
     let mut scene = Scene::load(&path).map_err(|e| Failure::Input(e.into()))?;

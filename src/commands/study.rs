@@ -221,7 +221,6 @@ fn fresh() -> PathBuf {
         .expect("some N is free")
 }
 
-/// Long: shards, the runs with progress, merge and publish, in order.
 /// Runs and prints the count and the files; exit 1 when a run failed.
 pub fn main(args: &StudyArgs) -> Result<u8, Failure> {
     let o = run(args)?;
@@ -235,6 +234,7 @@ pub fn main(args: &StudyArgs) -> Result<u8, Failure> {
     Ok(if o.failed > 0 { 1 } else { 0 })
 }
 
+/// Long: shards, the runs with progress, merge and publish, in order.
 fn run(args: &StudyArgs) -> Result<Outcome, Failure> {
     let started = Instant::now();
     if let Some(StudyAction::Merge { files, out }) = &args.action {

@@ -5,8 +5,8 @@ use std::path::Path;
 
 use anyhow::anyhow;
 
-use super::calibrate::CalibrateArgs;
-use super::{Failure, model};
+use super::CalibrateArgs;
+use crate::commands::{Failure, model};
 use planecal::identify::Dataset;
 use planecal::pipeline::{Outcome, Status};
 use planecal::report::{CalibrationReport, ParameterValue};

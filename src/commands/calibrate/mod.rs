@@ -3,6 +3,8 @@
 
 use std::path::PathBuf;
 
+mod files;
+
 use super::Failure;
 use super::inputs::{How, InputArgs, Loaded, check_duplicates, load};
 use super::model::{self, ModelArgs};
@@ -128,8 +130,7 @@ fn run(args: &CalibrateArgs) -> Result<Outcome, Failure> {
         }
         _ => None,
     };
-    let (mut wrote, notes) =
-        super::calibrate_files::write_model(args, &data, (&outcome, &report), rigid.as_ref())?;
+    let (mut wrote, notes) = files::write_model(args, &data, (&outcome, &report), rigid.as_ref())?;
     if let Some(path) = &args.model.plot {
         let page = figures::residual_page(
             &name,
