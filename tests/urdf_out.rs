@@ -280,6 +280,23 @@ fn calibrate_writes_the_patch_and_both_yaml_files() {
             .unwrap()
             .contains("R_nominal^-1 * R_calibrated")
     );
+    // Each correction under one name: a rotation the report merged into an
+    // offset is left at zero in the file.
+    let mut merged = 0;
+    for p in report["parameters"].as_array().unwrap() {
+        for e in p["equivalent"].as_array().into_iter().flatten() {
+            let Some((joint, what)) = e.as_str().unwrap().rsplit_once('.') else {
+                continue;
+            };
+            if let Some(axis) = what.strip_prefix("dr") {
+                let i = (axis.as_bytes()[0] - b'x') as usize;
+                let r = c["joints"][joint]["rotation_mrad"][i].as_f64().unwrap();
+                assert!(r.abs() < 1e-9, "{e}: {r} mrad left beside its offset");
+                merged += 1;
+            }
+        }
+    }
+    assert!(merged >= 6, "{merged} rotations merged into offsets");
     let mut compared = 0;
     for p in report["parameters"].as_array().unwrap() {
         let name = p["name"].as_str().unwrap();
@@ -289,23 +306,36 @@ fn calibrate_writes_the_patch_and_both_yaml_files() {
         let (key, i) = match what {
             "dx" | "dy" | "dz" => ("translation", (what.as_bytes()[1] - b'x') as usize),
             "drx" | "dry" | "drz" => ("rotation", (what.as_bytes()[2] - b'x') as usize),
+            "offset" => ("zero_offset", 0),
             _ => continue,
         };
         // Moved into the probe's mount: no parameter of the fit says it.
         if [moved, "probe_mount"].contains(&joint) {
             continue;
         }
-        let unit = if key == "translation" { "mm" } else { "mrad" };
         let j = &c["joints"][joint];
-        let v = j[format!("{key}_{unit}")][i].as_f64().unwrap();
+        let (v, se_file) = if key == "zero_offset" {
+            (
+                j["zero_offset"].as_f64().unwrap(),
+                j["zero_offset_se"].as_f64(),
+            )
+        } else {
+            let unit = if key == "translation" { "mm" } else { "mrad" };
+            (
+                j[format!("{key}_{unit}")][i].as_f64().unwrap(),
+                j[format!("{key}_se_{unit}")][i].as_f64(),
+            )
+        };
+        // The report lists each correction once, a merged one as the sum
+        // of its parameters; the file merges them
+        // exactly (the twist about a joint's axis into its offset, a tool
+        // translation through the fixed joint's corrected rotation), so the
+        // two agree to second order in the corrections: mrad × mrad, mrad ×
+        // mm, a few 1e-4 here.
         let value = p["value"].as_f64().unwrap();
-        // The model turns an origin by exp(dr): the file's log gives dr back.
-        assert!(
-            (v - value).abs() <= 1e-9 * value.abs().max(1.0),
-            "{name}: {v} against {value}"
-        );
+        assert!((v - value).abs() <= 2e-3, "{name}: {v} against {value}");
         if let Some(se) = p["standard_error"].as_f64() {
-            let s = j[format!("{key}_se_{unit}")][i].as_f64().unwrap();
+            let s = se_file.unwrap();
             assert!((s - se).abs() < 1e-12, "{name}: se {s} against {se}");
         }
         compared += 1;
