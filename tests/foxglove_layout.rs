@@ -67,7 +67,15 @@ fn every_panel_is_placed_and_every_topic_it_names_is_recorded() {
         assert!(first[topic][field].as_array().unwrap().len() > k, "{v}");
         named.push(topic.into());
     }
-    for t in &named {
+    // The contact levels a longer run fills are named whether or not this
+    // recording reaches them (it fills three): every one the writer has.
+    let levels: Vec<String> = (0..planecal::recording::schema::CONTACT_LEVELS)
+        .map(planecal::recording::schema::contacts_level)
+        .collect();
+    for t in &levels {
+        assert_eq!(three_d["topics"][t]["visible"], true, "{t}");
+    }
+    for t in named.iter().filter(|t| !levels.contains(t)) {
         assert!(
             first.contains_key(t),
             "the layout names {t}, not in the recording"

@@ -1,7 +1,7 @@
 //! A seek in Foxglove keeps only the last message at or before the new time
 //! of every topic. Replayed here: for several times T, those messages taken
 //! together must still show every link, the plates in the cell at T and
-//! every contact made by T.
+//! every contact made by T (once: the contact groups' topics together).
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -82,9 +82,14 @@ fn check(bytes: &[u8], at_most: usize) {
                 );
             }
         }
+        // The contacts come in groups: the open one's topic and the levels'.
         let made = contacts.iter().filter(|(ct, _)| *ct <= t).count();
-        let spheres = last(&all, "/scene/contacts", t)
-            .map_or(0, |u| u["entities"][0]["spheres"].as_array().unwrap().len());
+        let spheres: usize = all
+            .keys()
+            .filter(|k| *k == "/scene/contacts" || k.starts_with("/scene/contacts/"))
+            .filter_map(|k| last(&all, k, t))
+            .map(|u| u["entities"][0]["spheres"].as_array().unwrap().len())
+            .sum();
         assert_eq!(spheres, made, "t = {t} ns: contacts shown");
     }
 }
@@ -121,4 +126,63 @@ fn a_seek_in_a_simultaneous_layout_shows_every_plate_throughout() {
     let plates = ids(Some(&all["/scene/static"][0].1));
     assert_eq!(plates.iter().filter(|i| i.starts_with("plate/")).count(), 3);
     check(&bytes, 3);
+}
+
+/// Enough contacts to fill several levels (32 a group): a seek anywhere
+/// shows every contact made so far, each once, and the recording holds a
+/// contact's sphere a bounded number of times (the levels it passes
+/// through), not once for every later contact.
+#[test]
+fn a_seek_in_a_long_run_shows_every_contact_once_and_the_spheres_stay_linear() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("s.toml");
+    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/puma560.urdf");
+    let text = std::fs::read_to_string("tests/fixtures/small.toml")
+        .unwrap()
+        .replace("../../robots/puma560.urdf", urdf);
+    let text = with_points(&text, 150);
+    std::fs::write(&scene, format!("layout = \"simultaneous\"\n{text}")).unwrap();
+    let out = dir.path().join("s.mcap");
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_planecal"))
+        .args(["sim", "--quiet", "--mode", "kinematic", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let bytes = std::fs::read(&out).unwrap();
+    check(&bytes, 3);
+    let all = messages(&bytes);
+    let n = all["/probe/contact"].len();
+    assert!(n >= 300, "{n} contacts");
+    let levels = all
+        .keys()
+        .filter(|k| k.starts_with("/scene/contacts/"))
+        .count();
+    assert!(levels >= 3, "{levels} level topics used");
+    let spheres: usize = all
+        .iter()
+        .filter(|(k, _)| k.starts_with("/scene/contacts"))
+        .flat_map(|(_, m)| m)
+        .map(|(_, u)| u["entities"][0]["spheres"].as_array().unwrap().len())
+        .sum();
+    // The open group republishes each contact at most 32 times, each
+    // level once: well under 32 + 8 a contact (cumulative: n / 2).
+    assert!(spheres < 40 * n, "{spheres} spheres for {n} contacts");
+    assert!(spheres < n * n / 4, "{spheres} spheres for {n} contacts");
+}
+
+/// `text` with every plate's `points` set to `n`.
+fn with_points(text: &str, n: usize) -> String {
+    text.lines()
+        .map(|l| {
+            if l.trim_start().starts_with("points =") {
+                format!("points = {n}")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }

@@ -59,7 +59,7 @@ impl Keep {
             MESSAGE => data.len() >= 2 && self.channel(u16::from_le_bytes([data[0], data[1]])),
             CHANNEL => {
                 if let Ok(Record::Channel(c)) = mcap::parse_record(opcode, data)
-                    && self.topics.contains(&c.topic.as_str())
+                    && self.topics.iter().any(|t| within(t, &c.topic))
                 {
                     self.ids.insert(c.id);
                 }
@@ -68,6 +68,13 @@ impl Keep {
             _ => true,
         }
     }
+}
+
+/// `topic` is `t` or one of its subtopics (`t/…`: the contact levels).
+fn within(t: &str, topic: &str) -> bool {
+    topic
+        .strip_prefix(t)
+        .is_some_and(|rest| rest.is_empty() || rest.starts_with('/'))
 }
 
 const MESSAGE: u8 = 0x05;
@@ -102,8 +109,9 @@ impl<'a> Records<'a> {
         }
     }
 
-    /// Only messages on `topics` are decoded (their channels are known from
-    /// the channel records, which come before a channel's first message).
+    /// Only messages on `topics` (and their subtopics, `topic/…`) are
+    /// decoded (their channels are known from the channel records, which
+    /// come before a channel's first message).
     pub fn keeping(mut self, topics: &'static [&'static str]) -> Self {
         self.keep = Some(Keep::new(topics, HashSet::new()));
         self

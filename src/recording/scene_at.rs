@@ -278,7 +278,13 @@ fn resolve(l: &Latest, at_s: f64, end_s: f64) -> Result<CellAt, String> {
         .collect();
     let mut solids = Vec::new();
     let mut present = Vec::new();
-    for topic in [SCENE_STATIC, SCENE_CONTACTS, SCENE_TARGET] {
+    // The contacts in their groups: the open one and every level.
+    let levels: Vec<String> = (0..CONTACT_LEVELS).map(contacts_level).collect();
+    let topics = [SCENE_STATIC, SCENE_CONTACTS]
+        .into_iter()
+        .chain(levels.iter().map(String::as_str))
+        .chain([SCENE_TARGET]);
+    for topic in topics {
         let Some(update) = parse::<SceneUpdate>(l, topic)? else {
             continue;
         };

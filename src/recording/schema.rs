@@ -12,8 +12,24 @@ pub const TF: &str = "/tf";
 /// message the whole static scene, so the last one before any time is all
 /// of it (a seek keeps only the last message of a topic).
 pub const SCENE_STATIC: &str = "/scene/static";
-/// Every contact so far, one cumulative entity republished as it grows.
+/// The contacts so far, as spheres, in groups so that a contact is
+/// republished a bounded number of times (the recording stays linear in
+/// the contacts) while the last message of every group topic still shows
+/// them all after a seek: this topic holds the open group (fewer than
+/// [`CONTACT_GROUP`]), and `/scene/contacts/<l>` ([`contacts_level`]) the
+/// closed ones, as a binary counter: level l holds 2^l groups or none, the
+/// last level every group beyond (republished once in 2^l groups).
 pub const SCENE_CONTACTS: &str = "/scene/contacts";
+/// Contacts in a group.
+pub const CONTACT_GROUP: usize = 32;
+/// Level topics under [`SCENE_CONTACTS`] (the last, 7, takes every group
+/// from 2^7 − 1 on: 4064 contacts).
+pub const CONTACT_LEVELS: usize = 8;
+
+/// The topic of contact level `l` (< [`CONTACT_LEVELS`]).
+pub fn contacts_level(l: usize) -> String {
+    format!("{SCENE_CONTACTS}/{l}")
+}
 /// The current target: an arrow, replaced at every target.
 pub const SCENE_TARGET: &str = "/scene/target";
 /// The nominal URDF, once at time 0 (as ROS's std_msgs/msg/String).

@@ -1,7 +1,8 @@
 //! What a recording shows in Foxglove's 3D panel: the actual arm's link
 //! frames on /tf (at the /joint_states rate); on /scene/static the plates in
 //! the cell as boxes and the links' collision shapes locked to their frames;
-//! on /scene/contacts every contact so far as a sphere coloured by plate; on
+//! on /scene/contacts and its level topics every contact so far as a sphere
+//! coloured by plate (in groups, see [`super::schema::SCENE_CONTACTS`]); on
 //! /scene/target the current target as an arrow. Each topic's last message
 //! is its whole state, so a seek (which keeps only that) loses nothing.
 //! This is the simulator's truth, for people to look at; the reader ignores it.
@@ -9,6 +10,7 @@
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 use super::foxglove::*;
+use super::schema::{CONTACT_GROUP, CONTACT_LEVELS};
 use crate::robot::{Chain, Shape};
 use crate::sim::contact::PlateTruth;
 
@@ -42,8 +44,18 @@ pub struct View {
     plates: Vec<PlateTruth>,
     /// Plate thickness, m (the box is drawn below the surface).
     thickness: f64,
-    /// Every contact so far: (plate, sphere).
-    contacts: Vec<SizedPrimitive>,
+    /// The open group's contacts (fewer than [`CONTACT_GROUP`]).
+    open: Vec<SizedPrimitive>,
+    /// The closed groups, a level each: empty, or 2^l groups (the last
+    /// level any number).
+    levels: Vec<Vec<SizedPrimitive>>,
+}
+
+/// Where a contacts update goes: the open group's topic, or a level's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactsTopic {
+    Open,
+    Level(usize),
 }
 
 impl View {
@@ -53,7 +65,8 @@ impl View {
             ball_radius,
             plates: plates.to_vec(),
             thickness,
-            contacts: Vec::new(),
+            open: Vec::new(),
+            levels: vec![Vec::new(); CONTACT_LEVELS],
         }
     }
 
@@ -169,19 +182,55 @@ impl View {
     }
 
     /// A new contact: a sphere at the true ball centre, coloured by plate,
-    /// added to the one `contacts` entity, which comes back whole.
-    pub fn contact(&mut self, time_ns: u64, plate: usize, centre: &Point3<f64>) -> SceneUpdate {
-        self.contacts.push(SizedPrimitive {
+    /// added to the open group, which comes back whole; when that closes
+    /// the group, it carries into the levels as a binary counter does
+    /// (each level it empties comes back empty, the one it fills whole).
+    /// Each topic's last update is then its whole content.
+    pub fn contact(
+        &mut self,
+        time_ns: u64,
+        plate: usize,
+        centre: &Point3<f64>,
+    ) -> Vec<(ContactsTopic, SceneUpdate)> {
+        self.open.push(SizedPrimitive {
             pose: pose(&Isometry3::translation(centre.x, centre.y, centre.z)),
             size: vector(&Vector3::repeat(2.0 * CONTACT_SCALE * self.ball_radius)),
             color: colour(plate, 1.0),
         });
-        let mut e = SceneEntity::new(time_ns, self.actual.base_link(), "contacts".into());
-        e.spheres = self.contacts.clone();
-        SceneUpdate {
-            deletions: vec![],
-            entities: vec![e],
+        let update = |id: String, spheres: &[SizedPrimitive]| {
+            let mut e = SceneEntity::new(time_ns, self.actual.base_link(), id);
+            e.spheres = spheres.to_vec();
+            SceneUpdate {
+                deletions: vec![],
+                entities: vec![e],
+            }
+        };
+        if self.open.len() < CONTACT_GROUP {
+            return vec![(ContactsTopic::Open, update("contacts".into(), &self.open))];
         }
+        let mut carry = std::mem::take(&mut self.open);
+        let mut emptied = vec![];
+        let mut l = 0;
+        while l + 1 < CONTACT_LEVELS && !self.levels[l].is_empty() {
+            let mut lower = std::mem::take(&mut self.levels[l]);
+            lower.append(&mut carry);
+            carry = lower;
+            emptied.push(l);
+            l += 1;
+        }
+        self.levels[l].append(&mut carry);
+        let mut out = vec![(
+            ContactsTopic::Level(l),
+            update(format!("contacts/{l}"), &self.levels[l]),
+        )];
+        for k in emptied {
+            out.push((
+                ContactsTopic::Level(k),
+                update(format!("contacts/{k}"), &[]),
+            ));
+        }
+        out.push((ContactsTopic::Open, update("contacts".into(), &[])));
+        out
     }
 
     /// The current target: an arrow `length` long ending at the planned

@@ -16,7 +16,7 @@ use super::clock::StartTime;
 use super::foxglove;
 use super::recorded::RunStatus;
 use super::schema::*;
-use super::view::View;
+use super::view::{ContactsTopic, View};
 use crate::scene::{Layout, LoadedRobot, Scene};
 use crate::sim::contact::{Contact, PlateTruth, TruthContact};
 use crate::sim::{Mode, SimSummary, Sink, SinkError};
@@ -45,6 +45,8 @@ pub struct RecordingWriter {
     plates: Vec<(String, String)>,
     channels: [u16; 8],
     sequence: [u32; 8],
+    /// The contact level topics' channels and sequence numbers.
+    levels: Vec<(u16, u32)>,
     view: View,
     start: StartTime,
 }
@@ -115,6 +117,9 @@ impl RecordingWriter {
             add(foxglove::scene_update_schema(), SCENE_STATIC)?,
             add(foxglove::scene_update_schema(), SCENE_CONTACTS)?,
         ];
+        let levels = (0..CONTACT_LEVELS)
+            .map(|l| add(foxglove::scene_update_schema(), &contacts_level(l)).map(|id| (id, 0)))
+            .collect::<Result<Vec<_>, _>>()?;
         let scene = h.scene;
         let meta = |name: &str, pairs: Vec<(&str, String)>| Metadata {
             name: name.into(),
@@ -214,6 +219,7 @@ impl RecordingWriter {
             plates,
             channels,
             sequence: [0; 8],
+            levels,
             view: View::new(
                 h.actual,
                 h.robot.ball_radius,
@@ -252,11 +258,21 @@ impl RecordingWriter {
         time_ns: u64,
         msg: &T,
     ) -> Result<(), SinkError> {
-        let data = serde_json::to_vec(msg)?;
         self.sequence[k] += 1;
+        self.send((self.channels[k], self.sequence[k]), time_ns, msg)
+    }
+
+    /// Writes `msg` on the channel of (id, its sequence number) at `time_ns`.
+    fn send<T: serde::Serialize>(
+        &mut self,
+        (channel_id, sequence): (u16, u32),
+        time_ns: u64,
+        msg: &T,
+    ) -> Result<(), SinkError> {
+        let data = serde_json::to_vec(msg)?;
         let header = MessageHeader {
-            channel_id: self.channels[k],
-            sequence: self.sequence[k],
+            channel_id,
+            sequence,
             log_time: time_ns,
             publish_time: time_ns,
         };
@@ -378,8 +394,16 @@ impl Sink for RecordingWriter {
             false_trigger_m: t.false_trigger,
         };
         self.write(TRUTH, t_ns, &truth)?;
-        let msg = self.view.contact(t_ns, c.plate, &t.tip_center);
-        self.write(CONTACTS_CH, t_ns, &msg)
+        for (topic, msg) in self.view.contact(t_ns, c.plate, &t.tip_center) {
+            match topic {
+                ContactsTopic::Open => self.write(CONTACTS_CH, t_ns, &msg)?,
+                ContactsTopic::Level(l) => {
+                    self.levels[l].1 += 1;
+                    self.send(self.levels[l], t_ns, &msg)?;
+                }
+            }
+        }
+        Ok(())
     }
 
     fn plates(&mut self, time_ns: u64, present: &[usize]) -> Result<(), SinkError> {
