@@ -121,6 +121,10 @@ pub fn residual_sigma(chain: &Chain, plane: &Plane, q: &[f64], noise: &NoiseMode
         .sqrt()
 }
 
+/// From this many contacts the Jacobian's rows are evaluated in parallel
+/// (below, the threads cost more than they save).
+const PARALLEL_ROWS: usize = 256;
+
 impl Problem {
     /// The plates the touches lie on, sorted, each once.
     pub fn plates(&self) -> Vec<usize> {
@@ -259,24 +263,48 @@ impl Problem {
 
     /// Weighted residuals and their Jacobian (rows × parameters) at `x`.
     pub fn evaluate(&self, x: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
+        use rayon::prelude::*;
         let chain = self.model.apply(&self.nominal, x);
         let planes = self.model.planes(&self.planes, x);
         let n = self.model.len();
-        let mut r = DVector::zeros(self.rows());
-        let mut jac = DMatrix::zeros(self.rows(), n);
         let at = self.model.at(chain.joints.len(), x);
-        for (i, t) in self.touches.iter().enumerate() {
+        // Each touch's row of the Jacobian, contiguous (the transpose's
+        // column), so that the touches can be evaluated in parallel.
+        let row = |(i, t): (usize, &Touch), out: &mut [f64]| -> f64 {
             let (c, cols) = self.model.tip_jacobian_at(&chain, &at, t);
             let plane = &planes[t.plate];
             let w = 1.0 / self.sigma[i];
-            r[i] = plane.residual(&c, self.ball_radius) * w;
             for (k, col) in cols.iter().enumerate() {
-                jac[(i, k)] = plane.normal.dot(col) * w;
+                out[k] = plane.normal.dot(col) * w;
             }
             for (k, d) in self.model.plane_derivatives(&self.planes, x, t.plate, &c) {
-                jac[(i, k)] = d * w;
+                out[k] = d * w;
             }
-        }
+            plane.residual(&c, self.ball_radius) * w
+        };
+        let mut rows_t = vec![0.0; n * self.rows()];
+        let r: Vec<f64> = if self.rows() >= PARALLEL_ROWS && n > 0 {
+            rows_t
+                .par_chunks_mut(n)
+                .zip(self.touches.par_iter().enumerate())
+                .map(|(out, it)| row(it, out))
+                .collect()
+        } else if n > 0 {
+            self.touches
+                .iter()
+                .enumerate()
+                .zip(rows_t.chunks_mut(n))
+                .map(|(it, out)| row(it, out))
+                .collect()
+        } else {
+            self.touches
+                .iter()
+                .enumerate()
+                .map(|it| row(it, &mut []))
+                .collect()
+        };
+        let mut r = DVector::from_vec(r);
+        let mut jac = DMatrix::from_vec(n, self.rows(), rows_t).transpose();
         if let Some(f) = &self.form {
             f.whiten(&mut r, &mut jac);
         }
