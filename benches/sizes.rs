@@ -4,7 +4,7 @@
 //! size, `calibrate` on the recording and on its CSV export, the paper's
 //! least squares (`--prior none --loss none --folds 0`) on the CSV, and,
 //! with `PLANECAL_PEER` naming the C++ Ceres peer's program
-//! (`../shared/ceres-peer`; its first word is the program), the peer on the
+//! (the C++ program beside the project; its first word is the program), the peer on the
 //! same CSV and parameter subset. The processes run interleaved.
 
 use std::path::Path;
