@@ -314,20 +314,34 @@ impl Problem {
     /// The unconstrained point-measurement Jacobian at the same poses: three
     /// rows a contact (the tip's x, y, z), same weights, robot parameters only.
     pub fn point_jacobian(&self, x: &[f64]) -> DMatrix<f64> {
+        use rayon::prelude::*;
         let chain = self.model.apply(&self.nominal, x);
         let n = self.model.robot_count;
-        let mut jac = DMatrix::zeros(3 * self.rows(), n);
         let at = self.model.at(chain.joints.len(), x);
-        for (i, t) in self.touches.iter().enumerate() {
+        // A touch's three rows, contiguous in the transpose (as `evaluate`).
+        let rows = |(i, t): (usize, &Touch), out: &mut [f64]| {
             let (_, cols) = self.model.tip_jacobian_at(&chain, &at, t);
             let w = 1.0 / self.sigma[i];
             for (k, col) in cols.iter().enumerate() {
                 for a in 0..3 {
-                    jac[(3 * i + a, k)] = col[a] * w;
+                    out[a * n + k] = col[a] * w;
                 }
             }
+        };
+        let mut t = vec![0.0; 3 * n * self.rows()];
+        if n > 0 {
+            let touches = self.touches.iter().enumerate();
+            if self.rows() >= PARALLEL_ROWS {
+                t.par_chunks_mut(3 * n)
+                    .zip(self.touches.par_iter().enumerate())
+                    .for_each(|(out, it)| rows(it, out));
+            } else {
+                t.chunks_mut(3 * n)
+                    .zip(touches)
+                    .for_each(|(out, it)| rows(it, out));
+            }
         }
-        jac
+        DMatrix::from_vec(n, 3 * self.rows(), t).transpose()
     }
 }
 
