@@ -103,23 +103,7 @@ fn a_seek_in_the_committed_recording_keeps_links_plates_and_contacts() {
 
 #[test]
 fn a_seek_in_a_simultaneous_layout_shows_every_plate_throughout() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("s.toml");
-    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/puma560.urdf");
-    let text = std::fs::read_to_string("tests/fixtures/small.toml")
-        .unwrap()
-        .replace("../../robots/puma560.urdf", urdf);
-    std::fs::write(&scene, format!("layout = \"simultaneous\"\n{text}")).unwrap();
-    let out = dir.path().join("s.mcap");
-    let st = std::process::Command::new(env!("CARGO_BIN_EXE_planecal"))
-        .args(["sim", "--quiet", "--mode", "kinematic", "--scene"])
-        .arg(&scene)
-        .arg("--out")
-        .arg(&out)
-        .status()
-        .unwrap();
-    assert!(st.success());
-    let bytes = std::fs::read(&out).unwrap();
+    let bytes = simultaneous(None);
     let all = messages(&bytes);
     // One static message at time 0 holds all three plates.
     assert_eq!(all["/scene/static"].len(), 1);
@@ -134,24 +118,7 @@ fn a_seek_in_a_simultaneous_layout_shows_every_plate_throughout() {
 /// through), not once for every later contact.
 #[test]
 fn a_seek_in_a_long_run_shows_every_contact_once_and_the_spheres_stay_linear() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("s.toml");
-    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/puma560.urdf");
-    let text = std::fs::read_to_string("tests/fixtures/small.toml")
-        .unwrap()
-        .replace("../../robots/puma560.urdf", urdf);
-    let text = with_points(&text, 150);
-    std::fs::write(&scene, format!("layout = \"simultaneous\"\n{text}")).unwrap();
-    let out = dir.path().join("s.mcap");
-    let st = std::process::Command::new(env!("CARGO_BIN_EXE_planecal"))
-        .args(["sim", "--quiet", "--mode", "kinematic", "--scene"])
-        .arg(&scene)
-        .arg("--out")
-        .arg(&out)
-        .status()
-        .unwrap();
-    assert!(st.success());
-    let bytes = std::fs::read(&out).unwrap();
+    let bytes = simultaneous(Some(150));
     check(&bytes, 3);
     let all = messages(&bytes);
     let n = all["/probe/contact"].len();
@@ -171,6 +138,29 @@ fn a_seek_in_a_long_run_shows_every_contact_once_and_the_spheres_stay_linear() {
     // level once: well under 32 + 8 a contact (cumulative: n / 2).
     assert!(spheres < 40 * n, "{spheres} spheres for {n} contacts");
     assert!(spheres < n * n / 4, "{spheres} spheres for {n} contacts");
+}
+
+/// The recording of the small test scene with its plates all in the cell
+/// (and `points` on each, when given), kinematic.
+fn simultaneous(points: Option<usize>) -> Vec<u8> {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("s.toml");
+    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/puma560.urdf");
+    let text = std::fs::read_to_string("tests/fixtures/small.toml")
+        .unwrap()
+        .replace("../../robots/puma560.urdf", urdf);
+    let text = points.map_or(text.clone(), |n| with_points(&text, n));
+    std::fs::write(&scene, format!("layout = \"simultaneous\"\n{text}")).unwrap();
+    let out = dir.path().join("s.mcap");
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_planecal"))
+        .args(["sim", "--quiet", "--mode", "kinematic", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    std::fs::read(&out).unwrap()
 }
 
 /// `text` with every plate's `points` set to `n`.
