@@ -93,6 +93,13 @@ pub struct CalibrationReport {
     pub identifiability: Identifiability,
     /// The noise the analysis and fit used, in units of the stated noise.
     pub noise_scale: f64,
+    /// The predictions (at the verification points, over the regions) may
+    /// understate the error: the residuals exceed the stated noise and the
+    /// fit is not consistent with it. The covariance counts that excess as
+    /// noise; if it is an effect the model leaves out (a compliance, a
+    /// thermal drift), it moves the tip where the arm works by more than the
+    /// plates show (ur5_bench: predicted 0.134 mm, true 0.380).
+    pub predictions_may_understate: bool,
     /// Plate form errors taken as a random effect: the prior standard
     /// deviation of each plate's shape coefficients, µm (absent: flat plates).
     pub form_sigma_um: Option<f64>,
@@ -193,6 +200,8 @@ impl CalibrationReport {
             plates,
             identifiability: id,
             noise_scale: o.noise_scale,
+            predictions_may_understate: o.noise_scale > 1.0
+                && o.fit.as_ref().is_some_and(|f| !f.consistent),
             form_sigma_um: o.form_sigma.map(|s| s * 1e6),
             partial: o.partial,
             solver: o.calibration.as_ref().map(|c| c.solver.clone()),

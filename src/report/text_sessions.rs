@@ -161,6 +161,9 @@ pub(super) fn regions(r: &CalibrationReport, o: &mut String) {
                 mm(g.predicted_nominal_rms_mm),
                 mm(g.predicted_calibrated_rms_mm)
             );
+            if g.predicted_calibrated_rms_mm.is_some() {
+                *o += &super::text::may_understate(r);
+            }
         }
         if let Some(t) = truth.iter().find(|t| t.name == g.name) {
             let line = |s: &crate::verify::TrackerScore| {
