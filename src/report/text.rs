@@ -12,17 +12,6 @@ pub fn render_warnings(r: &CalibrationReport) -> String {
         .collect()
 }
 
-/// The caveat of a prediction the residuals say may be optimistic (empty when not).
-pub(super) fn may_understate(r: &CalibrationReport) -> String {
-    if !r.predictions_may_understate {
-        return String::new();
-    }
-    format!(
-        "  it may understate the error: the residuals are {:.2}× the stated noise and the fit is not consistent with it; the covariance counts that as noise, but an effect the model leaves out (a compliance, a drift) moves the tip where the arm works by more than the plates show\n",
-        r.noise_scale
-    )
-}
-
 fn identifiability(r: &CalibrationReport, o: &mut String) {
     let id = &r.identifiability;
     o.push_str(
@@ -258,7 +247,7 @@ pub fn render_calibration(r: &CalibrationReport) -> String {
         o += &format!(
             "predicted RMS 3-D error of the calibrated model at the verification points, from its covariance at the noise used: {p:.4} mm (the figure to compare with the achieved RMS of the verification below, where a ground truth gives it)\n"
         );
-        o += &may_understate(r);
+        o += &super::text_sessions::may_understate(r);
     }
     super::text_checks::checks(r, &mut o);
     super::text_sessions::structure(r, &mut o);

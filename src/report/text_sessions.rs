@@ -138,6 +138,17 @@ pub(super) fn structure(r: &CalibrationReport, o: &mut String) {
     }
 }
 
+/// The caveat of a prediction the residuals say may be optimistic (empty when not).
+pub(super) fn may_understate(r: &CalibrationReport) -> String {
+    if !r.predictions_may_understate {
+        return String::new();
+    }
+    format!(
+        "  it may understate the error: the residuals are {:.2}× the stated noise and the fit is not consistent with it; the covariance counts that as noise, but an effect the model leaves out (a compliance, a drift) moves the tip where the arm works by more than the plates show\n",
+        r.noise_scale
+    )
+}
+
 /// The regions where accuracy matters: predicted, and scored by the truth.
 pub(super) fn regions(r: &CalibrationReport, o: &mut String) {
     let truth = r.truth.as_ref().map_or(&[][..], |t| &t.regions[..]);
@@ -162,7 +173,7 @@ pub(super) fn regions(r: &CalibrationReport, o: &mut String) {
                 mm(g.predicted_calibrated_rms_mm)
             );
             if g.predicted_calibrated_rms_mm.is_some() {
-                *o += &super::text::may_understate(r);
+                *o += &may_understate(r);
             }
         }
         if let Some(t) = truth.iter().find(|t| t.name == g.name) {
