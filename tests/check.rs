@@ -11,21 +11,10 @@ use std::path::{Path, PathBuf};
 use common::run;
 
 fn record(dir: &Path, session: &str) -> PathBuf {
-    let out = dir.join(format!("{session}.mcap"));
-    let o = run(&[
-        "sim",
-        "--quiet",
-        "--scene",
-        "scenes/ur5_recheck.toml",
-        "--session",
-        session,
-        "--mode",
-        "kinematic",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    out
+    common::sim_kinematic(
+        dir.join(format!("{session}.mcap")),
+        &["--scene", "scenes/ur5_recheck.toml", "--session", session],
+    )
 }
 
 fn check(args: &[&str]) -> (Option<i32>, String, serde_json::Value, String) {
@@ -106,16 +95,18 @@ fn a_calibrated_arm_is_within_until_a_plate_moves_or_the_payload_changes() {
     ]);
     assert!(e.status.success());
     let f = |n: &str| cell.join(n).to_str().unwrap().to_string();
-    let (code, text, v, err) = check(&[
+    let (contacts, plates, points) = (f("contacts.csv"), f("plates.toml"), f("points.csv"));
+    let exported = [
         "--urdf",
         u,
         "--contacts",
-        &f("contacts.csv"),
+        &contacts,
         "--plates",
-        &f("plates.toml"),
+        &plates,
         "--points",
-        &f("points.csv"),
-    ]);
+        &points,
+    ];
+    let (code, text, v, err) = check(&exported);
     // The plates as from the recording; the points see what the plates
     // cannot: a geometric model of this compliant arm is 0.29 mm off
     // (registered, by the ground truth) where it works.
@@ -127,18 +118,7 @@ fn a_calibrated_arm_is_within_until_a_plate_moves_or_the_payload_changes() {
         text.contains("OUT of tolerance on the tracker points"),
         "{text}"
     );
-    let (code, _, _, _) = check(&[
-        "--urdf",
-        u,
-        "--contacts",
-        &f("contacts.csv"),
-        "--plates",
-        &f("plates.toml"),
-        "--points",
-        &f("points.csv"),
-        "--tolerance-um",
-        "1000",
-    ]);
+    let (code, _, _, _) = check(&[&exported[..], &["--tolerance-um", "1000"]].concat());
     assert_eq!(code, Some(0));
 
     let knocked = record(dir.path(), "knocked");

@@ -8,25 +8,10 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{bin, calibrate};
+use common::{calibrate, sim_kinematic};
 
 fn kinematic(dir: &Path, scene: &str) -> PathBuf {
-    let out = dir.join(format!("{scene}.mcap"));
-    let o = bin()
-        .args([
-            "sim",
-            "--quiet",
-            "--mode",
-            "kinematic",
-            "--scene",
-            scene,
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    out
+    sim_kinematic(dir.join(format!("{scene}.mcap")), &["--scene", scene])
 }
 
 /// (predicted, true) RMS error of the calibrated model over the first region, mm.

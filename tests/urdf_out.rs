@@ -184,21 +184,7 @@ fn the_patched_urdf_changes_only_origins_and_reproduces_the_model() {
 #[test]
 fn calibrate_writes_the_patch_and_both_yaml_files() {
     let dir = tempfile::tempdir().unwrap();
-    let rec = dir.path().join("ur5.mcap");
-    let o = bin()
-        .args([
-            "sim",
-            "--quiet",
-            "--mode",
-            "kinematic",
-            "--scene",
-            "ur5_four_plates",
-            "--out",
-        ])
-        .arg(&rec)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rec = common::sim_kinematic(dir.path().join("ur5.mcap"), &["--scene", "ur5_four_plates"]);
     let (urdf, corr, ur, json) = (
         dir.path().join("ur5.urdf"),
         dir.path().join("c.yaml"),

@@ -54,8 +54,8 @@ pub(super) fn prior(problem: &Problem, sigma: f64) -> (DMatrix<f64>, Vec<usize>)
 /// calibrated one at `calibrated` (or, before a calibration, the analysis's
 /// own prediction); both with what `held` says the robot parameters a
 /// partial model holds at nominal leave at given poses (RMS mm, at their
-/// stated bounds), so the
-/// nominal prediction is the full error model's whatever is estimated.
+/// stated bounds), so the nominal prediction is the full error model's
+/// whatever is estimated.
 pub(super) fn report(
     problem: &Problem,
     poses: &[RegionPoses],

@@ -52,6 +52,23 @@ pub fn record(dir: &Path, scene: &str, edits: &[(&str, &str)]) -> PathBuf {
     out
 }
 
+/// Runs `sim --quiet --mode kinematic` with `args` (the scene and any
+/// more) into `out`; returns `out`.
+pub fn sim_kinematic(out: PathBuf, args: &[&str]) -> PathBuf {
+    let o = bin()
+        .args(["sim", "--quiet", "--mode", "kinematic", "--out"])
+        .arg(&out)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "sim {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    out
+}
+
 /// Runs `calibrate` with `--json` and returns (exit code, stdout, report).
 pub fn calibrate(dir: &Path, args: &[&str]) -> (Option<i32>, String, serde_json::Value) {
     let (code, stdout, _, report) = calibrate_stderr(dir, args);

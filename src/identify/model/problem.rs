@@ -261,16 +261,41 @@ impl Problem {
         r
     }
 
+    /// `f` at every touch, with the touch's `width` outputs (its rows of a
+    /// transposed matrix, contiguous), in parallel from [`PARALLEL_ROWS`]
+    /// touches: (`f`'s values, the outputs, touch by touch).
+    fn per_touch<T: Send>(
+        &self,
+        width: usize,
+        f: impl Fn((usize, &Touch), &mut [f64]) -> T + Sync,
+    ) -> (Vec<T>, Vec<f64>) {
+        use rayon::prelude::*;
+        // Chunks of at least one, so that a width of 0 still visits every touch.
+        let step = width.max(1);
+        let mut out = vec![0.0; step * self.rows()];
+        let touches = self.touches.iter().enumerate();
+        let values = if self.rows() >= PARALLEL_ROWS {
+            out.par_chunks_mut(step)
+                .zip(self.touches.par_iter().enumerate())
+                .map(|(o, it)| f(it, &mut o[..width]))
+                .collect()
+        } else {
+            out.chunks_mut(step)
+                .zip(touches)
+                .map(|(o, it)| f(it, &mut o[..width]))
+                .collect()
+        };
+        out.truncate(width * self.rows());
+        (values, out)
+    }
+
     /// Weighted residuals and their Jacobian (rows × parameters) at `x`.
     pub fn evaluate(&self, x: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
-        use rayon::prelude::*;
         let chain = self.model.apply(&self.nominal, x);
         let planes = self.model.planes(&self.planes, x);
         let n = self.model.len();
         let at = self.model.at(chain.joints.len(), x);
-        // Each touch's row of the Jacobian, contiguous (the transpose's
-        // column), so that the touches can be evaluated in parallel.
-        let row = |(i, t): (usize, &Touch), out: &mut [f64]| -> f64 {
+        let (r, rows_t) = self.per_touch(n, |(i, t), out| {
             let (c, cols) = self.model.tip_jacobian_at(&chain, &at, t);
             let plane = &planes[t.plate];
             let w = 1.0 / self.sigma[i];
@@ -281,28 +306,7 @@ impl Problem {
                 out[k] = d * w;
             }
             plane.residual(&c, self.ball_radius) * w
-        };
-        let mut rows_t = vec![0.0; n * self.rows()];
-        let r: Vec<f64> = if self.rows() >= PARALLEL_ROWS && n > 0 {
-            rows_t
-                .par_chunks_mut(n)
-                .zip(self.touches.par_iter().enumerate())
-                .map(|(out, it)| row(it, out))
-                .collect()
-        } else if n > 0 {
-            self.touches
-                .iter()
-                .enumerate()
-                .zip(rows_t.chunks_mut(n))
-                .map(|(it, out)| row(it, out))
-                .collect()
-        } else {
-            self.touches
-                .iter()
-                .enumerate()
-                .map(|it| row(it, &mut []))
-                .collect()
-        };
+        });
         let mut r = DVector::from_vec(r);
         let mut jac = DMatrix::from_vec(n, self.rows(), rows_t).transpose();
         if let Some(f) = &self.form {
@@ -314,12 +318,10 @@ impl Problem {
     /// The unconstrained point-measurement Jacobian at the same poses: three
     /// rows a contact (the tip's x, y, z), same weights, robot parameters only.
     pub fn point_jacobian(&self, x: &[f64]) -> DMatrix<f64> {
-        use rayon::prelude::*;
         let chain = self.model.apply(&self.nominal, x);
         let n = self.model.robot_count;
         let at = self.model.at(chain.joints.len(), x);
-        // A touch's three rows, contiguous in the transpose (as `evaluate`).
-        let rows = |(i, t): (usize, &Touch), out: &mut [f64]| {
+        let (_, t) = self.per_touch(3 * n, |(i, t), out| {
             let (_, cols) = self.model.tip_jacobian_at(&chain, &at, t);
             let w = 1.0 / self.sigma[i];
             for (k, col) in cols.iter().enumerate() {
@@ -327,20 +329,7 @@ impl Problem {
                     out[a * n + k] = col[a] * w;
                 }
             }
-        };
-        let mut t = vec![0.0; 3 * n * self.rows()];
-        if n > 0 {
-            let touches = self.touches.iter().enumerate();
-            if self.rows() >= PARALLEL_ROWS {
-                t.par_chunks_mut(3 * n)
-                    .zip(self.touches.par_iter().enumerate())
-                    .for_each(|(out, it)| rows(it, out));
-            } else {
-                t.chunks_mut(3 * n)
-                    .zip(touches)
-                    .for_each(|(out, it)| rows(it, out));
-            }
-        }
+        });
         DMatrix::from_vec(n, 3 * self.rows(), t).transpose()
     }
 }
