@@ -10,6 +10,20 @@ use crate::identify::model::{ErrorModel, Kind, tangents};
 use crate::robot::{Chain, JointKind};
 use crate::scene::Plane;
 
+/// Per-thread buffers of [`ErrorModel::tip_columns_at`] (it runs once a
+/// touch and evaluation: its allocations were a tenth of the time).
+#[derive(Default)]
+struct Scratch {
+    /// (parent link, joint frame) world poses, by chain index.
+    frames: Vec<(Isometry3<f64>, Isometry3<f64>)>,
+    tau: Vec<f64>,
+    motion: Vec<f64>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::default();
+}
+
 /// The part of the tip Jacobian that depends on the parameter errors only:
 /// per joint, the right Jacobian of its rotation error times each axis.
 #[derive(Debug, Clone)]
@@ -83,51 +97,74 @@ impl ErrorModel {
         at: &AtX,
         touch: &Touch,
     ) -> (Point3<f64>, Vec<Vector3<f64>>) {
-        let q = &touch.link_side(chain);
-        // Each movable joint's torque and motion, by chain index (0 when unknown).
-        let (mut tau, mut motion) = (vec![0.0; chain.joints.len()], vec![0.0; chain.joints.len()]);
-        let movable = (0..chain.joints.len()).filter(|&j| chain.joints[j].is_movable());
-        for (k, j) in movable.enumerate() {
-            tau[j] = touch.torque.get(k).copied().unwrap_or(0.0);
-            motion[j] = touch.motion.get(k).copied().unwrap_or(0.0);
-        }
-        // World pose of each parent link and of each joint frame.
-        let mut parent = Vec::with_capacity(chain.joints.len());
-        let mut frame = Vec::with_capacity(chain.joints.len());
-        let mut t = Isometry3::identity();
-        let mut qi = q.iter();
-        for joint in &chain.joints {
-            parent.push(t);
-            let f = t * joint.origin;
-            frame.push(f);
-            let v = if joint.is_movable() {
-                *qi.next().expect("readings match the chain")
-            } else {
-                0.0
-            };
-            t = f * joint.motion(v);
-        }
-        let c = Point3::from(t.translation.vector);
-        let g = touch.growth(chain);
-        let w = touch.approach.weights();
-        let lever = |j: usize| c - Point3::from(frame[j].translation.vector);
-        let offset = |joint: usize| {
-            let (f, joint_) = (&frame[joint], &chain.joints[joint]);
-            let a = f.rotation * joint_.axis.into_inner();
-            if joint_.kind == JointKind::Prismatic {
-                a
-            } else {
-                a.cross(&lever(joint))
+        let mut cols = Vec::with_capacity(self.robot_count);
+        let c = self.tip_columns_at(chain, at, touch, 0..self.robot_count, |_, col| {
+            cols.push(col)
+        });
+        (c, cols)
+    }
+
+    /// The tip as [`Self::tip_jacobian_at`] gives it, and its columns for
+    /// the robot parameters `which` alone, each handed to `emit` with its
+    /// index (the same arithmetic column by column, so the same bits).
+    /// Long: the forward pass and the column of each kind of parameter
+    /// share the frames, the lever and the torques; split, they would
+    /// travel between the parts.
+    pub fn tip_columns_at(
+        &self,
+        chain: &Chain,
+        at: &AtX,
+        touch: &Touch,
+        which: impl IntoIterator<Item = usize>,
+        mut emit: impl FnMut(usize, Vector3<f64>),
+    ) -> Point3<f64> {
+        SCRATCH.with_borrow_mut(|s| {
+            let joints = chain.joints.len();
+            // Each movable joint's torque and motion, by chain index (0 when unknown).
+            s.tau.clear();
+            s.tau.resize(joints, 0.0);
+            s.motion.clear();
+            s.motion.resize(joints, 0.0);
+            s.frames.clear();
+            let movable = (0..joints).filter(|&j| chain.joints[j].is_movable());
+            for (k, j) in movable.enumerate() {
+                s.tau[j] = touch.torque.get(k).copied().unwrap_or(0.0);
+                s.motion[j] = touch.motion.get(k).copied().unwrap_or(0.0);
             }
-        };
-        let cols = self.params[..self.robot_count]
-            .iter()
-            .filter_map(|p| {
-                let col = match p.kind {
+            // World pose of each parent link and of each joint frame.
+            let q = &touch.link_side(chain);
+            let mut t = Isometry3::identity();
+            let mut qi = q.iter();
+            for joint in &chain.joints {
+                let f = t * joint.origin;
+                s.frames.push((t, f));
+                let v = if joint.is_movable() {
+                    *qi.next().expect("readings match the chain")
+                } else {
+                    0.0
+                };
+                t = f * joint.motion(v);
+            }
+            let (frames, tau, motion) = (&s.frames, &s.tau, &s.motion);
+            let c = Point3::from(t.translation.vector);
+            let g = touch.growth(chain);
+            let w = touch.approach.weights();
+            let lever = |j: usize| c - Point3::from(frames[j].1.translation.vector);
+            let offset = |joint: usize| {
+                let (f, joint_) = (&frames[joint].1, &chain.joints[joint]);
+                let a = f.rotation * joint_.axis.into_inner();
+                if joint_.kind == JointKind::Prismatic {
+                    a
+                } else {
+                    a.cross(&lever(joint))
+                }
+            };
+            for k in which {
+                let col = match self.params[k].kind {
                     Kind::Translation { joint, axis } => {
-                        parent[joint].rotation * Vector3::<f64>::ith(axis, 1.0)
+                        frames[joint].0.rotation * Vector3::<f64>::ith(axis, 1.0)
                     }
-                    Kind::Rotation { joint, axis } => (frame[joint].rotation
+                    Kind::Rotation { joint, axis } => (frames[joint].1.rotation
                         * at.rotation_columns[joint][axis])
                         .cross(&lever(joint)),
                     Kind::Offset { joint, .. } => offset(joint),
@@ -139,17 +176,17 @@ impl ErrorModel {
                     Kind::Thermal => c.coords * touch.time / g,
                     // A pretravel takes the touch back along the approach
                     // (not grown: the probe's, not the links').
-                    Kind::Pretravel { term } => return Some(-touch.approach.dir * w[term]),
+                    Kind::Pretravel { term } => {
+                        emit(k, -touch.approach.dir * w[term]);
+                        continue;
+                    }
                     // Robot parameters come first: none of these among them.
-                    Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => return None,
+                    Kind::PlaneTilt { .. } | Kind::PlaneOffset { .. } => continue,
                 };
-                Some(col * g)
-            })
-            .collect();
-        (
-            Point3::from(c.coords * g - touch.approach.shift(chain)),
-            cols,
-        )
+                emit(k, col * g);
+            }
+            Point3::from(c.coords * g - touch.approach.shift(chain))
+        })
     }
 
     /// d(plane distance of `c`)/d(plane parameters of plate `s`) at `x`, as

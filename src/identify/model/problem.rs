@@ -315,6 +315,54 @@ impl Problem {
         (r, jac)
     }
 
+    /// The weighted residuals and the Jacobian's columns `cols` (parameter
+    /// indices), column `i` × `scale[i]`: what [`Self::evaluate`] and then
+    /// selecting and scaling those columns gives, to the bit, without
+    /// computing the others (the solver's restricted problem).
+    pub fn evaluate_columns(
+        &self,
+        x: &[f64],
+        cols: &[usize],
+        scale: &[f64],
+    ) -> (DVector<f64>, DMatrix<f64>) {
+        if self.form.is_some() {
+            // Whitening mixes rows across every column: select after it.
+            let (r, j) = self.evaluate(x);
+            let mut js = j.select_columns(cols);
+            for (i, s) in scale.iter().enumerate() {
+                js.column_mut(i).scale_mut(*s);
+            }
+            return (r, js);
+        }
+        let chain = self.model.apply(&self.nominal, x);
+        let planes = self.model.planes(&self.planes, x);
+        let at = self.model.at(chain.joints.len(), x);
+        let nr = self.model.robot_count;
+        let mut pos = vec![usize::MAX; self.model.len()];
+        cols.iter().enumerate().for_each(|(i, &k)| pos[k] = i);
+        let robot: Vec<usize> = cols.iter().copied().filter(|&k| k < nr).collect();
+        let plane_cols = robot.len() < cols.len();
+        let (r, rows_t) = self.per_touch(cols.len(), |(i, t), out| {
+            let plane = &planes[t.plate];
+            let w = 1.0 / self.sigma[i];
+            let c = self
+                .model
+                .tip_columns_at(&chain, &at, t, robot.iter().copied(), |k, col| {
+                    out[pos[k]] = plane.normal.dot(&col) * w * scale[pos[k]];
+                });
+            if plane_cols {
+                for (k, d) in self.model.plane_derivatives(&self.planes, x, t.plate, &c) {
+                    if let Some(&p) = pos.get(k).filter(|&&p| p != usize::MAX) {
+                        out[p] = d * w * scale[p];
+                    }
+                }
+            }
+            plane.residual(&c, self.ball_radius) * w
+        });
+        let jac = DMatrix::from_vec(cols.len(), self.rows(), rows_t).transpose();
+        (DVector::from_vec(r), jac)
+    }
+
     /// The unconstrained point-measurement Jacobian at the same poses: three
     /// rows a contact (the tip's x, y, z), same weights, robot parameters only.
     pub fn point_jacobian(&self, x: &[f64]) -> DMatrix<f64> {

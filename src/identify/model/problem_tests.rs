@@ -121,3 +121,27 @@ fn residuals_alone_are_the_bits_evaluate_gives() {
         assert_eq!(p.weighted_residuals(&x), p.evaluate(&x).0);
     }
 }
+
+#[test]
+fn selected_columns_are_the_bits_evaluate_gives() {
+    for (planes, form) in [(false, false), (true, false), (true, true)] {
+        let (p, x) = problem(planes);
+        let p = if form { p.with_form(1e-4) } else { p };
+        let (r, jac) = p.evaluate(&x);
+        let n = p.model.len();
+        // Robot and plane columns, out of order, each with its own scale.
+        let cols: Vec<usize> = (0..n).rev().step_by(3).collect();
+        let scale: Vec<f64> = cols.iter().map(|&k| 1e-3 * (1 + k % 5) as f64).collect();
+        assert!(cols.iter().any(|&k| k >= p.model.robot_count) == planes);
+        let (rc, jc) = p.evaluate_columns(&x, &cols, &scale);
+        assert_eq!(rc, r);
+        for (i, &k) in cols.iter().enumerate() {
+            assert_eq!(
+                jc.column(i),
+                jac.column(k) * scale[i],
+                "{}",
+                p.model.params[k].name
+            );
+        }
+    }
+}

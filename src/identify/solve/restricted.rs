@@ -17,6 +17,21 @@ pub const PRIOR_SIGMA: f64 = 0.577_350_269_189_625_8; // 1/√3
 /// the solver needs of a problem (plate-constrained or point measurement).
 pub(crate) trait Residuals {
     fn residuals(&self, x: &[f64]) -> (DVector<f64>, DMatrix<f64>);
+    /// The residuals and the Jacobian's columns `cols`, column `i` ×
+    /// `scale[i]` (the restricted problem's).
+    fn residuals_on(
+        &self,
+        x: &[f64],
+        cols: &[usize],
+        scale: &[f64],
+    ) -> (DVector<f64>, DMatrix<f64>) {
+        let (r, j) = self.residuals(x);
+        let mut js = j.select_columns(cols);
+        for (i, s) in scale.iter().enumerate() {
+            js.column_mut(i).scale_mut(*s);
+        }
+        (r, js)
+    }
     /// The parameters `x` holds.
     fn params(&self) -> &[Param];
     /// The cost of residuals at rounding level ([`LmOptions::exact_cost`]).
@@ -37,6 +52,14 @@ const ROUNDING: f64 = 1e-13;
 impl Residuals for Problem {
     fn residuals(&self, x: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
         self.evaluate(x)
+    }
+    fn residuals_on(
+        &self,
+        x: &[f64],
+        cols: &[usize],
+        scale: &[f64],
+    ) -> (DVector<f64>, DMatrix<f64>) {
+        self.evaluate_columns(x, cols, scale)
     }
     fn params(&self) -> &[Param] {
         &self.model.params
@@ -99,11 +122,9 @@ impl<P> Restricted<'_, P> {
 
 impl<P: Residuals> LeastSquares for Restricted<'_, P> {
     fn evaluate(&self, z: &DVector<f64>) -> (DVector<f64>, DMatrix<f64>) {
-        let (mut r, j) = self.problem.residuals(&self.full(z));
-        let mut js = j.select_columns(self.selected);
-        for (i, s) in self.scale.iter().enumerate() {
-            js.column_mut(i).scale_mut(*s);
-        }
+        let (mut r, mut js) = self
+            .problem
+            .residuals_on(&self.full(z), self.selected, &self.scale);
         if let Some(w) = self.extra.rows {
             for (i, w) in w.iter().enumerate() {
                 r[i] *= w;
