@@ -69,6 +69,9 @@ pub fn rank(s: &[f64], tol_rel: f64, floor: f64) -> usize {
     s.iter().filter(|&&v| v > tol).count()
 }
 
+/// Remaining norms² within this fraction of the largest are a tie.
+const TIE: f64 = 1e-9;
+
 /// Greedy QR with column pivoting: picks `count` of `candidates`, each time
 /// the column with the largest part orthogonal to those already picked.
 pub fn pivot(m: &DMatrix<f64>, candidates: &[usize], count: usize) -> Vec<usize> {
@@ -78,11 +81,15 @@ pub fn pivot(m: &DMatrix<f64>, candidates: &[usize], count: usize) -> Vec<usize>
         .collect();
     let mut picked = Vec::new();
     while picked.len() < count && !cols.is_empty() {
-        let (best, _) = cols
-            .iter()
-            .enumerate()
-            .map(|(i, (_, v))| (i, v.norm_squared()))
-            .fold((0, -1.0), |a, b| if b.1 > a.1 { b } else { a });
+        // Equivalent parameters (a base translation and the next joint's,
+        // say) tie to rounding: the lowest index among them wins, whatever
+        // the rounding of the arithmetic that got here.
+        let norms: Vec<f64> = cols.iter().map(|(_, v)| v.norm_squared()).collect();
+        let top = norms.iter().copied().fold(0.0, f64::max);
+        let best = (0..cols.len())
+            .filter(|&i| norms[i] >= top * (1.0 - TIE))
+            .min_by_key(|&i| cols[i].0)
+            .unwrap_or(0);
         let (c, v) = cols.swap_remove(best);
         let norm = v.norm();
         if norm == 0.0 {
@@ -97,6 +104,15 @@ pub fn pivot(m: &DMatrix<f64>, candidates: &[usize], count: usize) -> Vec<usize>
     }
     picked.sort_unstable();
     picked
+}
+
+/// `m`'s R factor (a QR's) when it has more rows than columns, else `m`:
+/// the same inner products of its columns, so the same ranks, pivots,
+/// singular values and right singular vectors, which are all the analysis
+/// reads of its Jacobians, at a column count's rows instead of a contact
+/// count's (one QR where each SVD and pivot ran on thousands of rows).
+pub fn compressed(m: DMatrix<f64>) -> DMatrix<f64> {
+    if m.nrows() > m.ncols() { m.qr().r() } else { m }
 }
 
 /// Scales the columns of `m` by `scale`.
@@ -203,5 +219,42 @@ mod tests {
         assert!((b.transpose() * &b - DMatrix::<f64>::identity(2, 2)).amax() < 1e-12);
         // e2 is (almost) unseen: the basis spans e0 and e1.
         assert!(b.row(2).amax() < 1e-9);
+    }
+
+    #[test]
+    fn equivalent_columns_tie_to_the_lowest_index_whatever_the_rounding() {
+        // Column 1 is column 0 with a rounding-sized excess, then a real one.
+        for (excess, first) in [(1e-14, 0), (-1e-14, 0), (1e-3, 1)] {
+            let a = DMatrix::from_column_slice(2, 2, &[0.6, 0.8, 0.6 * (1.0 + excess), 0.8]);
+            assert_eq!(pivot(&a, &[0, 1], 1), vec![first], "{excess}");
+            assert_eq!(pivot(&a, &[1, 0], 1), vec![first], "{excess}");
+        }
+    }
+
+    #[test]
+    fn the_r_factor_chooses_as_the_tall_matrix_does() {
+        // 40 rows of 5 columns, two of them equivalent, one unseen.
+        let tall = DMatrix::from_fn(40, 5, |i, k| match k {
+            0 | 3 => ((i * 7 % 11) as f64 - 5.0) * 0.1,
+            1 => ((i * i) % 13) as f64 * 0.01,
+            2 => (i as f64 * 0.3).sin(),
+            _ => 0.0,
+        });
+        let r = compressed(tall.clone());
+        assert_eq!((r.nrows(), r.ncols()), (5, 5));
+        let (a, b) = (
+            choose(&tall, &[0, 1, 2, 3, 4], 3, 1e-7, 0.0),
+            choose(&r, &[0, 1, 2, 3, 4], 3, 1e-7, 0.0),
+        );
+        assert_eq!(
+            (&a.identifiable, &a.selected),
+            (&b.identifiable, &b.selected)
+        );
+        assert_eq!(a.identifiable, vec![0, 1, 2]);
+        for (x, y) in a.singular_values.iter().zip(&b.singular_values) {
+            assert!((x - y).abs() < 1e-12 * x.max(1.0), "{x} {y}");
+        }
+        // A wide matrix is its own.
+        assert_eq!(compressed(tall.transpose()), tall.transpose());
     }
 }
