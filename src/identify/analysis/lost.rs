@@ -69,14 +69,54 @@ impl Visibility {
         let v_t = svd.v_t?;
         let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
         order.sort_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]));
-        Some(Visibility {
-            gamma: order.iter().map(|&i| svd.singular_values[i]).collect(),
-            directions: order
-                .iter()
-                .map(|&i| &r_inv * v_t.row(i).transpose())
-                .collect(),
-        })
+        let mut gamma: Vec<f64> = order.iter().map(|&i| svd.singular_values[i]).collect();
+        let mut directions: Vec<DVector<f64>> = order
+            .iter()
+            .map(|&i| &r_inv * v_t.row(i).transpose())
+            .collect();
+        let zero = gamma.iter().take_while(|&&g| g < UNSEEN).count();
+        if zero > 0 {
+            directions.splice(..zero, canonical(&directions[..zero]));
+            gamma[..zero].iter_mut().for_each(|g| *g = 0.0);
+        }
+        Some(Visibility { gamma, directions })
     }
+}
+
+/// A visibility below this is zero to rounding: the plates see nothing of
+/// the direction (a single plate's lost rotation about its normal). Seen
+/// ones are orders of magnitude above (1e-7 and up in the shipped cells).
+const UNSEEN: f64 = 1e-10;
+
+/// The basis of the span of `dirs` (columns: scaled parameters over the
+/// candidates) that does not depend on the basis given: the parameter the
+/// span moves most is pivot of the first direction, the one it moves most
+/// apart from that of the second, and so on (pivoted Cholesky of the span's
+/// projector, ties to the lowest index), and each direction is 1 at its own
+/// pivot and 0 at the others'. Several exactly lost directions have no
+/// order among themselves; their SVD basis moved with the rounding.
+fn canonical(dirs: &[DVector<f64>]) -> Vec<DVector<f64>> {
+    let d = DMatrix::from_columns(dirs);
+    let q = d.clone().qr().q();
+    let mut p = &q * q.transpose();
+    let mut pivots = Vec::with_capacity(dirs.len());
+    for _ in 0..dirs.len() {
+        let top = (0..p.nrows()).map(|i| p[(i, i)]).fold(0.0, f64::max);
+        let Some(k) = (0..p.nrows()).find(|&i| p[(i, i)] >= top * (1.0 - 1e-9)) else {
+            return dirs.to_vec();
+        };
+        if top <= 0.0 {
+            return dirs.to_vec();
+        }
+        pivots.push(k);
+        let col = p.column(k) / p[(k, k)].sqrt();
+        p -= &col * col.transpose();
+    }
+    let Some(inv) = d.select_rows(&pivots).try_inverse() else {
+        return dirs.to_vec();
+    };
+    let b = d * inv;
+    b.column_iter().map(|c| c.into_owned()).collect()
 }
 
 /// The `count` least visible directions, in physical units scaled so the
@@ -209,4 +249,28 @@ pub(super) fn plate_name(problem: &Problem, s: usize) -> String {
         .get(s)
         .cloned()
         .unwrap_or_else(|| format!("plate{s}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_canonical_basis_of_a_span_is_the_same_from_any_basis_of_it() {
+        // A 2-D span in 4 parameters, given in two bases.
+        let a = DVector::from_vec(vec![0.2, 1.0, 0.0, -0.4]);
+        let b = DVector::from_vec(vec![0.0, 0.5, 1.0, 0.3]);
+        let one = canonical(&[a.clone(), b.clone()]);
+        let other = canonical(&[&a * 0.7 - &b * 2.0, &a * -1.3 + &b * 0.4]);
+        for (x, y) in one.iter().zip(&other) {
+            assert!((x - y).amax() < 1e-12, "{x} {y}");
+        }
+        // Each is 1 at its own pivot and 0 at the other's: the parameter the
+        // span moves most (index 1) first, then index 2.
+        assert!((one[0][1] - 1.0).abs() < 1e-12 && one[0][2].abs() < 1e-12);
+        assert!((one[1][2] - 1.0).abs() < 1e-12 && one[1][1].abs() < 1e-12);
+        // Every direction stays in the span: (a, b) still spans it.
+        let m = DMatrix::from_columns(&[a, b, one[0].clone(), one[1].clone()]);
+        assert_eq!(SVD::new(m, false, false).rank(1e-9), 2);
+    }
 }
