@@ -14,8 +14,10 @@ use crate::scene::Plane;
 /// touch and evaluation: its allocations were a tenth of the time).
 #[derive(Default)]
 struct Scratch {
-    /// (parent link, joint frame) world poses, by chain index.
-    frames: Vec<(Isometry3<f64>, Isometry3<f64>)>,
+    /// Per joint (chain index): the world rotation of its parent link and
+    /// of its frame, as matrices (a column is then an axis, where the
+    /// quaternions took a rotation a column), and its frame's origin, m.
+    frames: Vec<(Matrix3<f64>, Matrix3<f64>, Vector3<f64>)>,
     tau: Vec<f64>,
     motion: Vec<f64>,
 }
@@ -72,7 +74,8 @@ impl ErrorModel {
     }
 
     /// The tip alone, as [`Self::tip_jacobian_at`] computes it (the same
-    /// products in the same order, so the same bits).
+    /// products in the same order, so the same bits; the columns alone go
+    /// through rotation matrices).
     pub fn tip(&self, chain: &Chain, touch: &Touch) -> Point3<f64> {
         let q = &touch.link_side(chain);
         let mut t = Isometry3::identity();
@@ -137,7 +140,11 @@ impl ErrorModel {
             let mut qi = q.iter();
             for joint in &chain.joints {
                 let f = t * joint.origin;
-                s.frames.push((t, f));
+                s.frames.push((
+                    t.rotation.to_rotation_matrix().into_inner(),
+                    f.rotation.to_rotation_matrix().into_inner(),
+                    f.translation.vector,
+                ));
                 let v = if joint.is_movable() {
                     *qi.next().expect("readings match the chain")
                 } else {
@@ -149,10 +156,10 @@ impl ErrorModel {
             let c = Point3::from(t.translation.vector);
             let g = touch.growth(chain);
             let w = touch.approach.weights();
-            let lever = |j: usize| c - Point3::from(frames[j].1.translation.vector);
+            let lever = |j: usize| c - Point3::from(frames[j].2);
             let offset = |joint: usize| {
                 let (f, joint_) = (&frames[joint].1, &chain.joints[joint]);
-                let a = f.rotation * joint_.axis.into_inner();
+                let a = f * joint_.axis.into_inner();
                 if joint_.kind == JointKind::Prismatic {
                     a
                 } else {
@@ -161,12 +168,10 @@ impl ErrorModel {
             };
             for k in which {
                 let col = match self.params[k].kind {
-                    Kind::Translation { joint, axis } => {
-                        frames[joint].0.rotation * Vector3::<f64>::ith(axis, 1.0)
+                    Kind::Translation { joint, axis } => frames[joint].0.column(axis).into_owned(),
+                    Kind::Rotation { joint, axis } => {
+                        (frames[joint].1 * at.rotation_columns[joint][axis]).cross(&lever(joint))
                     }
-                    Kind::Rotation { joint, axis } => (frames[joint].1.rotation
-                        * at.rotation_columns[joint][axis])
-                        .cross(&lever(joint)),
                     Kind::Offset { joint, .. } => offset(joint),
                     // A compliance moves the joint by its torque per unit.
                     Kind::Compliance { joint } => offset(joint) * tau[joint],
