@@ -45,7 +45,34 @@ fn parallel_plates_lose_five_directions_and_exit_3() {
     let (code, r) = analyze("parallel_plates");
     assert_eq!(code, Some(3));
     assert_eq!(r["verdict"], "unobservable");
-    assert_eq!(r["lost_directions"].as_array().unwrap().len(), 5);
+    let lost = r["lost_directions"].as_array().unwrap();
+    assert_eq!(lost.len(), 5);
+    // Horizontal plates at three heights see nothing of the base's and the
+    // shoulder's in-plane shifts nor of the turn about the vertical: each
+    // is a direction of its own, led by its parameter at +1, unseen, with
+    // no residual on any plate (not rounding's).
+    let names: Vec<&str> = lost
+        .iter()
+        .map(|d| d["components"][0][0].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "joint1.dx",
+            "joint1.dy",
+            "joint1.drz",
+            "joint2.dx",
+            "joint2.dy"
+        ]
+    );
+    for d in lost {
+        let lead = d["components"][0][1].as_f64().unwrap();
+        assert!((lead - 1.0).abs() < 1e-12, "{d}");
+        assert_eq!(f(d, &["relative_visibility"]), 0.0);
+        for p in d["plates"].as_array().unwrap() {
+            assert_eq!(f(p, &["residual_mm"]), 0.0, "{p}");
+        }
+    }
 }
 
 #[test]

@@ -83,6 +83,9 @@ impl Visibility {
     }
 }
 
+/// A mean residual below this (mm) is rounding: a picometre.
+const RESIDUAL_ROUNDING_MM: f64 = 1e-9;
+
 /// A visibility below this is zero to rounding: the plates see nothing of
 /// the direction (a single plate's lost rotation about its normal). Seen
 /// ones are orders of magnitude above (1e-7 and up in the shipped cells).
@@ -144,7 +147,15 @@ pub(super) fn lost_directions(
                 phys[c] = v[j] * scale[c];
             }
             let big = phys.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-            let unit = if big > 0.0 { 1e-3 / big } else { 0.0 };
+            // A direction has no sign of its own: its leading component
+            // (the first of the largest, to rounding) is made positive.
+            let lead = phys.iter().find(|p| p.abs() >= big * (1.0 - 1e-9));
+            let sign = if lead.is_some_and(|p| *p < 0.0) {
+                -1.0
+            } else {
+                1.0
+            };
+            let unit = if big > 0.0 { sign * 1e-3 / big } else { 0.0 };
             phys.iter_mut().for_each(|p| *p *= unit);
             let mut components: Vec<(String, f64)> = phys
                 .iter()
@@ -236,7 +247,11 @@ fn plate_effects(
             }
             PlateEffect {
                 plate: plate_name(problem, s),
-                residual_mm: res / count * 1e3,
+                // An exactly lost direction's residual is rounding (1e-16 mm):
+                // zero below a picometre.
+                residual_mm: Some(res / count * 1e3)
+                    .filter(|r| *r >= RESIDUAL_ROUNDING_MM)
+                    .unwrap_or(0.0),
                 in_plane_mm: inp / count * 1e3,
             }
         })

@@ -130,21 +130,17 @@ struct Core {
     choice: select::Choice,
 }
 
-/// `compress`: the Jacobians' R factors in place of the Jacobians
-/// ([`compressed`]): the same choice, for the solver's re-selection rounds,
-/// which read nothing else. The analysis reads the lost directions, whose
-/// basis is arbitrary where several are exactly lost (a single plate's): it
-/// keeps the full Jacobians, so that its basis stays the one it reports.
-fn core(problem: &Problem, at: &[f64], scaling: &Scaling, th: &Thresholds, compress: bool) -> Core {
+/// The Jacobians enter as their R factors ([`compressed`]): every rank,
+/// pivot, singular value and direction read of them is the same.
+fn core(problem: &Problem, at: &[f64], scaling: &Scaling, th: &Thresholds) -> Core {
     let model = &problem.model;
     let n = model.len();
     let nr = model.robot_count;
     let x0 = at.to_vec();
     let scale: Vec<f64> = model.params.iter().map(|p| scaling.of(p)).collect();
     let (_, jac) = problem.evaluate(&x0);
-    let squeeze = |m: DMatrix<f64>| if compress { compressed(m) } else { m };
-    let js = squeeze(scaled(&jac, &scale));
-    let jps = squeeze(scaled(&problem.point_jacobian(&x0), &scale[..nr]));
+    let js = compressed(scaled(&jac, &scale));
+    let jps = compressed(scaled(&problem.point_jacobian(&x0), &scale[..nr]));
     let floor = if problem.weighted && th.practical {
         1.0
     } else {
@@ -182,7 +178,7 @@ fn core(problem: &Problem, at: &[f64], scaling: &Scaling, th: &Thresholds, compr
 /// The parameters to estimate at `at`, as [`analyse`] selects them, without
 /// the rest of the analysis (for the solver's re-selection rounds).
 pub fn selection(problem: &Problem, at: &[f64], scaling: &Scaling, th: &Thresholds) -> Vec<usize> {
-    core(problem, at, scaling, th, true).choice.selected
+    core(problem, at, scaling, th).choice.selected
 }
 
 /// Analyses `problem` at the parameter errors `at` (the nominal model when
@@ -213,7 +209,7 @@ pub fn analyse(
         lost,
         rank_plane,
         choice,
-    } = core(problem, at, scaling, th, false);
+    } = core(problem, at, scaling, th);
     let sv_plane = singular_values(&js);
     let plane_params = n - nr;
     let select::Choice {
