@@ -151,12 +151,28 @@ pub fn minimize<P: LeastSquares>(problem: &P, x0: DVector<f64>, opt: &LmOptions)
         if step.norm() <= opt.step_tolerance * (x.norm() + opt.step_tolerance) && moderate {
             return done(x, cost, it, evaluations, Termination::StepConverged);
         }
+        // What the linear model promises of the step (its cost there is
+        // cost − predicted). When even that is below the cost tolerance the
+        // step is the last: it is taken, with the model's cost, and the
+        // evaluation that would only confirm convergence is saved (one a
+        // solve; what it could show differs from the model's cost by the
+        // step's second order, far below the tolerance).
+        let predicted = 0.5 * step.dot(&(step.scale(mu) - &g));
+        if predicted > 0.0 && predicted < opt.cost_tolerance * cost && moderate {
+            let cost = cost - predicted;
+            return done(
+                &x + &step,
+                cost,
+                it,
+                evaluations,
+                Termination::CostConverged,
+            );
+        }
         let trial = &x + &step;
         let (r2, j2) = problem.evaluate(&trial);
         evaluations += 1;
         let cost2 = 0.5 * r2.norm_squared();
         // Gain ratio: actual reduction over the one the linear model predicts.
-        let predicted = 0.5 * step.dot(&(step.scale(mu) - &g));
         let rho = if predicted > 0.0 {
             (cost - cost2) / predicted
         } else {
@@ -320,6 +336,8 @@ mod tests {
         assert!(res.termination.converged());
         // Normal equations: x = (7/6, 1/2).
         assert!((res.x[0] - 7.0 / 6.0).abs() < 1e-9 && (res.x[1] - 0.5).abs() < 1e-9);
+        // The step after it promises nothing: no evaluation is spent on it.
+        assert_eq!(res.evaluations, 2, "{res:?}");
     }
 }
 
