@@ -4,7 +4,7 @@
 //! enforced by clamping, several seeds; a goal that no seed reaches within
 //! tolerance is reported as a failure, never returned approximately.
 
-use nalgebra::{DMatrix, DVector, Point3, Unit, Vector3};
+use nalgebra::{DMatrix, DVector, Point3, SMatrix, SVector, Unit, Vector3};
 
 use super::chain::{Chain, direction_jacobian, position_jacobian};
 
@@ -85,15 +85,27 @@ pub fn refine(chain: &Chain, goal: &Goal, seed: &[f64], opt: &IkOptions) -> (Vec
         if pe <= opt.position_tolerance && ae <= opt.axis_tolerance {
             break;
         }
-        // dq = Jᵀ (J Jᵀ + λ² I)⁻¹ e
-        let mut jjt = &jac * jac.transpose();
-        for d in 0..rows {
-            jjt[(d, d)] += lambda * lambda;
-        }
-        let Some(y) = jjt.cholesky().map(|c| c.solve(&e)) else {
+        // dq = Jᵀ (J Jᵀ + λ² I)⁻¹ e. With the tool axis on an arm of more
+        // than five joints, at fixed size: the general product's packing and
+        // threads cost more than a 6 × 6's arithmetic, and the fused
+        // multiply-adds in order are the bits that product gives (nalgebra
+        // hands it to matrixmultiply above five columns), so the
+        // recordings stay as they were.
+        let y: Option<Vec<f64>> = if rows == 6 && q.len() > 5 {
+            damped_solve::<6>(&jac, &e, lambda).map(|y| y.as_slice().to_vec())
+        } else {
+            let mut jjt = &jac * jac.transpose();
+            for d in 0..rows {
+                jjt[(d, d)] += lambda * lambda;
+            }
+            jjt.cholesky().map(|c| c.solve(&e).as_slice().to_vec())
+        };
+        let Some(y) = y else {
             break;
         };
-        let mut dq = jac.transpose() * y;
+        let mut dq = DVector::<f64>::from_fn(q.len(), |k, _| {
+            (0..rows).map(|d| jac[(d, k)] * y[d]).sum::<f64>()
+        });
         let big = dq.amax();
         if big > opt.max_step {
             dq *= opt.max_step / big;
@@ -154,6 +166,61 @@ fn residual(
         e.fixed_rows_mut::<3>(3).copy_from(&(-c * opt.axis_weight));
     }
     (e, jac)
+}
+
+/// (J Jᵀ + λ² I)⁻¹ e for a Jacobian of `R` rows, J Jᵀ summed as fused
+/// multiply-adds over the columns in order; None when not positive definite.
+fn damped_solve<const R: usize>(
+    jac: &DMatrix<f64>,
+    e: &DVector<f64>,
+    lambda: f64,
+) -> Option<SVector<f64, R>> {
+    let mut jjt = gram::<R>(jac);
+    for d in 0..R {
+        jjt[(d, d)] += lambda * lambda;
+    }
+    let e = SVector::<f64, R>::from_fn(|a, _| e[a]);
+    jjt.cholesky().map(|c| c.solve(&e))
+}
+
+/// J Jᵀ, each entry fused multiply-adds over the columns in order: the
+/// processor's instruction where it has one (the library's fma is a call,
+/// a fifth of the study's time), the exact software one elsewhere.
+fn gram<const R: usize>(jac: &DMatrix<f64>) -> SMatrix<f64, R, R> {
+    assert_eq!(jac.nrows(), R, "a Jacobian of {R} rows");
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the processor has FMA, checked just above.
+        return unsafe { gram_fma::<R>(jac) };
+    }
+    gram_in_order::<R>(jac)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+fn gram_fma<const R: usize>(jac: &DMatrix<f64>) -> SMatrix<f64, R, R> {
+    gram_in_order::<R>(jac)
+}
+
+// Plain loops, inlined: a closure handed to a constructor is compiled
+// apart, without the caller's FMA.
+#[inline(always)]
+fn gram_in_order<const R: usize>(jac: &DMatrix<f64>) -> SMatrix<f64, R, R> {
+    let (n, v) = (jac.ncols(), jac.as_slice());
+    let mut m = SMatrix::<f64, R, R>::zeros();
+    for a in 0..R {
+        // fma(x, y, z) is fma(y, x, z) to the bit: the lower half mirrors.
+        for b in a..R {
+            let mut acc = 0.0f64;
+            for k in 0..n {
+                // Column-major: (a, k) at k·R + a.
+                acc = v[k * R + a].mul_add(v[k * R + b], acc);
+            }
+            m[(a, b)] = acc;
+            m[(b, a)] = acc;
+        }
+    }
+    m
 }
 
 /// Position (m) and approximate axis (rad) error of a stacked residual.
@@ -306,5 +373,22 @@ pub(crate) mod tests {
             )
             .is_err()
         );
+    }
+
+    #[test]
+    fn the_fixed_size_damped_solve_gives_the_general_products_bits() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for n in [6, 7, 9] {
+            let jac = DMatrix::from_fn(6, n, |_, _| rng.random_range(-1.0..1.0));
+            let e = DVector::from_fn(6, |_, _| rng.random_range(-1e-3..1e-3));
+            let lambda = 1e-4;
+            let mut jjt = &jac * jac.transpose();
+            for d in 0..6 {
+                jjt[(d, d)] += lambda * lambda;
+            }
+            let general = jjt.cholesky().unwrap().solve(&e);
+            let fixed = damped_solve::<6>(&jac, &e, lambda).unwrap();
+            assert_eq!(general.as_slice(), fixed.as_slice(), "{n} joints");
+        }
     }
 }
