@@ -121,6 +121,15 @@ pub fn residual_sigma(chain: &Chain, plane: &Plane, q: &[f64], noise: &NoiseMode
         .sqrt()
 }
 
+/// Columns `cols` of `j`, column `i` × `scale[i]`.
+pub fn select_scaled(j: &DMatrix<f64>, cols: &[usize], scale: &[f64]) -> DMatrix<f64> {
+    let mut js = j.select_columns(cols);
+    for (i, s) in scale.iter().enumerate() {
+        js.column_mut(i).scale_mut(*s);
+    }
+    js
+}
+
 /// From this many contacts the Jacobian's rows are evaluated in parallel
 /// (below, the threads cost more than they save).
 const PARALLEL_ROWS: usize = 256;
@@ -328,11 +337,7 @@ impl Problem {
         if self.form.is_some() {
             // Whitening mixes rows across every column: select after it.
             let (r, j) = self.evaluate(x);
-            let mut js = j.select_columns(cols);
-            for (i, s) in scale.iter().enumerate() {
-                js.column_mut(i).scale_mut(*s);
-            }
-            return (r, js);
+            return (r, select_scaled(&j, cols, scale));
         }
         let chain = self.model.apply(&self.nominal, x);
         let planes = self.model.planes(&self.planes, x);

@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::identify::analysis::Scaling;
 use crate::identify::model::Param;
-use crate::identify::model::problem::Problem;
+use crate::identify::model::problem::{Problem, select_scaled};
 use crate::identify::solve::lm::LeastSquares;
 
 /// Prior standard deviation of a parameter, in units of its bound: a uniform
@@ -26,11 +26,7 @@ pub(crate) trait Residuals {
         scale: &[f64],
     ) -> (DVector<f64>, DMatrix<f64>) {
         let (r, j) = self.residuals(x);
-        let mut js = j.select_columns(cols);
-        for (i, s) in scale.iter().enumerate() {
-            js.column_mut(i).scale_mut(*s);
-        }
-        (r, js)
+        (r, select_scaled(&j, cols, scale))
     }
     /// The parameters `x` holds.
     fn params(&self) -> &[Param];
