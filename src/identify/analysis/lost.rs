@@ -6,6 +6,7 @@ use nalgebra::{DMatrix, DVector, SVD};
 
 use serde::Serialize;
 
+use crate::identify::analysis::select::TIE;
 use crate::identify::model::problem::{Problem, Touch};
 
 /// Mean effect of one lost direction on one plate's contacts, mm.
@@ -105,12 +106,12 @@ fn canonical(dirs: &[DVector<f64>]) -> Vec<DVector<f64>> {
     let mut pivots = Vec::with_capacity(dirs.len());
     for _ in 0..dirs.len() {
         let top = (0..p.nrows()).map(|i| p[(i, i)]).fold(0.0, f64::max);
-        let Some(k) = (0..p.nrows()).find(|&i| p[(i, i)] >= top * (1.0 - 1e-9)) else {
-            return dirs.to_vec();
-        };
         if top <= 0.0 {
             return dirs.to_vec();
         }
+        let k = (0..p.nrows())
+            .find(|&i| p[(i, i)] >= top * (1.0 - TIE))
+            .expect("the largest diagonal is among them");
         pivots.push(k);
         let col = p.column(k) / p[(k, k)].sqrt();
         p -= &col * col.transpose();
@@ -149,7 +150,7 @@ pub(super) fn lost_directions(
             let big = phys.iter().fold(0.0f64, |a, b| a.max(b.abs()));
             // A direction has no sign of its own: its leading component
             // (the first of the largest, to rounding) is made positive.
-            let lead = phys.iter().find(|p| p.abs() >= big * (1.0 - 1e-9));
+            let lead = phys.iter().find(|p| p.abs() >= big * (1.0 - TIE));
             let sign = if lead.is_some_and(|p| *p < 0.0) {
                 -1.0
             } else {

@@ -69,8 +69,9 @@ pub fn rank(s: &[f64], tol_rel: f64, floor: f64) -> usize {
     s.iter().filter(|&&v| v > tol).count()
 }
 
-/// Remaining norms² within this fraction of the largest are a tie.
-const TIE: f64 = 1e-9;
+/// Values within this fraction of the largest are a tie (rounding): the
+/// lowest index among them wins.
+pub(crate) const TIE: f64 = 1e-9;
 
 /// Greedy QR with column pivoting: picks `count` of `candidates`, each time
 /// the column with the largest part orthogonal to those already picked.

@@ -300,24 +300,8 @@ impl Problem {
 
     /// Weighted residuals and their Jacobian (rows × parameters) at `x`.
     pub fn evaluate(&self, x: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
-        let chain = self.model.apply(&self.nominal, x);
-        let planes = self.model.planes(&self.planes, x);
         let n = self.model.len();
-        let at = self.model.at(chain.joints.len(), x);
-        let (r, rows_t) = self.per_touch(n, |(i, t), out| {
-            let (c, cols) = self.model.tip_jacobian_at(&chain, &at, t);
-            let plane = &planes[t.plate];
-            let w = 1.0 / self.sigma[i];
-            for (k, col) in cols.iter().enumerate() {
-                out[k] = plane.normal.dot(col) * w;
-            }
-            for (k, d) in self.model.plane_derivatives(&self.planes, x, t.plate, &c) {
-                out[k] = d * w;
-            }
-            plane.residual(&c, self.ball_radius) * w
-        });
-        let mut r = DVector::from_vec(r);
-        let mut jac = DMatrix::from_vec(n, self.rows(), rows_t).transpose();
+        let (mut r, mut jac) = self.unwhitened(x, &(0..n).collect::<Vec<_>>(), &vec![1.0; n]);
         if let Some(f) = &self.form {
             f.whiten(&mut r, &mut jac);
         }
@@ -339,6 +323,12 @@ impl Problem {
             let (r, j) = self.evaluate(x);
             return (r, select_scaled(&j, cols, scale));
         }
+        self.unwhitened(x, cols, scale)
+    }
+
+    /// The residuals and columns of [`Self::evaluate_columns`] before a
+    /// form effect's whitening (× a scale of 1 is exact: `evaluate`'s bits).
+    fn unwhitened(&self, x: &[f64], cols: &[usize], scale: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
         let chain = self.model.apply(&self.nominal, x);
         let planes = self.model.planes(&self.planes, x);
         let at = self.model.at(chain.joints.len(), x);
@@ -375,13 +365,12 @@ impl Problem {
         let n = self.model.robot_count;
         let at = self.model.at(chain.joints.len(), x);
         let (_, t) = self.per_touch(3 * n, |(i, t), out| {
-            let (_, cols) = self.model.tip_jacobian_at(&chain, &at, t);
             let w = 1.0 / self.sigma[i];
-            for (k, col) in cols.iter().enumerate() {
+            self.model.tip_columns_at(&chain, &at, t, 0..n, |k, col| {
                 for a in 0..3 {
                     out[a * n + k] = col[a] * w;
                 }
-            }
+            });
         });
         DMatrix::from_vec(n, 3 * self.rows(), t).transpose()
     }
