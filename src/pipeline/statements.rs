@@ -127,25 +127,57 @@ pub fn test(
     let x0 = refit(kept, &all, &cal.x, None, how);
     let c0 = cost(kept, &x0, how, scaling);
     let dof = (kept.rows() as f64 - cal.solver.effective_parameters - 3.0).max(1.0);
+    // Least squares selects again on each freed problem: the robot's part
+    // of that analysis (the point factor) is the baseline's, for every plate.
+    let point = (how.prior == Prior::None && !stated.is_empty()).then(|| {
+        let scale: Vec<f64> = kept.model.params[..kept.model.robot_count]
+            .iter()
+            .map(|p| scaling.of(p))
+            .collect();
+        kept.point_factor(&x0, &scale)
+    });
+    let base = Baseline {
+        x0: &x0,
+        all: &all,
+        c0,
+        dof,
+        point: point.as_ref(),
+    };
     stated
         .par_iter()
-        .map(|&s| one(kept, s, (&x0, &all, c0, dof), how, scaling, tolerance))
+        .map(|&s| one(kept, s, &base, how, scaling, tolerance))
         .flatten()
         .collect()
 }
 
-/// Plate `s`'s statement freed (offset and two tilts) from the baseline
-/// `x0` (refitted on `all`, cost `c0`, `dof` left); None when least squares
-/// cannot tell the plane from the robot's parameters.
+/// What every plate's test starts from: the baseline `x0` refitted on
+/// `all`, its cost `c0`, the `dof` left, and (least squares) its point factor.
+struct Baseline<'a> {
+    x0: &'a [f64],
+    all: &'a [usize],
+    c0: f64,
+    dof: f64,
+    point: Option<&'a nalgebra::DMatrix<f64>>,
+}
+
+/// Plate `s`'s statement freed (offset and two tilts) from the baseline;
+/// None when least squares cannot tell the plane from the robot's parameters.
 /// Long: the freed fit, its F test, the standard errors and the tolerance, in order.
 fn one(
     kept: &Problem,
     s: usize,
-    (x0, all, c0, dof): (&[f64], &[usize], f64, f64),
+    base: &Baseline,
     how: &Fitting,
     scaling: &Scaling,
     tolerance: &(dyn Fn(f64) -> f64 + Sync),
 ) -> Option<StatementTest> {
+    let Baseline {
+        x0,
+        all,
+        c0,
+        dof,
+        point,
+    } = *base;
     let n = kept.model.len();
     let name = kept.plate_names[s].clone();
     let mut p = kept.clone();
@@ -178,7 +210,8 @@ fn one(
     let sel: Vec<usize> = if how.prior == Prior::Bounds {
         all.iter().copied().chain(n..n + 3).collect()
     } else {
-        crate::identify::analysis::selection(&p, &from, scaling, how.thresholds)
+        let point = point.expect("least squares has the baseline's point factor");
+        crate::identify::analysis::selection_with_point(&p, &from, point, scaling, how.thresholds)
     };
     if !(n..n + 3).all(|k| sel.contains(&k)) {
         return None;
@@ -191,8 +224,8 @@ fn one(
         .unwrap_or(1.0);
     // Standard errors from the freed fit's normal matrix there (in
     // units of the residuals' own spread without a stated noise).
-    let (_, j) = p.evaluate(&x);
-    let jj = nalgebra::DMatrix::from_fn(j.nrows(), sel.len(), |r, c| j[(r, sel[c])]);
+    // The selected columns alone, at a scale of 1: `evaluate`'s bits.
+    let (_, jj) = p.evaluate_columns(&x, &sel, &vec![1.0; sel.len()]);
     let mut a = jj.transpose() * &jj;
     if how.prior == Prior::Bounds {
         for (c, &q) in sel.iter().enumerate() {

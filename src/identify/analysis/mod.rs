@@ -15,9 +15,7 @@ use serde::Serialize;
 pub use crate::identify::analysis::conditions::necessary_conditions;
 pub use crate::identify::analysis::lost::{LostDirection, PlateEffect};
 pub use crate::identify::analysis::select::Thresholds;
-use crate::identify::analysis::select::{
-    compressed, pivot, rank, row_space, scaled, singular_values,
-};
+use crate::identify::analysis::select::{pivot, rank, row_space, singular_values};
 pub(crate) use crate::identify::analysis::tip_metric::TipMetric;
 use crate::identify::model::problem::{Problem, Touch};
 pub use crate::identify::model::scaling::{
@@ -130,17 +128,26 @@ struct Core {
     choice: select::Choice,
 }
 
-/// The Jacobians enter as their R factors ([`compressed`]): every rank,
+/// The Jacobians enter as their R factors ([`Problem::factors`]): every rank,
 /// pivot, singular value and direction read of them is the same.
-fn core(problem: &Problem, at: &[f64], scaling: &Scaling, th: &Thresholds) -> Core {
+/// `point`: the point factor at `at` when the caller has it
+/// ([`Problem::point_factor`]).
+fn core(
+    problem: &Problem,
+    at: &[f64],
+    scaling: &Scaling,
+    th: &Thresholds,
+    point: Option<&DMatrix<f64>>,
+) -> Core {
     let model = &problem.model;
     let n = model.len();
     let nr = model.robot_count;
     let x0 = at.to_vec();
     let scale: Vec<f64> = model.params.iter().map(|p| scaling.of(p)).collect();
-    let (_, jac) = problem.evaluate(&x0);
-    let js = compressed(scaled(&jac, &scale));
-    let jps = compressed(scaled(&problem.point_jacobian(&x0), &scale[..nr]));
+    let (js, jps) = match point {
+        Some(p) => (problem.plate_factor(&x0, &scale), p.clone()),
+        None => problem.factors(&x0, &scale),
+    };
     let floor = if problem.weighted && th.practical {
         1.0
     } else {
@@ -178,7 +185,19 @@ fn core(problem: &Problem, at: &[f64], scaling: &Scaling, th: &Thresholds) -> Co
 /// The parameters to estimate at `at`, as [`analyse`] selects them, without
 /// the rest of the analysis (for the solver's re-selection rounds).
 pub fn selection(problem: &Problem, at: &[f64], scaling: &Scaling, th: &Thresholds) -> Vec<usize> {
-    core(problem, at, scaling, th).choice.selected
+    core(problem, at, scaling, th, None).choice.selected
+}
+
+/// [`selection`] with the point factor at `at` given (the robot's part of
+/// the analysis, the same for problems that differ only in their planes).
+pub fn selection_with_point(
+    problem: &Problem,
+    at: &[f64],
+    point: &DMatrix<f64>,
+    scaling: &Scaling,
+    th: &Thresholds,
+) -> Vec<usize> {
+    core(problem, at, scaling, th, Some(point)).choice.selected
 }
 
 /// Analyses `problem` at the parameter errors `at` (the nominal model when
@@ -209,7 +228,7 @@ pub fn analyse(
         lost,
         rank_plane,
         choice,
-    } = core(problem, at, scaling, th);
+    } = core(problem, at, scaling, th, None);
     let sv_plane = singular_values(&js);
     let plane_params = n - nr;
     let select::Choice {

@@ -107,14 +107,7 @@ pub fn pivot(m: &DMatrix<f64>, candidates: &[usize], count: usize) -> Vec<usize>
     picked
 }
 
-/// `m`'s R factor (a QR's) when it has more rows than columns, else `m`:
-/// the same inner products of its columns, so the same ranks, pivots,
-/// singular values and right singular vectors, which are all the analysis
-/// reads of its Jacobians, at a column count's rows instead of a contact
-/// count's (one QR where each SVD and pivot ran on thousands of rows).
-pub fn compressed(m: DMatrix<f64>) -> DMatrix<f64> {
-    if m.nrows() > m.ncols() { m.qr().r() } else { m }
-}
+pub use crate::identify::model::factor::compressed;
 
 /// Scales the columns of `m` by `scale`.
 pub fn scaled(m: &DMatrix<f64>, scale: &[f64]) -> DMatrix<f64> {

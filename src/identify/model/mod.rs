@@ -10,9 +10,11 @@
 //! joint's torque under the stated payload and trigger force.
 
 pub mod equivalent;
+pub(crate) mod factor;
 pub mod form;
 pub(crate) mod jacobian;
 pub mod problem;
+pub(crate) mod rows;
 pub(crate) mod scaling;
 
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};

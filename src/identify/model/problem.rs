@@ -130,10 +130,6 @@ pub fn select_scaled(j: &DMatrix<f64>, cols: &[usize], scale: &[f64]) -> DMatrix
     js
 }
 
-/// From this many contacts the Jacobian's rows are evaluated in parallel
-/// (below, the threads cost more than they save).
-const PARALLEL_ROWS: usize = 256;
-
 impl Problem {
     /// The plates the touches lie on, sorted, each once.
     pub fn plates(&self) -> Vec<usize> {
@@ -270,34 +266,6 @@ impl Problem {
         r
     }
 
-    /// `f` at every touch, with the touch's `width` outputs (its rows of a
-    /// transposed matrix, contiguous), in parallel from [`PARALLEL_ROWS`]
-    /// touches: (`f`'s values, the outputs, touch by touch).
-    fn per_touch<T: Send>(
-        &self,
-        width: usize,
-        f: impl Fn((usize, &Touch), &mut [f64]) -> T + Sync,
-    ) -> (Vec<T>, Vec<f64>) {
-        use rayon::prelude::*;
-        // Chunks of at least one, so that a width of 0 still visits every touch.
-        let step = width.max(1);
-        let mut out = vec![0.0; step * self.rows()];
-        let touches = self.touches.iter().enumerate();
-        let values = if self.rows() >= PARALLEL_ROWS {
-            out.par_chunks_mut(step)
-                .zip(self.touches.par_iter().enumerate())
-                .map(|(o, it)| f(it, &mut o[..width]))
-                .collect()
-        } else {
-            out.chunks_mut(step)
-                .zip(touches)
-                .map(|(o, it)| f(it, &mut o[..width]))
-                .collect()
-        };
-        out.truncate(width * self.rows());
-        (values, out)
-    }
-
     /// Weighted residuals and their Jacobian (rows × parameters) at `x`.
     pub fn evaluate(&self, x: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
         let n = self.model.len();
@@ -324,55 +292,6 @@ impl Problem {
             return (r, select_scaled(&j, cols, scale));
         }
         self.unwhitened(x, cols, scale)
-    }
-
-    /// The residuals and columns of [`Self::evaluate_columns`] before a
-    /// form effect's whitening (× a scale of 1 is exact: `evaluate`'s bits).
-    fn unwhitened(&self, x: &[f64], cols: &[usize], scale: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
-        let chain = self.model.apply(&self.nominal, x);
-        let planes = self.model.planes(&self.planes, x);
-        let at = self.model.at(chain.joints.len(), x);
-        let nr = self.model.robot_count;
-        let mut pos = vec![usize::MAX; self.model.len()];
-        cols.iter().enumerate().for_each(|(i, &k)| pos[k] = i);
-        let robot: Vec<usize> = cols.iter().copied().filter(|&k| k < nr).collect();
-        let plane_cols = robot.len() < cols.len();
-        let (r, rows_t) = self.per_touch(cols.len(), |(i, t), out| {
-            let plane = &planes[t.plate];
-            let w = 1.0 / self.sigma[i];
-            let c = self
-                .model
-                .tip_columns_at(&chain, &at, t, robot.iter().copied(), |k, col| {
-                    out[pos[k]] = plane.normal.dot(&col) * w * scale[pos[k]];
-                });
-            if plane_cols {
-                for (k, d) in self.model.plane_derivatives(&self.planes, x, t.plate, &c) {
-                    if let Some(&p) = pos.get(k).filter(|&&p| p != usize::MAX) {
-                        out[p] = d * w * scale[p];
-                    }
-                }
-            }
-            plane.residual(&c, self.ball_radius) * w
-        });
-        let jac = DMatrix::from_vec(cols.len(), self.rows(), rows_t).transpose();
-        (DVector::from_vec(r), jac)
-    }
-
-    /// The unconstrained point-measurement Jacobian at the same poses: three
-    /// rows a contact (the tip's x, y, z), same weights, robot parameters only.
-    pub fn point_jacobian(&self, x: &[f64]) -> DMatrix<f64> {
-        let chain = self.model.apply(&self.nominal, x);
-        let n = self.model.robot_count;
-        let at = self.model.at(chain.joints.len(), x);
-        let (_, t) = self.per_touch(3 * n, |(i, t), out| {
-            let w = 1.0 / self.sigma[i];
-            self.model.tip_columns_at(&chain, &at, t, 0..n, |k, col| {
-                for a in 0..3 {
-                    out[a * n + k] = col[a] * w;
-                }
-            });
-        });
-        DMatrix::from_vec(n, 3 * self.rows(), t).transpose()
     }
 }
 

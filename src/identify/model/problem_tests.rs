@@ -7,6 +7,11 @@ use crate::scene::relative_pose;
 use crate::robot::chain::tests::puma;
 
 fn problem(x_planes: bool) -> (Problem, Vec<f64>) {
+    problem_of(x_planes, 12)
+}
+
+/// The test problem with `count` touches.
+fn problem_of(x_planes: bool, count: usize) -> (Problem, Vec<f64>) {
     let chain = puma();
     let planes: Vec<Plane> = [(0.0, 0.0, -0.74), (0.17, 0.0, -0.44), (-0.17, 0.09, -0.24)]
         .iter()
@@ -26,7 +31,7 @@ fn problem(x_planes: bool) -> (Problem, Vec<f64>) {
         &est,
     )
     .unwrap();
-    let touches: Vec<Touch> = (0..12)
+    let touches: Vec<Touch> = (0..count)
         .map(|k| Touch {
             session: 0,
             plate: k % 3,
@@ -144,4 +149,62 @@ fn selected_columns_are_the_bits_evaluate_gives() {
             );
         }
     }
+}
+
+/// The inner products of the columns: all the analysis reads of a Jacobian,
+/// and what any R factor of it keeps.
+fn gram(m: &DMatrix<f64>) -> DMatrix<f64> {
+    m.transpose() * m
+}
+
+#[test]
+fn factors_keep_the_jacobians_inner_products() {
+    use crate::identify::model::factor::compressed;
+    let scaled =
+        |m: &DMatrix<f64>, s: &[f64]| select_scaled(m, &(0..s.len()).collect::<Vec<_>>(), s);
+    // 600 touches: three chunks, the last short.
+    for (planes, form, count) in [
+        (false, false, 600),
+        (true, false, 600),
+        (true, false, 40),
+        (true, true, 600),
+    ] {
+        let (p, x) = problem_of(planes, count);
+        let p = if form { p.with_form(1e-4) } else { p };
+        let scale: Vec<f64> = (0..p.model.len())
+            .map(|k| 1e-3 * (1 + k % 5) as f64)
+            .collect();
+        let nr = p.model.robot_count;
+        let (plate, point) = p.factors(&x, &scale);
+        let cases = [
+            (plate, scaled(&p.evaluate(&x).1, &scale)),
+            (point, scaled(&p.point_jacobian(&x), &scale[..nr])),
+        ];
+        for (r, full) in cases {
+            let (a, b) = (gram(&r), gram(&full));
+            assert!(
+                (&a - &b).amax() < 1e-12 * b.amax(),
+                "{count} touches: {:e} of {:e}",
+                (&a - &b).amax(),
+                b.amax()
+            );
+            assert_eq!(r.ncols(), full.ncols());
+            assert!(r.nrows() <= full.ncols().max(full.nrows().min(full.ncols())));
+            if count <= 256 && !form {
+                // One chunk: the whole matrix factored, to the bit.
+                assert_eq!(r, compressed(full));
+            }
+        }
+    }
+}
+
+#[test]
+fn factors_are_the_same_on_any_number_of_threads() {
+    let (p, x) = problem_of(true, 600);
+    let scale = vec![1e-3; p.model.len()];
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    assert_eq!(one.install(|| p.factors(&x, &scale)), p.factors(&x, &scale));
 }

@@ -7,7 +7,7 @@
 //! and tilts: an unknown plane's or a robot error's first-order part), are
 //! screened at [`SCREEN`] robust σ; the outliers are judged again on every
 //! contact after each fit, until the contacts kept stop changing. Contacts
-//! beyond the threshold that cluster are kept (see [`crate::identify::quality::cluster`]).
+//! beyond the threshold that cluster are kept ([`crate::identify::quality::cluster`]).
 
 use nalgebra::DVector;
 use serde::Serialize;
@@ -367,13 +367,14 @@ pub fn fit(
     let scale = robust_scale(&kept_r, floor(problem));
     // Kept beyond the threshold the judging used: kept as a cluster.
     let gross = opt.gross * judging_scale(problem, &kept_r, &cal);
-    let mut per_plate = vec![0usize; problem.planes.len()];
-    let mut outliers = Vec::new();
+    let (mut per_plate, mut outliers) = (vec![0usize; problem.planes.len()], Vec::new());
+    let mut is_kept = vec![false; problem.rows()]; // by contact: a search of `kept` was n²
+    kept.iter().for_each(|&i| is_kept[i] = true);
     for (i, t) in problem.touches.iter().enumerate() {
         let index = per_plate[t.plate];
         per_plate[t.plate] += 1;
         let z = r[i] / scale;
-        let left_out = !kept.contains(&i);
+        let left_out = !is_kept[i];
         if z.abs() > opt.suspect {
             outliers.push(Outlier {
                 plate: problem
