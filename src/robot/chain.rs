@@ -245,7 +245,21 @@ impl Chain {
 
     /// Pose of the tip link in the base frame.
     pub fn tip_pose(&self, q: &[f64]) -> Isometry3<f64> {
-        self.frames(q).0
+        // The products of `frames` in its order, without the joint frames
+        // it would collect and drop: the same bits.
+        self.check_len(q);
+        let mut t = Isometry3::identity();
+        let mut qi = q.iter();
+        for j in &self.joints {
+            t *= j.origin;
+            let v = if j.is_movable() {
+                *qi.next().unwrap()
+            } else {
+                0.0
+            };
+            t *= j.motion(v);
+        }
+        t
     }
 
     /// Tip pose and the base-frame axis and origin of every movable joint.
