@@ -264,9 +264,16 @@ impl Chain {
 
     /// Tip pose and the base-frame axis and origin of every movable joint.
     pub fn frames(&self, q: &[f64]) -> (Isometry3<f64>, Vec<JointFrame>) {
-        self.check_len(q);
-        let mut t = Isometry3::identity();
         let mut frames = Vec::with_capacity(q.len());
+        (self.frames_into(q, &mut frames), frames)
+    }
+
+    /// [`Self::frames`] into `frames` (cleared first), for a caller that
+    /// keeps the buffer (the controller's IK, millions of times a study).
+    pub fn frames_into(&self, q: &[f64], frames: &mut Vec<JointFrame>) -> Isometry3<f64> {
+        self.check_len(q);
+        frames.clear();
+        let mut t = Isometry3::identity();
         let mut qi = q.iter();
         for j in &self.joints {
             t *= j.origin;
@@ -282,7 +289,7 @@ impl Chain {
             };
             t *= j.motion(v);
         }
-        (t, frames)
+        t
     }
 
     /// Tip position (m) and its Jacobian d(position)/dq (3 × dof).
@@ -297,12 +304,7 @@ impl Chain {
 pub fn position_jacobian(p: &Point3<f64>, frames: &[JointFrame]) -> Matrix3xX<f64> {
     let mut jac = Matrix3xX::zeros(frames.len());
     for (c, f) in frames.iter().enumerate() {
-        let col = match f.kind {
-            JointKind::Revolute => f.axis.cross(&(p - f.origin)),
-            JointKind::Prismatic => f.axis,
-            JointKind::Fixed => Vector3::zeros(),
-        };
-        jac.set_column(c, &col);
+        jac.set_column(c, &f.position_column(p));
     }
     jac
 }
@@ -311,11 +313,29 @@ pub fn position_jacobian(p: &Point3<f64>, frames: &[JointFrame]) -> Matrix3xX<f6
 pub fn direction_jacobian(d: &Vector3<f64>, frames: &[JointFrame]) -> Matrix3xX<f64> {
     let mut jac = Matrix3xX::zeros(frames.len());
     for (c, f) in frames.iter().enumerate() {
-        if f.kind == JointKind::Revolute {
-            jac.set_column(c, &f.axis.cross(d));
-        }
+        jac.set_column(c, &f.direction_column(d));
     }
     jac
+}
+
+impl JointFrame {
+    /// This joint's column of [`position_jacobian`] at `p`.
+    pub fn position_column(&self, p: &Point3<f64>) -> Vector3<f64> {
+        match self.kind {
+            JointKind::Revolute => self.axis.cross(&(p - self.origin)),
+            JointKind::Prismatic => self.axis,
+            JointKind::Fixed => Vector3::zeros(),
+        }
+    }
+
+    /// This joint's column of [`direction_jacobian`] for `d`.
+    pub fn direction_column(&self, d: &Vector3<f64>) -> Vector3<f64> {
+        if self.kind == JointKind::Revolute {
+            self.axis.cross(d)
+        } else {
+            Vector3::zeros()
+        }
+    }
 }
 
 impl Chain {

@@ -155,7 +155,9 @@ fn probe_ball_radius_is_read_from_the_tip_link() {
 fn the_tip_pose_is_the_bits_of_the_frames_tip() {
     let chain = puma();
     for k in 0..20 {
-        let q: Vec<f64> = (0..6).map(|i| ((k * 7 + i * 3) % 13) as f64 * 0.4 - 2.5).collect();
+        let q: Vec<f64> = (0..6)
+            .map(|i| ((k * 7 + i * 3) % 13) as f64 * 0.4 - 2.5)
+            .collect();
         assert_eq!(chain.tip_pose(&q), chain.frames(&q).0);
     }
 }

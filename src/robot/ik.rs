@@ -6,7 +6,7 @@
 
 use nalgebra::{DMatrix, DVector, Point3, SMatrix, SVector, Unit, Vector3};
 
-use super::chain::{Chain, direction_jacobian, position_jacobian};
+use super::chain::{Chain, JointFrame};
 
 /// What the tip should do.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -140,21 +140,41 @@ fn residual(
     rows: usize,
     opt: &IkOptions,
 ) -> (DVector<f64>, DMatrix<f64>) {
+    FRAMES.with_borrow_mut(|frames| residual_with(chain, goal, q, rows, opt, frames))
+}
+
+thread_local! {
+    /// The joint frames of [`residual`], kept: it runs millions of times a
+    /// study, and its buffers were a fifth of its time.
+    static FRAMES: std::cell::RefCell<Vec<JointFrame>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// [`residual`] with the frames' buffer: the columns of `position_jacobian`
+/// and `direction_jacobian` written in place, the same bits.
+fn residual_with(
+    chain: &Chain,
+    goal: &Goal,
+    q: &[f64],
+    rows: usize,
+    opt: &IkOptions,
+    frames: &mut Vec<JointFrame>,
+) -> (DVector<f64>, DMatrix<f64>) {
     let n = q.len();
-    let (tip, frames) = chain.frames(q);
+    let tip = chain.frames_into(q, frames);
     let p = Point3::from(tip.translation.vector);
     let mut e = DVector::zeros(rows);
     let mut jac = DMatrix::zeros(rows, n);
     e.fixed_rows_mut::<3>(0).copy_from(&(goal.position - p));
-    jac.view_mut((0, 0), (3, n))
-        .copy_from(&position_jacobian(&p, &frames));
+    for (k, f) in frames.iter().enumerate() {
+        jac.fixed_view_mut::<3, 1>(0, k)
+            .copy_from(&f.position_column(&p));
+    }
     if let Some(a) = goal.tool_axis {
         let z = tip.rotation * Vector3::z();
         // z × a is zero when aligned; its derivative is (ω × z) × a.
-        let dz = direction_jacobian(&z, &frames);
-        for k in 0..n {
-            let col: Vector3<f64> = dz.column(k).cross(&a) * opt.axis_weight;
-            jac.view_mut((3, k), (3, 1)).copy_from(&col);
+        for (k, f) in frames.iter().enumerate() {
+            let col: Vector3<f64> = f.direction_column(&z).cross(&a) * opt.axis_weight;
+            jac.fixed_view_mut::<3, 1>(3, k).copy_from(&col);
         }
         // Anti-aligned also zeroes z × a: push it away with a unit residual.
         let c = z.cross(&a);
@@ -206,18 +226,21 @@ fn gram_fma<const R: usize>(jac: &DMatrix<f64>) -> SMatrix<f64, R, R> {
 // apart, without the caller's FMA.
 #[inline(always)]
 fn gram_in_order<const R: usize>(jac: &DMatrix<f64>) -> SMatrix<f64, R, R> {
-    let (n, v) = (jac.ncols(), jac.as_slice());
+    // Each entry's sum runs over the columns in order; the columns are the
+    // outer loop, so each is read once and its products need no bounds
+    // checks (the same operations per entry: the same bits).
     let mut m = SMatrix::<f64, R, R>::zeros();
-    for a in 0..R {
-        // fma(x, y, z) is fma(y, x, z) to the bit: the lower half mirrors.
-        for b in a..R {
-            let mut acc = 0.0f64;
-            for k in 0..n {
-                // Column-major: (a, k) at k·R + a.
-                acc = v[k * R + a].mul_add(v[k * R + b], acc);
+    for col in jac.as_slice().chunks_exact(R) {
+        for a in 0..R {
+            // fma(x, y, z) is fma(y, x, z) to the bit: the lower half mirrors.
+            for b in a..R {
+                m[(a, b)] = col[a].mul_add(col[b], m[(a, b)]);
             }
-            m[(a, b)] = acc;
-            m[(b, a)] = acc;
+        }
+    }
+    for a in 0..R {
+        for b in 0..a {
+            m[(a, b)] = m[(b, a)];
         }
     }
     m
