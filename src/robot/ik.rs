@@ -75,95 +75,88 @@ pub fn goal_error(chain: &Chain, goal: &Goal, q: &[f64]) -> (f64, f64) {
 pub fn refine(chain: &Chain, goal: &Goal, seed: &[f64], opt: &IkOptions) -> (Vec<f64>, f64, f64) {
     let joints: Vec<_> = chain.movable_joints().collect();
     let mut q: Vec<f64> = seed.iter().zip(&joints).map(|(&v, j)| j.clamp(v)).collect();
-    let rows = if goal.tool_axis.is_some() { 6 } else { 3 };
+    let (rows, n) = (if goal.tool_axis.is_some() { 6 } else { 3 }, q.len());
     // Levenberg-style damping: shrink after a step that lowers the error,
     // grow (and retry) after one that does not.
     let mut lambda = opt.damping;
-    let (mut e, mut jac) = residual(chain, goal, &q, rows, opt);
-    for _ in 0..opt.max_iterations {
-        let (pe, ae) = split_error(&e, opt);
-        if pe <= opt.position_tolerance && ae <= opt.axis_tolerance {
-            break;
-        }
-        // dq = Jᵀ (J Jᵀ + λ² I)⁻¹ e. With the tool axis on an arm of more
-        // than five joints, at fixed size: the general product's packing and
-        // threads cost more than a 6 × 6's arithmetic, and the fused
-        // multiply-adds in order are the bits that product gives (nalgebra
-        // hands it to matrixmultiply above five columns), so the
-        // recordings stay as they were.
-        let y: Option<Vec<f64>> = if rows == 6 && q.len() > 5 {
-            damped_solve::<6>(&jac, &e, lambda).map(|y| y.as_slice().to_vec())
-        } else {
-            let mut jjt = &jac * jac.transpose();
-            for d in 0..rows {
-                jjt[(d, d)] += lambda * lambda;
-            }
-            jjt.cholesky().map(|c| c.solve(&e).as_slice().to_vec())
-        };
-        let Some(y) = y else {
-            break;
-        };
-        let mut dq = DVector::<f64>::from_fn(q.len(), |k, _| {
-            (0..rows).map(|d| jac[(d, k)] * y[d]).sum::<f64>()
-        });
-        let big = dq.amax();
-        if big > opt.max_step {
-            dq *= opt.max_step / big;
-        }
-        let trial: Vec<f64> = joints
-            .iter()
-            .enumerate()
-            .map(|(k, j)| j.clamp(q[k] + dq[k]))
-            .collect();
-        let (e2, jac2) = residual(chain, goal, &trial, rows, opt);
-        if e2.norm() < e.norm() {
-            q = trial;
-            e = e2;
-            jac = jac2;
-            lambda = (lambda * 0.3).max(1e-9);
-        } else {
-            lambda *= 10.0;
-            if lambda > 1e3 {
+    // The current and the trial residual's buffers, swapped on a step taken
+    // (this loop runs millions of times a study: its allocations were a
+    // tenth of the time).
+    let (mut e, mut jac) = (DVector::zeros(rows), DMatrix::zeros(rows, n));
+    let (mut e2, mut jac2) = (e.clone(), jac.clone());
+    let (mut trial, mut dq, mut y) = (q.clone(), DVector::<f64>::zeros(n), [0.0; 6]);
+    FRAMES.with_borrow_mut(|frames| {
+        residual(chain, goal, &q, opt, frames, (&mut e, &mut jac));
+        for _ in 0..opt.max_iterations {
+            let (pe, ae) = split_error(&e, opt);
+            if pe <= opt.position_tolerance && ae <= opt.axis_tolerance {
                 break;
             }
+            // dq = Jᵀ (J Jᵀ + λ² I)⁻¹ e. With the tool axis on an arm of
+            // more than five joints, at fixed size: the general product's
+            // packing and threads cost more than a 6 × 6's arithmetic, and
+            // the fused multiply-adds in order are the bits that product
+            // gives (nalgebra hands it to matrixmultiply above five
+            // columns), so the recordings stay as they were.
+            let solved = if rows == 6 && n > 5 {
+                damped_solve::<6>(&jac, &e, lambda).map(|v| y.copy_from_slice(v.as_slice()))
+            } else {
+                let mut jjt = &jac * jac.transpose();
+                for d in 0..rows {
+                    jjt[(d, d)] += lambda * lambda;
+                }
+                jjt.cholesky()
+                    .map(|c| y[..rows].copy_from_slice(c.solve(&e).as_slice()))
+            };
+            if solved.is_none() {
+                break;
+            }
+            for k in 0..n {
+                dq[k] = (0..rows).map(|d| jac[(d, k)] * y[d]).sum::<f64>();
+            }
+            let big = dq.amax();
+            if big > opt.max_step {
+                dq *= opt.max_step / big;
+            }
+            for (k, j) in joints.iter().enumerate() {
+                trial[k] = j.clamp(q[k] + dq[k]);
+            }
+            residual(chain, goal, &trial, opt, frames, (&mut e2, &mut jac2));
+            if e2.norm() < e.norm() {
+                std::mem::swap(&mut q, &mut trial);
+                std::mem::swap(&mut e, &mut e2);
+                std::mem::swap(&mut jac, &mut jac2);
+                lambda = (lambda * 0.3).max(1e-9);
+            } else {
+                lambda *= 10.0;
+                if lambda > 1e3 {
+                    break;
+                }
+            }
         }
-    }
+    });
     let (pe, ae) = goal_error(chain, goal, &q);
     (q, pe, ae)
 }
 
-/// Stacked residual [p_goal − p; −w·(z × a)] and its Jacobian.
+thread_local! {
+    /// The joint frames of [`residual`], kept between its calls.
+    static FRAMES: std::cell::RefCell<Vec<JointFrame>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// The stacked residual [p_goal − p; −w·(z × a)] and its Jacobian at `q`
+/// into `(e, jac)` (every entry written), the joint frames into `frames`:
+/// the columns of `position_jacobian` and `direction_jacobian` in place.
 fn residual(
     chain: &Chain,
     goal: &Goal,
     q: &[f64],
-    rows: usize,
-    opt: &IkOptions,
-) -> (DVector<f64>, DMatrix<f64>) {
-    FRAMES.with_borrow_mut(|frames| residual_with(chain, goal, q, rows, opt, frames))
-}
-
-thread_local! {
-    /// The joint frames of [`residual`], kept: it runs millions of times a
-    /// study, and its buffers were a fifth of its time.
-    static FRAMES: std::cell::RefCell<Vec<JointFrame>> = const { std::cell::RefCell::new(Vec::new()) };
-}
-
-/// [`residual`] with the frames' buffer: the columns of `position_jacobian`
-/// and `direction_jacobian` written in place, the same bits.
-fn residual_with(
-    chain: &Chain,
-    goal: &Goal,
-    q: &[f64],
-    rows: usize,
     opt: &IkOptions,
     frames: &mut Vec<JointFrame>,
-) -> (DVector<f64>, DMatrix<f64>) {
-    let n = q.len();
+    (e, jac): (&mut DVector<f64>, &mut DMatrix<f64>),
+) {
     let tip = chain.frames_into(q, frames);
     let p = Point3::from(tip.translation.vector);
-    let mut e = DVector::zeros(rows);
-    let mut jac = DMatrix::zeros(rows, n);
     e.fixed_rows_mut::<3>(0).copy_from(&(goal.position - p));
     for (k, f) in frames.iter().enumerate() {
         jac.fixed_view_mut::<3, 1>(0, k)
@@ -185,7 +178,6 @@ fn residual_with(
         };
         e.fixed_rows_mut::<3>(3).copy_from(&(-c * opt.axis_weight));
     }
-    (e, jac)
 }
 
 /// (J Jᵀ + λ² I)⁻¹ e for a Jacobian of `R` rows, J Jᵀ summed as fused
@@ -285,133 +277,5 @@ pub fn solve<'a>(
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
-    use super::*;
-    use crate::robot::chain::tests::{puma, scara};
-    use rand::{RngExt, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
-
-    pub(crate) fn random_q(chain: &Chain, rng: &mut ChaCha8Rng) -> Vec<f64> {
-        chain
-            .movable_joints()
-            .map(|j| {
-                let l = j.limit.unwrap();
-                rng.random_range(l.lower..l.upper)
-            })
-            .collect()
-    }
-
-    #[test]
-    fn round_trips_position_and_tool_axis() {
-        let c = puma();
-        let mut rng = ChaCha8Rng::seed_from_u64(1);
-        let opt = IkOptions::default();
-        let mut solved = 0;
-        for _ in 0..40 {
-            let q_true = random_q(&c, &mut rng);
-            let tip = c.tip_pose(&q_true);
-            let goal = Goal {
-                position: Point3::from(tip.translation.vector),
-                tool_axis: Some(Unit::new_normalize(tip.rotation * Vector3::z())),
-            };
-            // Seed near the answer (as the probing controller does), plus random ones.
-            let near: Vec<f64> = q_true.iter().map(|v| v + 0.2).collect();
-            let seeds = [near, random_q(&c, &mut rng), random_q(&c, &mut rng)];
-            if let Ok(q) = solve(&c, &goal, seeds.iter().map(|s| s.as_slice()), &opt) {
-                let (pe, ae) = goal_error(&c, &goal, &q);
-                assert!(pe <= 1e-10 && ae <= 1e-10);
-                assert!(c.within_limits(&q));
-                solved += 1;
-            }
-        }
-        assert!(solved >= 36, "only {solved} of 40 reachable goals solved");
-    }
-
-    #[test]
-    fn round_trips_position_only_on_the_scara() {
-        let c = scara();
-        let mut rng = ChaCha8Rng::seed_from_u64(2);
-        for _ in 0..20 {
-            let q_true = random_q(&c, &mut rng);
-            let goal = Goal {
-                position: Point3::from(c.tip_pose(&q_true).translation.vector),
-                tool_axis: None,
-            };
-            // Near a joint limit one elbow branch is cut off: several seeds find the other.
-            let seeds: Vec<Vec<f64>> = (0..8).map(|_| random_q(&c, &mut rng)).collect();
-            let q = solve(
-                &c,
-                &goal,
-                seeds.iter().map(|s| s.as_slice()),
-                &IkOptions::default(),
-            )
-            .unwrap();
-            assert!(goal_error(&c, &goal, &q).0 <= 1e-10);
-        }
-    }
-
-    #[test]
-    fn reports_failure_for_an_unreachable_goal() {
-        let c = puma();
-        let goal = Goal {
-            position: Point3::new(2.0, 0.0, 0.0),
-            tool_axis: None,
-        };
-        let seeds = [vec![0.0; 6], vec![0.5; 6]];
-        let err = solve(
-            &c,
-            &goal,
-            seeds.iter().map(|s| s.as_slice()),
-            &IkOptions::default(),
-        )
-        .unwrap_err();
-        assert_eq!(err.seeds, 2);
-        assert!(err.position_error > 0.5);
-    }
-
-    #[test]
-    fn respects_joint_limits() {
-        // Straight up needs q3 = 90°; with q3 capped below that the arm cannot stretch.
-        let mut c = puma();
-        let straight = c.tip_pose(&[
-            0.0,
-            -std::f64::consts::FRAC_PI_2,
-            std::f64::consts::FRAC_PI_2,
-            0.0,
-            0.0,
-            0.0,
-        ]);
-        c.joints[2].limit.as_mut().unwrap().upper = 1.0;
-        let goal = Goal {
-            position: Point3::from(straight.translation.vector),
-            tool_axis: None,
-        };
-        let seeds = [vec![0.0, -1.5, 0.9, 0.0, 0.0, 0.0]];
-        assert!(
-            solve(
-                &c,
-                &goal,
-                seeds.iter().map(|s| s.as_slice()),
-                &IkOptions::default()
-            )
-            .is_err()
-        );
-    }
-
-    #[test]
-    fn the_fixed_size_damped_solve_gives_the_general_products_bits() {
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        for n in [6, 7, 9] {
-            let jac = DMatrix::from_fn(6, n, |_, _| rng.random_range(-1.0..1.0));
-            let e = DVector::from_fn(6, |_, _| rng.random_range(-1e-3..1e-3));
-            let lambda = 1e-4;
-            let mut jjt = &jac * jac.transpose();
-            for d in 0..6 {
-                jjt[(d, d)] += lambda * lambda;
-            }
-            let general = jjt.cholesky().unwrap().solve(&e);
-            let fixed = damped_solve::<6>(&jac, &e, lambda).unwrap();
-            assert_eq!(general.as_slice(), fixed.as_slice(), "{n} joints");
-        }
-    }
-}
+#[path = "ik_tests.rs"]
+pub(crate) mod tests;
