@@ -99,7 +99,9 @@ pub struct Problem {
     pub plate_names: Vec<String>,
     pub ball_radius: f64,
     pub model: ErrorModel,
-    pub touches: Vec<Touch>,
+    /// Shared: a problem is cloned for each fold, plate test and reweighting
+    /// (at 4000 contacts the touches' copies were 3 % of a calibration).
+    pub touches: std::sync::Arc<[Touch]>,
     /// Predicted standard deviation of each residual, m (1 when unweighted).
     pub sigma: Vec<f64>,
     pub weighted: bool,
@@ -174,7 +176,7 @@ impl Problem {
             plate_names,
             ball_radius,
             model,
-            touches,
+            touches: touches.into(),
             sigma,
             weighted: noise.is_some(),
             noise,
