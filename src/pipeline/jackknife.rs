@@ -9,7 +9,8 @@ use nalgebra::{Isometry3, Point3};
 use super::stage;
 use crate::identify::Dataset;
 use crate::identify::data::region::RegionPoses;
-use crate::identify::solve::{Fitting, Prior, refit};
+use crate::identify::solve::folds::{SharedStart, refit_rows};
+use crate::identify::solve::{Fitting, Prior};
 use crate::robot::Chain;
 use crate::verify;
 
@@ -78,6 +79,8 @@ pub(super) fn score(
     };
     let rows = fit.rows.as_deref();
     let full = robot.then(|| tips(&fit.calibration.chain, poses));
+    // Every fold's solve starts at `from`: its first evaluation is shared.
+    let start = SharedStart::new(&p, &from, &selected, how.scaling);
     (0..folds)
         .into_par_iter()
         .filter_map(|k| {
@@ -90,7 +93,9 @@ pub(super) fn score(
             let x = if selected.is_empty() {
                 from.clone()
             } else {
-                refit(&p.subset(&train), &selected, &from, tw.as_deref(), &how)
+                let sub = p.subset(&train);
+                let fit_of = (&selected[..], &from[..]);
+                refit_rows(&sub, &train, start.as_ref(), fit_of, tw.as_deref(), &how)
             };
             let r = p.subset(&test).raw_residuals(&x);
             let spread = full.as_ref().map_or(0.0, |full| {

@@ -18,7 +18,8 @@ use serde::Serialize;
 
 use crate::identify::Problem;
 use crate::identify::model::tangents;
-use crate::identify::solve::{Calibration, Fitting, Prior, refit};
+use crate::identify::solve::folds::{SharedStart, refit_rows};
+use crate::identify::solve::{Calibration, Fitting, Prior};
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CrossValidation {
@@ -126,6 +127,15 @@ pub fn cross_validate(
     let planes: Vec<usize> = (problem.model.robot_count..n).collect();
     let mut e_nom = vec![0.0; problem.rows()];
     let mut e_cal = vec![0.0; problem.rows()];
+    // Every fold's two solves start where the calibration and the nominal
+    // model are: their first evaluations are shared.
+    let flat = Fitting {
+        prior: Prior::None,
+        ..*how
+    };
+    let x0 = vec![0.0; n];
+    let start_cal = SharedStart::new(problem, &cal.x, &cal.selected, how.scaling);
+    let start_nom = SharedStart::new(problem, &x0, &planes, flat.scaling);
     // Per fold (in parallel; gathered in fold order, so the figures do not
     // depend on the threads): the held-out residuals, calibrated and nominal.
     use rayon::prelude::*;
@@ -139,17 +149,14 @@ pub fn cross_validate(
             }
             let tp = problem.subset(&train);
             let tw: Option<Vec<f64>> = rows.map(|w| train.iter().map(|&i| w[i]).collect());
-            let x = refit(&tp, &cal.selected, &cal.x, tw.as_deref(), how);
+            let tw = tw.as_deref();
+            let cal_fit = (&cal.selected[..], &cal.x[..]);
+            let x = refit_rows(&tp, &train, start_cal.as_ref(), cal_fit, tw, how);
             // The nominal robot with its unknown planes (if any) fitted here too.
-            let x0 = vec![0.0; n];
             let x_nom = if planes.is_empty() {
-                x0
+                x0.clone()
             } else {
-                let flat = Fitting {
-                    prior: Prior::None,
-                    ..*how
-                };
-                refit(&tp, &planes, &x0, tw.as_deref(), &flat)
+                refit_rows(&tp, &train, start_nom.as_ref(), (&planes, &x0), tw, &flat)
             };
             let held = problem.subset(&test);
             let (rc, rn) = (held.raw_residuals(&x), held.raw_residuals(&x_nom));

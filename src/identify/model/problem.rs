@@ -299,4 +299,4 @@ impl Problem {
 
 #[cfg(test)]
 #[path = "problem_tests.rs"]
-mod tests;
+pub(crate) mod tests;

@@ -11,7 +11,7 @@ fn problem(x_planes: bool) -> (Problem, Vec<f64>) {
 }
 
 /// The test problem with `count` touches.
-fn problem_of(x_planes: bool, count: usize) -> (Problem, Vec<f64>) {
+pub(crate) fn problem_of(x_planes: bool, count: usize) -> (Problem, Vec<f64>) {
     let chain = puma();
     let planes: Vec<Plane> = [(0.0, 0.0, -0.74), (0.17, 0.0, -0.44), (-0.17, 0.09, -0.24)]
         .iter()

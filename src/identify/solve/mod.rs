@@ -14,6 +14,7 @@
 //! Either way rows may carry extra weights (the robust loss's) on top of
 //! the problem's noise weights.
 
+pub mod folds;
 pub mod lm;
 pub mod point;
 pub(crate) mod restricted;
