@@ -12,7 +12,7 @@ use crate::identify::analysis::Scaling;
 use crate::identify::model::Param;
 use crate::identify::model::problem::Problem;
 use crate::identify::solve::restricted::Residuals;
-use crate::identify::solve::{Fitting, extras, fit};
+use crate::identify::solve::{Fitting, refit_of};
 
 /// The whole problem's residuals and selected columns at the point every
 /// fold's solve evaluates first.
@@ -66,7 +66,7 @@ impl SharedStart {
 /// Rows `rows` of the whole problem, as their own problem, that read their
 /// first evaluation from the shared one.
 struct Fold<'a> {
-    problem: Problem,
+    problem: &'a Problem,
     rows: &'a [usize],
     start: &'a SharedStart,
 }
@@ -98,7 +98,7 @@ impl Residuals for Fold<'_> {
         self.problem.raw_residuals(x)
     }
     fn base(&self) -> &Problem {
-        &self.problem
+        self.problem
     }
 }
 
@@ -118,21 +118,11 @@ pub fn refit_rows(
         return super::refit(sub, selected, x0, rows, how);
     };
     let fold = Fold {
-        problem: sub.clone(),
+        problem: sub,
         rows: train,
         start,
     };
-    let extra = extras(sub, rows, how);
-    fit(
-        &fold,
-        x0,
-        selected.to_vec(),
-        how.scaling,
-        how.lm,
-        extra,
-        None,
-    )
-    .x
+    refit_of(&fold, sub, (selected, x0), rows, how)
 }
 
 #[cfg(test)]

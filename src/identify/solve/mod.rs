@@ -299,9 +299,21 @@ pub fn refit(
     rows: Option<&[f64]>,
     how: &Fitting,
 ) -> Vec<f64> {
-    let extra = extras(problem, rows, how);
+    refit_of(problem, problem, (selected, x0), rows, how)
+}
+
+/// [`refit`] of any residuals of the plate problem `base` (its row weights
+/// and prior).
+fn refit_of<P: Residuals>(
+    residuals: &P,
+    base: &Problem,
+    (selected, x0): (&[usize], &[f64]),
+    rows: Option<&[f64]>,
+    how: &Fitting,
+) -> Vec<f64> {
+    let extra = extras(base, rows, how);
     fit(
-        problem,
+        residuals,
         x0,
         selected.to_vec(),
         how.scaling,
