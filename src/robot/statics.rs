@@ -67,14 +67,22 @@ impl Chain {
     /// each joint's backlash taken up against its last motion `motion` (±1
     /// a joint; empty: unknown, none taken up).
     pub fn effective(&self, q: &[f64], torque: &[f64], motion: &[f64]) -> Vec<f64> {
-        let mut out = q.to_vec();
+        let mut out = Vec::with_capacity(q.len());
+        self.effective_into(q, torque, motion, &mut out);
+        out
+    }
+
+    /// [`Self::effective`] into `out` (cleared first), for a caller that
+    /// keeps the buffer (a residual a touch, every evaluation).
+    pub fn effective_into(&self, q: &[f64], torque: &[f64], motion: &[f64], out: &mut Vec<f64>) {
+        out.clear();
+        out.extend_from_slice(q);
         for ((v, j), t) in out.iter_mut().zip(self.movable_joints()).zip(torque) {
             *v += j.compliance * t;
         }
         for ((v, j), s) in out.iter_mut().zip(self.movable_joints()).zip(motion) {
             *v -= j.backlash * s;
         }
-        out
     }
 
     /// The chain grown by `strain` (ΔL/L): every joint origin's translation

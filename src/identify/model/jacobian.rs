@@ -20,6 +20,8 @@ struct Scratch {
     frames: Vec<(Matrix3<f64>, Matrix3<f64>, Vector3<f64>)>,
     tau: Vec<f64>,
     motion: Vec<f64>,
+    /// The link-side joint values (`Touch::link_side`).
+    q: Vec<f64>,
 }
 
 thread_local! {
@@ -77,18 +79,21 @@ impl ErrorModel {
     /// products in the same order, so the same bits; the columns alone go
     /// through rotation matrices).
     pub fn tip(&self, chain: &Chain, touch: &Touch) -> Point3<f64> {
-        let q = &touch.link_side(chain);
-        let mut t = Isometry3::identity();
-        let mut qi = q.iter();
-        for joint in &chain.joints {
-            let f = t * joint.origin;
-            let v = if joint.is_movable() {
-                *qi.next().expect("readings match the chain")
-            } else {
-                0.0
-            };
-            t = f * joint.motion(v);
-        }
+        let t = SCRATCH.with_borrow_mut(|s| {
+            touch.link_side_into(chain, &mut s.q);
+            let mut t = Isometry3::identity();
+            let mut qi = s.q.iter();
+            for joint in &chain.joints {
+                let f = t * joint.origin;
+                let v = if joint.is_movable() {
+                    *qi.next().expect("readings match the chain")
+                } else {
+                    0.0
+                };
+                t = f * joint.motion(v);
+            }
+            t
+        });
         Point3::from(t.translation.vector * touch.growth(chain) - touch.approach.shift(chain))
     }
 
@@ -135,9 +140,9 @@ impl ErrorModel {
                 s.motion[j] = touch.motion.get(k).copied().unwrap_or(0.0);
             }
             // World pose of each parent link and of each joint frame.
-            let q = &touch.link_side(chain);
+            touch.link_side_into(chain, &mut s.q);
             let mut t = Isometry3::identity();
-            let mut qi = q.iter();
+            let mut qi = s.q.iter();
             for joint in &chain.joints {
                 let f = t * joint.origin;
                 s.frames.push((

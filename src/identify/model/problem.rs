@@ -52,10 +52,22 @@ impl Touch {
         chain.effective(&self.q, &self.torque, &self.motion)
     }
 
+    /// [`Self::link_side`] into `out` (cleared first).
+    pub fn link_side_into(&self, chain: &Chain, out: &mut Vec<f64>) {
+        chain.effective_into(&self.q, &self.torque, &self.motion, out)
+    }
+
     /// The ball centre `chain` predicts at this touch's readings, m: where
     /// the arm is (what a tracker would measure).
     pub fn centre(&self, chain: &Chain) -> Point3<f64> {
-        let c = chain.tip_pose(&self.link_side(chain)).translation.vector;
+        thread_local! {
+            /// The link-side values, kept: a residual a touch, every evaluation.
+            static Q: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+        }
+        let c = Q.with_borrow_mut(|q| {
+            self.link_side_into(chain, q);
+            chain.tip_pose(q).translation.vector
+        });
         Point3::from(c * self.growth(chain))
     }
 
