@@ -245,21 +245,7 @@ impl Chain {
 
     /// Pose of the tip link in the base frame.
     pub fn tip_pose(&self, q: &[f64]) -> Isometry3<f64> {
-        // The products of `frames` in its order, without the joint frames
-        // it would collect and drop: the same bits.
-        self.check_len(q);
-        let mut t = Isometry3::identity();
-        let mut qi = q.iter();
-        for j in &self.joints {
-            t *= j.origin;
-            let v = if j.is_movable() {
-                *qi.next().unwrap()
-            } else {
-                0.0
-            };
-            t *= j.motion(v);
-        }
-        t
+        self.walk(q, |_, _| {})
     }
 
     /// Tip pose and the base-frame axis and origin of every movable joint.
@@ -271,18 +257,26 @@ impl Chain {
     /// [`Self::frames`] into `frames` (cleared first), for a caller that
     /// keeps the buffer (the controller's IK, millions of times a study).
     pub fn frames_into(&self, q: &[f64], frames: &mut Vec<JointFrame>) -> Isometry3<f64> {
-        self.check_len(q);
         frames.clear();
+        self.walk(q, |t, j| {
+            frames.push(JointFrame {
+                kind: j.kind,
+                axis: t.rotation * j.axis.into_inner(),
+                origin: Point3::from(t.translation.vector),
+            })
+        })
+    }
+
+    /// The joints' transforms multiplied in order at readings `q`, `at`
+    /// shown each movable joint's frame before its motion: the tip pose.
+    fn walk(&self, q: &[f64], mut at: impl FnMut(&Isometry3<f64>, &Joint)) -> Isometry3<f64> {
+        self.check_len(q);
         let mut t = Isometry3::identity();
         let mut qi = q.iter();
         for j in &self.joints {
             t *= j.origin;
             let v = if j.is_movable() {
-                frames.push(JointFrame {
-                    kind: j.kind,
-                    axis: t.rotation * j.axis.into_inner(),
-                    origin: Point3::from(t.translation.vector),
-                });
+                at(&t, j);
                 *qi.next().unwrap()
             } else {
                 0.0

@@ -60,11 +60,11 @@ impl Problem {
     /// The unconstrained point-measurement Jacobian at the same poses: three
     /// rows a contact (the tip's x, y, z), same weights, robot parameters only.
     pub fn point_jacobian(&self, x: &[f64]) -> DMatrix<f64> {
-        let n = self.model.robot_count;
-        let ones = vec![1.0; n];
-        let rows = PointRows::new(self, x, &ones);
-        let (_, t) = self.per_touch(3 * n, |(i, t), out| rows.fill(i, t, out));
-        from_rows(3 * self.rows(), n, &t)
+        let (n, nr) = (self.model.len(), self.model.robot_count);
+        let (all, ones) = ((0..n).collect::<Vec<_>>(), vec![1.0; n]);
+        let rows = PlateRows::new(self, x, &all, &ones);
+        let (_, t) = self.per_touch(3 * nr, |(i, t), out| rows.fill_both(i, t, &mut [], out));
+        from_rows(3 * self.rows(), nr, &t)
     }
 }
 
@@ -137,7 +137,7 @@ impl<'a> PlateRows<'a> {
     /// With every column wanted: touch `i`'s plate row into `plate` and its
     /// three point rows (tip x, y, z; robot parameters, row-major) into
     /// `point` (either empty: not wanted), from one tip's columns: the bits of
-    /// [`Self::fill`] and of `PointRows` at the same scales.
+    /// [`Self::fill`] at the same scales (the point rows are `point_jacobian`'s at scale 1).
     pub(super) fn fill_both(&self, i: usize, t: &Touch, plate: &mut [f64], point: &mut [f64]) {
         let p = self.problem;
         let (nr, scale) = (p.model.robot_count, self.scale);
@@ -173,40 +173,6 @@ impl<'a> PlateRows<'a> {
                 out[q] = d * w * self.scale[q];
             }
         }
-    }
-}
-
-/// What a touch's three point-Jacobian rows need of `x`.
-struct PointRows<'a> {
-    problem: &'a Problem,
-    chain: Chain,
-    at: AtX,
-    scale: &'a [f64],
-}
-
-impl<'a> PointRows<'a> {
-    pub(super) fn new(problem: &'a Problem, x: &[f64], scale: &'a [f64]) -> Self {
-        let chain = problem.model.apply(&problem.nominal, x);
-        let at = problem.model.at(chain.joints.len(), x);
-        PointRows {
-            problem,
-            chain,
-            at,
-            scale,
-        }
-    }
-
-    /// Touch `i`'s rows (x, y, z of the tip, weighted) into `out`, row-major.
-    pub(super) fn fill(&self, i: usize, t: &Touch, out: &mut [f64]) {
-        let p = self.problem;
-        let n = p.model.robot_count;
-        let w = 1.0 / p.sigma[i];
-        p.model
-            .tip_columns_at(&self.chain, &self.at, t, 0..n, |k, col| {
-                for a in 0..3 {
-                    out[a * n + k] = col[a] * w * self.scale[k];
-                }
-            });
     }
 }
 

@@ -11,7 +11,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::identify::analysis::Scaling;
 use crate::identify::model::Param;
 use crate::identify::model::problem::Problem;
-use crate::identify::solve::restricted::Residuals;
+use crate::identify::solve::restricted::{Extra, Residuals, Restricted};
 use crate::identify::solve::{Fitting, refit_of};
 
 /// The whole problem's residuals and selected columns at the point every
@@ -39,11 +39,16 @@ impl SharedStart {
             return None;
         }
         let params = &problem.model.params;
-        let scale: Vec<f64> = selected.iter().map(|&k| scaling.of(&params[k])).collect();
-        let mut x = x0.to_vec();
-        for (i, &k) in selected.iter().enumerate() {
-            x[k] += 0.0 * scale[i];
-        }
+        let restricted = Restricted {
+            problem,
+            selected,
+            scale: selected.iter().map(|&k| scaling.of(&params[k])).collect(),
+            base: x0.to_vec(),
+            extra: Extra::default(),
+        };
+        // Where the solve's first evaluation is: its step of zero.
+        let x = restricted.full(&DVector::zeros(selected.len()));
+        let scale = restricted.scale;
         let (r, j) = problem.evaluate_columns(&x, selected, &scale);
         Some(SharedStart {
             x,
